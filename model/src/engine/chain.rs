@@ -11,8 +11,13 @@
 //! [`ComplianceChain::contact_power_law`] and [`ComplianceChain::local_linear_compliance_m_per_n`],
 //! checked against [`ComplianceChain::local_approach_m`] in the tests).
 //!
-//! *Simplification:* the local ring bending here is the 15-equal-load term of the chain, per
-//! sprag, whatever the others carry. The statics' load sharing couples ring bending between
+//! [`ChainCompliance::coupled`] (engine v3) removes the ring bending from the local law and
+//! hands the chain's influence function to the engine through
+//! [`SpragCompliance::ring_bending_influence_m_per_n`], so the engine couples it between the
+//! loaded sprags at their slot angles, as the statics' load sharing does.
+//!
+//! *Simplification (of [`ChainCompliance::new`], engine v2):* the local ring bending here is
+//! the 15-equal-load term of the chain, per sprag, whatever the others carry. The statics' load sharing couples ring bending between
 //! the loaded sprags ([`ComplianceChain::ring_bending_influence_m_per_n`]); while only the
 //! long sprags carry (first engagement) the engine's rings are therefore stiffer than the
 //! statics' (under 6 long sprags the ring bending per newton is ≈ 16× the 15-load value).
@@ -33,6 +38,9 @@ pub struct ChainCompliance {
     /// Palmgren closed form `δ = k N^0.9 + c N` when the chain uses Palmgren.
     palmgren: Option<(f64, f64)>,
     global: f64,
+    /// Ring bending per newton under equal, equally spaced loads, taken out of the local law
+    /// when the bending is coupled (0 otherwise).
+    bending_removed: f64,
 }
 
 const P: f64 = 0.9;
@@ -42,6 +50,26 @@ impl ChainCompliance {
     pub fn new(installed: &InstalledClutch) -> Self {
         let ratio = installed.limit_force_ratio(installed.baseline());
         Self::from_chain(installed.chain().clone(), ratio)
+    }
+
+    /// The adapter with ring bending coupled between sprags (engine v3): the local law is
+    /// contacts + strut only, and the bending influence function is exposed.
+    pub fn coupled(installed: &InstalledClutch) -> Self {
+        let ratio = installed.limit_force_ratio(installed.baseline());
+        let chain = installed.chain().clone();
+        let bending =
+            chain.local_linear_compliance_m_per_n(ratio) - chain.body_compliance_m_per_n();
+        let mut me = Self::from_chain(chain, ratio);
+        me.bending_removed = bending;
+        if let Some((k, c)) = me.palmgren {
+            me.palmgren = Some((k, c - bending));
+        }
+        me
+    }
+
+    /// Whether ring bending is coupled (not in the local law).
+    pub fn is_coupled(&self) -> bool {
+        self.bending_removed > 0.0
     }
 
     /// The adapter for a chain and an outer/inner force ratio.
@@ -59,6 +87,7 @@ impl ChainCompliance {
             force_ratio,
             palmgren,
             global,
+            bending_removed: 0.0,
         }
     }
 
@@ -82,23 +111,46 @@ impl ChainCompliance {
             None => {
                 let d = self.chain.local_approach_m(n, self.force_ratio);
                 let s = self.chain.local_stiffness_n_per_m(n, self.force_ratio);
-                (d, 1.0 / s)
+                (
+                    d - self.bending_removed * n,
+                    1.0 / s - self.bending_removed,
+                )
             }
         }
     }
 
     /// Inverse: N with δ(N) = `approach_m` (Newton in ln N, safeguarded).
     fn inverse(&self, approach_m: f64) -> f64 {
+        self.inverse_from(approach_m, None)
+    }
+
+    /// The inverse started from `guess` (a previous solution) when given: δ is convex in
+    /// ln N, so Newton from either side converges (from the left the first step overshoots to
+    /// the right, then it is monotone); one or two iterations from a close guess.
+    fn inverse_from(&self, approach_m: f64, guess: Option<f64>) -> f64 {
         if approach_m.is_nan() || approach_m <= 0.0 {
             return 0.0;
         }
         // Start right of the root: the power-law part alone overestimates N.
-        let mut n = match self.palmgren {
+        let cold = || match self.palmgren {
             Some((k, _)) => (approach_m / k).powf(1.0 / P),
             None => {
                 let law = self.chain.contact_power_law(self.force_ratio, 5900.0);
                 (approach_m / law.coefficient).powf(1.0 / law.exponent) * 1.5
             }
+        };
+        let mut n = match guess {
+            Some(g) if g > 0.0 && g.is_finite() => {
+                // Left of the root and far: a Newton step in ln N could overshoot by orders of
+                // magnitude, so start right of the root instead.
+                let (d, dd) = self.forward(g);
+                if d < approach_m && (approach_m - d) / (g * dd) > 1.0 {
+                    cold()
+                } else {
+                    g
+                }
+            }
+            _ => cold(),
         };
         let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
         for _ in 0..60 {
@@ -148,6 +200,18 @@ impl SpragCompliance for ChainCompliance {
 
     fn local_force_and_stiffness(&self, approach_m: f64) -> (f64, f64) {
         let n = self.inverse(approach_m);
+        if n <= 0.0 {
+            return (0.0, 0.0);
+        }
+        (n, 1.0 / self.forward(n).1)
+    }
+
+    fn local_approach_and_compliance(&self, normal_force_n: f64) -> (f64, f64) {
+        self.forward(normal_force_n)
+    }
+
+    fn local_force_and_stiffness_near(&self, approach_m: f64, guess_n: f64) -> (f64, f64) {
+        let n = self.inverse_from(approach_m, Some(guess_n));
         if n <= 0.0 {
             return (0.0, 0.0);
         }
@@ -212,9 +276,19 @@ impl SpragCompliance for ChainCompliance {
         pi.max(po)
     }
 
+    fn ring_bending_influence_m_per_n(&self, angle_rad: f64) -> f64 {
+        if self.is_coupled() {
+            self.chain
+                .ring_bending_influence_m_per_n(angle_rad, self.force_ratio)
+        } else {
+            0.0
+        }
+    }
+
     fn describe(&self) -> String {
         format!(
-            "compliance chain ({:?} contacts, force ratio {:.6}, c_g {:.6e} m/N)",
+            "{}compliance chain ({:?} contacts, force ratio {:.6}, c_g {:.6e} m/N)",
+            if self.is_coupled() { "coupled-bending " } else { "" },
             self.chain.approach_model(),
             self.force_ratio,
             self.global
@@ -226,6 +300,33 @@ impl SpragCompliance for ChainCompliance {
 mod tests {
     use super::*;
     use crate::params::ModelParams;
+
+    #[test]
+    fn coupled_adapter_sums_back_to_the_local_law_under_equal_loads() {
+        let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
+        let local = ChainCompliance::new(&inst);
+        let coupled = ChainCompliance::coupled(&inst);
+        assert!(coupled.is_coupled() && !local.is_coupled());
+        let n = inst.sprag_count();
+        let bend: f64 = (0..n)
+            .map(|j| {
+                coupled.ring_bending_influence_m_per_n(
+                    2.0 * std::f64::consts::PI * j as f64 / n as f64,
+                )
+            })
+            .sum();
+        assert!(bend > 0.0);
+        for f in [50.0, 1000.0, 5900.0] {
+            let sum = coupled.local_approach_m(f) + bend * f;
+            assert!(
+                (sum / local.local_approach_m(f) - 1.0).abs() < 1e-9,
+                "{f}: {sum} vs {}",
+                local.local_approach_m(f)
+            );
+            let back = coupled.local_force_n(coupled.local_approach_m(f));
+            assert!((back / f - 1.0).abs() < 1e-10);
+        }
+    }
 
     #[test]
     fn adapter_matches_the_chain() {
@@ -261,6 +362,26 @@ mod tests {
                 - a.centrifugal_gap_growth_m(1900.0 - 300.0 * dt, 2000.0 + 700.0 * dt))
                 / (2.0 * dt);
             assert!((rate / fd - 1.0).abs() < 1e-6, "{rate} {fd}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod warm_start_tests {
+    use super::*;
+    use crate::params::ModelParams;
+
+    #[test]
+    fn warm_started_inverse_matches_the_cold_one() {
+        let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
+        for a in [ChainCompliance::new(&inst), ChainCompliance::coupled(&inst)] {
+            for n in [1e-3, 1.0, 50.0, 5900.0, 20000.0] {
+                let d = a.local_approach_m(n);
+                for g in [1e-12, 1e-3, 0.5 * n, n, 2.0 * n, 1e7] {
+                    let (f, _) = a.local_force_and_stiffness_near(d, g);
+                    assert!((f / n - 1.0).abs() < 1e-9, "n {n} guess {g}: {f}");
+                }
+            }
         }
     }
 }

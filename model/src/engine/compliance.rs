@@ -76,6 +76,30 @@ pub trait SpragCompliance: Sync {
         di * inner_accel + d_o * outer_accel
     }
 
+    /// Local approach δ(N) (m) and its compliance dδ/dN (m/N) at inner force `normal_force_n`
+    /// > 0 (the forward law, cheaper than the inverse where the law is explicit in N).
+    fn local_approach_and_compliance(&self, normal_force_n: f64) -> (f64, f64) {
+        let d = self.local_approach_m(normal_force_n);
+        (d, 1.0 / self.local_stiffness_n_m(d))
+    }
+
+    /// [`Self::local_force_and_stiffness`] with a guess of the force (N), e.g. the last
+    /// solution: implementations that invert their law iteratively start there. The default
+    /// ignores the guess.
+    fn local_force_and_stiffness_near(&self, approach_m: f64, guess_n: f64) -> (f64, f64) {
+        let _ = guess_n;
+        self.local_force_and_stiffness(approach_m)
+    }
+
+    /// Radial take-up (m) that a sprag feels per newton of inner normal force of another
+    /// sprag at angle `angle_rad` from it, from ring bending; coupled between the loaded
+    /// sprags by the engine's load solve. The default is 0: an implementation whose local law
+    /// already contains ring bending (as the provisional double) couples nothing.
+    fn ring_bending_influence_m_per_n(&self, angle_rad: f64) -> f64 {
+        let _ = angle_rad;
+        0.0
+    }
+
     /// Short description for reports and cache keys.
     fn describe(&self) -> String {
         "unnamed compliance".to_string()

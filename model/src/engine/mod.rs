@@ -156,6 +156,7 @@ mod params;
 mod result;
 mod run;
 mod system;
+pub mod v3;
 
 pub use chain::ChainCompliance;
 pub use compliance::{ProvisionalCompliance, SpragCompliance};

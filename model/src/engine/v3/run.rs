@@ -1,0 +1,1030 @@
+//! The driver: builds the system for a scenario, steps the integrator, handles events
+//! (mode changes), records episodes and collects the metrics.
+
+use crate::engine::SpragCompliance;
+use crate::engine::dopri::{Dopri5, DopriSettings, StepOutcome};
+use super::params::{EngineParams, Scenario};
+use crate::engine::params::Problems;
+use crate::engine::{EngineError, EnergyBalance, SolverSettings};
+use super::result::*;
+use super::system::*;
+use super::{Clutch, ENGINE_VERSION};
+use crate::engine::Layout;
+
+#[derive(Debug, Clone, Default)]
+struct SpragTrack {
+    peak_n: f64,
+    peak_p0: f64,
+    peak_n_el: f64,
+    peak_p0_el: f64,
+    min_margin: f64,
+    first_load: Option<f64>,
+    limit_eps: u32,
+    limit_time: f64,
+    limit_since: Option<f64>,
+    rub_time: f64,
+    rub_since: Option<f64>,
+    detach: u32,
+    rebond: u32,
+}
+
+struct Track {
+    release: Option<f64>,
+    sync: Option<f64>,
+    sync_speed: Option<f64>,
+    rebond_speed: Option<f64>,
+    lifted_at_sync: u32,
+    dw_max: f64,
+    dw_max_t: Option<f64>,
+    peak_accel: f64,
+    peak_torque: f64,
+    sat_eps: u32,
+    sat_time: f64,
+    sat_since: Option<f64>,
+    lock_entry: Option<f64>,
+    events: EventCounts,
+    sprags: Vec<SpragTrack>,
+    episodes: Vec<Episode>,
+    /// First stage: open until a sprag of the shortest type takes load.
+    first_stage_open: bool,
+    first_stage_margin: Option<f64>,
+    e0_kin: f64,
+    e0_el: f64,
+    y0: [f64; N_STATE],
+    peak_elastic: f64,
+}
+
+impl Track {
+    fn episode(&mut self, kind: EpisodeKind, t: f64, slot: Option<usize>, y: &[f64]) {
+        self.episodes.push(Episode {
+            kind,
+            time_s: t,
+            slot,
+            omega_inner_rad_s: y[WI],
+            omega_outer_rad_s: w_outer(y),
+        });
+    }
+}
+
+/// How a run starts (the scenarios share one state machine).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Start {
+    /// The study's engagement run: spin-up ramp, overrun, release, engagement.
+    Engagement,
+    /// Lift-off test: inner ring held at rest, the outer ring spun up along the ramp from
+    /// `initial_outer_speed_rad_s` to `outer_speed_rad_s`; ends at the top of the ramp.
+    Liftoff,
+    /// Impact: every sprag touching at zero wind-up at t = 0 with relative speed `dw0`, the
+    /// rings at speed `omega` (outer free): the energy-bound and re-contact checks.
+    Impact { dw0: f64, omega: f64 },
+}
+
+/// Runs one engagement simulation (see the module docs of [`super`]).
+pub fn simulate(
+    clutch: &Clutch<'_>,
+    layout: &Layout,
+    params: &EngineParams,
+    scenario: &Scenario,
+    settings: &SolverSettings,
+    record_trace: bool,
+) -> Result<RunResult, EngineError> {
+    run(
+        clutch,
+        layout,
+        params,
+        scenario,
+        settings,
+        record_trace,
+        Start::Engagement,
+    )
+}
+
+/// The run-scale lift-off data of every slot of `layout`.
+pub(crate) fn sprag_data(
+    clutch: &Clutch<'_>,
+    layout: &Layout,
+    params: &EngineParams,
+) -> Result<Vec<SpragData>, EngineError> {
+    let lm = clutch.liftoff;
+    let err = |e: crate::liftoff::LiftoffError| EngineError::Invalid(vec![format!("liftoff: {e}")]);
+    let base = lm.sprag(clutch.reference).map_err(err)?;
+    // One speed scale: the run's energising (spring) moment is the lift-off model's scaled so
+    // that the baseline sprag's critical speed at rest is `baseline_critical_speed_rad_s`.
+    let scale = params.baseline_critical_speed_rad_s.powi(2) * base.centrifugal_coefficient_kg_m2
+        / base.spring_moment_n_m;
+    let n = layout.slots.len();
+    let mut out = Vec::with_capacity(n);
+    for (slot, &ti) in layout.slots.iter().enumerate() {
+        let geom = layout.types[ti].clone();
+        let mut lift = lm.sprag(&geom).map_err(err)?;
+        lift.spring_moment_n_m *= scale;
+        out.push(SpragData {
+            slot,
+            group: ti,
+            theta_lim: geom.limit_attitude(),
+            geom,
+            angle: 2.0 * std::f64::consts::PI * slot as f64 / n as f64,
+            lift,
+        });
+    }
+    Ok(out)
+}
+
+pub(crate) fn run(
+    clutch: &Clutch<'_>,
+    layout: &Layout,
+    params: &EngineParams,
+    scenario: &Scenario,
+    settings: &SolverSettings,
+    record_trace: bool,
+    start: Start,
+) -> Result<RunResult, EngineError> {
+    let mut p = Problems::default();
+    params.validate_into(&mut p);
+    scenario.validate_into(&mut p);
+    settings.validate_into(&mut p);
+    layout.validate_into(clutch.reference, &mut p);
+    clutch.validate_into(&mut p);
+    p.finish()?;
+    let sprags = sprag_data(clutch, layout, params)?;
+    let n = sprags.len();
+    let compliance: &dyn SpragCompliance = clutch.compliance;
+    let load_rtol = (settings.load_tolerance_factor * settings.rtol).max(1e-15);
+    let r_i = clutch.reference.clutch.inner_race_radius_m;
+    let mut eng = Engine::new(
+        sprags,
+        compliance,
+        clutch.installed_gap_m,
+        r_i,
+        1.5 * (1.0 - params.restitution),
+        *params,
+        *scenario,
+        load_rtol,
+    );
+    let min_diff = layout
+        .slots
+        .iter()
+        .map(|&t| layout.types[t].difference_m)
+        .fold(f64::INFINITY, f64::min);
+    let mixed = layout
+        .slots
+        .iter()
+        .any(|&t| layout.types[t].difference_m > min_diff);
+    let shortest: Vec<bool> = eng
+        .sprags
+        .iter()
+        .map(|s| s.geom.difference_m <= min_diff)
+        .collect();
+    let mut y0 = vec![0.0; N_STATE];
+    match start {
+        Start::Engagement => {
+            y0[WI] = scenario.initial_inner_speed_rad_s;
+            y0[DW] = scenario.initial_inner_speed_rad_s - scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = if scenario.initial_outer_speed_rad_s < scenario.outer_speed_rad_s {
+                Phase::Ramp
+            } else {
+                Phase::Driven
+            };
+        }
+        Start::Liftoff => {
+            y0[WI] = 0.0;
+            y0[DW] = -scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = Phase::Ramp;
+            eng.mode.inner_held = true;
+        }
+        Start::Impact { dw0, omega } => {
+            y0[WI] = omega + dw0;
+            y0[DW] = dw0;
+            eng.mode.phase = Phase::Engaged;
+        }
+    }
+    // Initial contact states from the moment balance (installed: on the inner race unless
+    // the balance lifts the sprag already).
+    eng.evaluate(0.0, &y0);
+    for k in 0..n {
+        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].moment >= 0.0;
+        eng.mode.sprags[k].contact = if on { Contact::Rubbing } else { Contact::Lifted };
+        if on && matches!(start, Start::Impact { .. }) {
+            eng.start_wedge(k, 0.0, y0[WI], w_outer(&y0));
+        }
+    }
+    eng.invalidate();
+
+    let dopri_settings = DopriSettings {
+        rtol: settings.rtol,
+        atol: vec![
+            settings.atol_angle_rad,
+            settings.atol_speed_rad_s,
+            settings.atol_speed_rad_s,
+            settings.atol_angle_rad,
+        ],
+        h_init: settings.initial_step_s,
+        h_max: settings.max_step_s,
+        h_min: settings.min_step_s,
+        max_steps: settings.max_steps,
+        event_rtol: settings.event_time_rtol,
+    };
+    let mut st = Dopri5::new(&mut eng, 0.0, y0, dopri_settings);
+    let mut tr = Track {
+        release: None,
+        sync: None,
+        sync_speed: None,
+        rebond_speed: None,
+        lifted_at_sync: 0,
+        dw_max: 0.0,
+        dw_max_t: None,
+        peak_accel: 0.0,
+        peak_torque: 0.0,
+        sat_eps: 0,
+        sat_time: 0.0,
+        sat_since: None,
+        lock_entry: None,
+        events: EventCounts::default(),
+        sprags: vec![
+            SpragTrack {
+                min_margin: 1.0,
+                ..SpragTrack::default()
+            };
+            n
+        ],
+        episodes: Vec::new(),
+        first_stage_open: false,
+        first_stage_margin: None,
+        e0_kin: 0.0,
+        e0_el: 0.0,
+        y0: [0.0; N_STATE],
+        peak_elastic: 0.0,
+    };
+    for k in 0..n {
+        if eng.mode.sprags[k].contact == Contact::Rubbing {
+            tr.sprags[k].rub_since = Some(0.0);
+        }
+    }
+    if let Start::Impact { .. } = start {
+        tr.sync = Some(0.0);
+        tr.sync_speed = Some(w_outer(&st.y));
+        tr.dw_max = st.y[DW].max(0.0);
+        tr.dw_max_t = Some(0.0);
+        eng.mode.contact_seen = true;
+        for s in tr.sprags.iter_mut() {
+            s.first_load = Some(0.0);
+            s.rub_since = None;
+        }
+        tr.first_stage_open = mixed;
+    }
+    set_energy_origin(&mut tr, &mut eng, st.t, &st.y);
+    let mut trace = record_trace.then(Trace::default);
+    if let Some(tc) = trace.as_mut() {
+        let y = st.y.clone();
+        push_trace(tc, &mut eng, st.t, &y);
+    }
+    let mut failure: Option<String> = None;
+    let mut ybuf = vec![0.0; N_STATE];
+    loop {
+        let t_stop = stop_time(&tr, &eng.mode, scenario);
+        let was_engaged = eng.mode.phase == Phase::Engaged;
+        let outcome = st.step(&mut eng, t_stop);
+        if let StepOutcome::Failed(m) = outcome {
+            failure = Some(m);
+            break;
+        }
+        if was_engaged {
+            observe_step(&mut tr, &mut eng, &st, &mut ybuf);
+            window_recheck(&mut tr, &mut eng, &st, &mut ybuf);
+        }
+        let (t, y) = (st.t, st.y.clone());
+        match outcome {
+            StepOutcome::Step => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+            }
+            StepOutcome::Event(i) => {
+                handle_event(i, t, &mut st, &mut eng, &mut tr, &shortest);
+                eng.invalidate();
+                st.restart(&mut eng);
+                let y = st.y.clone();
+                if eng.mode.phase == Phase::Engaged {
+                    observe_point(&mut tr, &mut eng, t, &y);
+                }
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
+                    break;
+                }
+            }
+            StepOutcome::Stop => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+                let mut hard = scenario.max_time_s;
+                if let Some(s) = tr.sync {
+                    hard = hard.min(s + scenario.max_engagement_s);
+                }
+                match eng.mode.window {
+                    Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
+                        eng.mode.window = Window::Locked {
+                            since,
+                            confirmed: t,
+                        };
+                        tr.lock_entry = Some(since);
+                        tr.events.lock_up += 1;
+                        tr.episode(EpisodeKind::LockUp, since, None, &y);
+                        eng.invalidate();
+                        st.restart(&mut eng);
+                        if scenario.settle_s <= 0.0 {
+                            break;
+                        }
+                    }
+                    Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => {
+                        break;
+                    }
+                    _ if t >= hard => break,
+                    _ => {}
+                }
+            }
+            StepOutcome::Failed(_) => unreachable!(),
+        }
+    }
+    let t_end = st.t;
+    let y_end = st.y.clone();
+    for s in tr.sprags.iter_mut() {
+        if let Some(a) = s.limit_since.take() {
+            s.limit_time += t_end - a;
+        }
+        if let Some(a) = s.rub_since.take() {
+            s.rub_time += t_end - a;
+        }
+    }
+    let saturated_at_end = eng.mode.saturated;
+    if let Some(s) = tr.sat_since.take() {
+        tr.sat_time += t_end - s;
+    }
+    eng.invalidate();
+    eng.evaluate(t_end, &y_end);
+    let energy = energy_balance(&tr, &mut eng, &y_end);
+
+    let engaged = matches!(eng.mode.window, Window::Locked { .. });
+    let reason = if start == Start::Liftoff || engaged {
+        failure.clone()
+    } else if let Some(f) = failure.clone() {
+        Some(f)
+    } else if tr.release.is_none() {
+        Some(format!(
+            "the inner ring never reached the release speed within {} s",
+            scenario.max_time_s
+        ))
+    } else if tr.sync.is_none() {
+        Some(format!(
+            "the ring speeds never synchronised within {} s",
+            scenario.max_time_s
+        ))
+    } else if !eng.mode.contact_seen {
+        Some(format!(
+            "no sprag took load within {:.4} s after synchronisation (every sprag stayed lifted)",
+            t_end - tr.sync.unwrap_or(0.0)
+        ))
+    } else if saturated_at_end {
+        Some(
+            "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
+                .to_string(),
+        )
+    } else {
+        Some(format!(
+            "did not lock up within {:.4} s after synchronisation (|Δω| = {:.3} rad/s at the end{})",
+            t_end - tr.sync.unwrap_or(0.0),
+            y_end[DW].abs(),
+            if tr.sat_eps > 0 {
+                format!(", after {} pop-over episode(s)", tr.sat_eps)
+            } else {
+                String::new()
+            }
+        ))
+    };
+    let sync = tr.sync;
+    let metrics = Metrics {
+        release_time_s: tr.release,
+        sync_time_s: sync,
+        sync_speed_rad_s: tr.sync_speed,
+        rebond_speed_rad_s: tr.rebond_speed,
+        lifted_at_sync: tr.lifted_at_sync,
+        first_stage_limit_margin: if mixed { tr.first_stage_margin.or(Some(1.0)) } else { None },
+        response_time_s: match (sync, tr.dw_max_t) {
+            (Some(s), Some(t)) => Some(t - s),
+            _ => None,
+        },
+        engagement_time_s: match (sync, tr.lock_entry) {
+            (Some(s), Some(t)) if engaged => Some(t - s),
+            _ => None,
+        },
+        peak_outer_accel_rad_s2: tr.peak_accel,
+        max_speed_difference_rad_s: tr.dw_max,
+        peak_clutch_torque_n_m: tr.peak_torque,
+        saturation_episodes: tr.sat_eps,
+        saturation_time_s: tr.sat_time,
+        end_time_s: t_end,
+    };
+    let mut sprags = Vec::with_capacity(n);
+    for (k, s) in eng.sprags.iter().enumerate() {
+        let tt = &tr.sprags[k];
+        sprags.push(SpragResult {
+            slot: s.slot,
+            type_name: s.geom.name.clone(),
+            difference_m: s.geom.difference_m,
+            critical_speed_rad_s: s.lift.critical_speed_rad_s(0.0, 0.0),
+            rubbing_time_s: tt.rub_time,
+            detach_count: tt.detach,
+            rebond_count: tt.rebond,
+            peak_normal_force_n: tt.peak_n,
+            peak_pressure_pa: tt.peak_p0,
+            peak_elastic_force_n: tt.peak_n_el,
+            peak_elastic_pressure_pa: tt.peak_p0_el,
+            min_limit_margin: tt.min_margin,
+            first_load_time_s: tt.first_load,
+            limit_episodes: tt.limit_eps,
+            limit_time_s: tt.limit_time,
+        });
+    }
+    let solver = SolverStats {
+        steps: st.stats.steps,
+        rejected_steps: st.stats.rejected,
+        rhs_evaluations: st.stats.rhs,
+        model_evaluations: eng.real_evals,
+        load_solves: eng.load_solves,
+        load_iterations: eng.load_iters,
+        events: tr.events,
+        min_step_s: if st.stats.min_step.is_finite() {
+            st.stats.min_step
+        } else {
+            0.0
+        },
+        max_step_s: st.stats.max_step,
+    };
+    let failed = if start == Start::Liftoff {
+        failure.is_some()
+    } else {
+        !engaged
+    };
+    Ok(RunResult {
+        unit_reading: "rad".to_string(),
+        engine_version: ENGINE_VERSION.to_string(),
+        engaged,
+        failed,
+        reason,
+        metrics,
+        sprags,
+        solver,
+        energy,
+        episodes: tr.episodes,
+        trace,
+    })
+}
+
+fn stop_time(tr: &Track, mode: &Mode, sc: &Scenario) -> f64 {
+    let mut ts = sc.max_time_s;
+    if let Some(s) = tr.sync {
+        ts = ts.min(s + sc.max_engagement_s);
+    }
+    match mode.window {
+        Window::Inside { since } => ts = ts.min(since + sc.lockup_hold_s),
+        Window::Locked { confirmed, .. } => ts = ts.min(confirmed + sc.settle_s),
+        Window::Outside => {}
+    }
+    ts
+}
+
+fn kinetic(eng: &Engine<'_>, y: &[f64]) -> f64 {
+    0.5 * eng.p.inner_inertia_kg_m2 * y[WI] * y[WI]
+        + 0.5 * eng.p.outer_inertia_kg_m2 * w_outer(y) * w_outer(y)
+}
+
+fn set_energy_origin(tr: &mut Track, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
+    eng.evaluate(t, y);
+    tr.e0_kin = kinetic(eng, y);
+    tr.e0_el = eng.elastic_energy();
+    tr.y0.copy_from_slice(&y[..N_STATE]);
+    tr.peak_elastic = tr.e0_el;
+}
+
+fn energy_balance(tr: &Track, eng: &mut Engine<'_>, y: &[f64]) -> EnergyBalance {
+    let d = |i: usize| y[i] - tr.y0[i];
+    let kinetic_change_j = kinetic(eng, y) - tr.e0_kin;
+    let elastic_change_j = eng.elastic_energy() - tr.e0_el;
+    let motor = d(W_MOTOR);
+    let load = d(W_LOAD);
+    let drive = d(W_DRIVE);
+    let damp = d(E_DAMP);
+    let slip = d(E_SLIP);
+    let cf = d(W_CF);
+    let residual = kinetic_change_j + elastic_change_j - (motor - load + drive - damp - slip + cf);
+    let scale = damp.abs() + slip.abs() + elastic_change_j.abs() + tr.peak_elastic.abs();
+    EnergyBalance {
+        kinetic_change_j,
+        elastic_change_j,
+        motor_work_j: motor,
+        load_work_j: load,
+        drive_work_j: drive,
+        damping_dissipation_j: damp,
+        slip_dissipation_j: slip,
+        centrifugal_exchange_j: cf,
+        residual_j: residual,
+        relative_residual: if scale > 0.0 {
+            residual.abs() / scale
+        } else {
+            residual.abs()
+        },
+    }
+}
+
+/// Ring-level and per-sprag peaks at one point (current mode).
+fn observe_point(tr: &mut Track, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
+    let e = eng.evaluate(t, y);
+    tr.peak_accel = tr.peak_accel.max(e.dw_o.abs());
+    tr.peak_torque = tr.peak_torque.max(e.torque);
+    let dw = y[DW];
+    if dw > tr.dw_max {
+        tr.dw_max = dw;
+        tr.dw_max_t = Some(t);
+    }
+    let u = eng.elastic_energy();
+    tr.peak_elastic = tr.peak_elastic.max(u - tr.e0_el);
+    let mut stage_margin = f64::INFINITY;
+    for k in 0..eng.sprags.len() {
+        if !eng.is_loaded(k) {
+            continue;
+        }
+        let kin = eng.kin[k];
+        let m = eng.mode.sprags[k];
+        let tt = &mut tr.sprags[k];
+        if kin.n_total > tt.peak_n {
+            tt.peak_n = kin.n_total;
+            tt.peak_p0 = eng.compliance.peak_pressure_pa(kin.n_total);
+        }
+        if kin.n_el > tt.peak_n_el {
+            tt.peak_n_el = kin.n_el;
+            tt.peak_p0_el = eng.compliance.peak_pressure_pa(kin.n_el);
+        }
+        let margin = if m.u_lim > 0.0 {
+            1.0 - kin.u / m.u_lim
+        } else {
+            0.0
+        };
+        tt.min_margin = tt.min_margin.min(margin);
+        stage_margin = stage_margin.min(margin);
+    }
+    if tr.first_stage_open && stage_margin.is_finite() {
+        let v = tr.first_stage_margin.unwrap_or(1.0).min(stage_margin);
+        tr.first_stage_margin = Some(v);
+    }
+}
+
+/// Metrics over the last accepted step `[t0, t]` (pre-event mode).
+fn observe_step(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut [f64]) {
+    let h = st.h_last;
+    if h <= 0.0 {
+        return;
+    }
+    let th_end = ((st.t - st.t0) / h).clamp(0.0, 1.0);
+    // Interior maximum of Δω: root of d(Δω)/dt on the dense output.
+    let rate = |th: f64| st.dense_rate(th, DW);
+    let (r0, r1) = (st.f_start[DW], rate(th_end));
+    if r0 > 0.0 && r1 < 0.0 {
+        let th = crate::roots::illinois(
+            |c| -> Result<f64, std::convert::Infallible> { Ok(rate(c)) },
+            |v| v < 0.0,
+            (0.0, r0),
+            (th_end, r1),
+            1e-13,
+            100,
+        )
+        .unwrap_or_else(|e| match e {})
+        .mid();
+        st.dense(th, ybuf);
+        let dw = ybuf[DW];
+        if dw > tr.dw_max {
+            tr.dw_max = dw;
+            tr.dw_max_t = Some(st.t0 + th * h);
+        }
+    }
+    // Interior extremum of ω̇_o suggested by the dense output: parabola through the start,
+    // the middle and the end; evaluate the right-hand side at its vertex.
+    let a = st.f_start[WI] - st.f_start[DW];
+    let mid = 0.5 * th_end;
+    let b = st.dense_rate(mid, WI) - st.dense_rate(mid, DW);
+    st.dense(th_end, ybuf);
+    let y_end = ybuf.to_vec();
+    let c = eng.evaluate(st.t, &y_end).dw_o;
+    if b.abs() > a.abs().max(c.abs()) {
+        let (x1, x2) = (mid, th_end);
+        let denom = x1 * x2 * (x1 - x2);
+        let ca = (x2 * (b - a) - x1 * (c - a)) / denom;
+        let cb = (x1 * x1 * (c - a) - x2 * x2 * (b - a)) / denom;
+        if ca != 0.0 {
+            let xv = (-cb / (2.0 * ca)).clamp(0.0, th_end);
+            st.dense(xv, ybuf);
+            let yv = ybuf.to_vec();
+            observe_point(tr, eng, st.t0 + xv * h, &yv);
+        }
+    }
+    observe_point(tr, eng, st.t, &y_end);
+}
+
+/// A brief excursion out of the lock-up window and back inside one step leaves both step
+/// ends inside, so no crossing is seen. Check the interior extremum of Δω on the dense output:
+/// if it left the window, the window was re-entered later in the step, at the located time.
+fn window_recheck(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut [f64]) {
+    let Window::Inside { since } = eng.mode.window else {
+        return;
+    };
+    let h = st.h_last;
+    if h <= 0.0 {
+        return;
+    }
+    let tol = eng.sc.lockup_tolerance_rad_s;
+    let th_end = ((st.t - st.t0) / h).clamp(0.0, 1.0);
+    let rate = |th: f64| st.dense_rate(th, DW);
+    let (r0, r1) = (st.f_start[DW], rate(th_end));
+    if r0 * r1 >= 0.0 || (r0 * r1).is_nan() {
+        return;
+    }
+    let (mut a, mut b) = (0.0, th_end);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if (rate(m) > 0.0) == (r0 > 0.0) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let th_x = 0.5 * (a + b);
+    let dw_at = |th: f64, y: &mut [f64]| {
+        st.dense(th, y);
+        y[DW]
+    };
+    if dw_at(th_x, ybuf).abs() < tol {
+        return;
+    }
+    let (mut a, mut b) = (th_x, th_end);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if dw_at(m, ybuf).abs() >= tol {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let t_re = st.t0 + b * h;
+    if t_re > since {
+        tr.events.lock_window_leave += 1;
+        tr.events.lock_window_enter += 1;
+        eng.mode.window = Window::Inside { since: t_re };
+    }
+}
+
+fn sprag_state(eng: &Engine<'_>, k: usize) -> SpragState {
+    match eng.mode.sprags[k].contact {
+        Contact::Lifted => SpragState::Lifted,
+        Contact::Rubbing => SpragState::Rubbing,
+        Contact::Wedged => SpragState::Wedged,
+        Contact::AtLimit if eng.mode.saturated => SpragState::PoppedOver,
+        Contact::AtLimit => SpragState::AtLimit,
+    }
+}
+
+fn push_trace(tc: &mut Trace, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
+    let e = eng.evaluate(t, y);
+    let n = eng.sprags.len();
+    let mut forces = vec![0.0; n];
+    let mut states = vec![SpragState::Lifted; n];
+    for k in 0..n {
+        forces[k] = eng.kin[k].n_total;
+        states[k] = sprag_state(eng, k);
+    }
+    tc.points.push(TracePoint {
+        t_s: t,
+        omega_inner_rad_s: y[WI],
+        omega_outer_rad_s: w_outer(y),
+        outer_accel_rad_s2: e.dw_o,
+        relative_rotation_rad: y[PSI],
+        clutch_torque_n_m: e.torque,
+        normal_force_n: forces,
+        state: states,
+    });
+}
+
+/// A sprag that returns to the inner race (or is on it when Δω turns positive): wedges if
+/// the inner race is overtaking, rubs otherwise.
+fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+    let tt = &mut tr.sprags[k];
+    if let Some(a) = tt.rub_since.take() {
+        tt.rub_time += t - a;
+    }
+    if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 {
+        eng.start_wedge(k, y[PSI], y[WI], w_outer(y));
+        eng.mode.contact_seen = true;
+        if let Some(s) = tr.sync
+            && tr.sprags[k].first_load.is_none()
+        {
+            tr.sprags[k].first_load = Some(t - s);
+        }
+        if shortest[k] {
+            tr.first_stage_open = false;
+        }
+    } else {
+        eng.mode.sprags[k].contact = Contact::Rubbing;
+        tr.sprags[k].rub_since = Some(t);
+    }
+}
+
+/// After a mode change the lift-off balance can jump (the Euler term follows the outer
+/// ring's acceleration, which changes at the ramp's end, at release and whenever the clutch
+/// torque jumps): a sign change that happens *at* the event is not a crossing the integrator
+/// can see, so apply it here, until no sprag changes.
+fn settle_contacts(eng: &mut Engine<'_>, tr: &mut Track, t: f64, y: &[f64], shortest: &[bool]) {
+    // Each pass applies one change and re-evaluates (a change moves the others' balance).
+    for _ in 0..=2 * eng.sprags.len() {
+        eng.invalidate();
+        eng.evaluate(t, y);
+        let mut changed = false;
+        for k in 0..eng.sprags.len() {
+            // Only a jump counts: a balance within a hair of zero is an event's own crossing
+            // (located to the event tolerance), which the event function handles.
+            let band = 1e-6 * eng.sprags[k].lift.spring_moment_n_m;
+            let moment = eng.kin[k].group_moment;
+            let m = eng.mode.sprags[k];
+            match m.contact {
+                // Sprags that crossed their limit in the same step as the located event (equal
+                // sprags cross together): the integrator sees only the first crossing.
+                Contact::Wedged if y[DW] > 0.0 && y[PSI] - m.psi_touch > m.u_lim => {
+                    reach_limit(eng, tr, k, t, y);
+                    changed = true;
+                }
+                Contact::Lifted if moment > band => {
+                    for j in group_members(eng, k, Contact::Lifted) {
+                        rebond(eng, tr, j, t, y, shortest);
+                    }
+                    changed = true;
+                }
+                Contact::Rubbing if moment < -band => {
+                    for j in group_members(eng, k, Contact::Rubbing) {
+                        detach(eng, tr, j, t, y);
+                    }
+                    changed = true;
+                }
+                _ => {}
+            }
+            if changed {
+                break;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+fn reach_limit(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
+    tr.events.limit_reached += 1;
+    tr.episode(EpisodeKind::Limit, t, Some(k), y);
+    eng.mode.sprags[k].contact = Contact::AtLimit;
+    tr.sprags[k].limit_eps += 1;
+    tr.sprags[k].limit_since = Some(t);
+    if tr.first_stage_open {
+        let v = tr.first_stage_margin.unwrap_or(1.0).min(0.0);
+        tr.first_stage_margin = Some(v - if tr.sprags[k].limit_eps > 1 { 1.0 } else { 0.0 });
+    }
+}
+
+/// The sprags of `k`'s type in contact state `c` (the set the cage moves together).
+fn group_members(eng: &Engine<'_>, k: usize, c: Contact) -> Vec<usize> {
+    let g = eng.sprags[k].group;
+    (0..eng.sprags.len())
+        .filter(|&j| eng.sprags[j].group == g && eng.mode.sprags[j].contact == c)
+        .collect()
+}
+
+fn rebond(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+    tr.events.rebond += 1;
+    tr.sprags[k].rebond += 1;
+    tr.episode(EpisodeKind::Rebond, t, Some(k), y);
+    if tr.sync.is_some() && tr.rebond_speed.is_none() && tr.lifted_at_sync > 0 {
+        tr.rebond_speed = Some(w_outer(y));
+    }
+    touch(eng, tr, k, t, y, shortest);
+}
+
+fn detach(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
+    tr.events.detach += 1;
+    tr.sprags[k].detach += 1;
+    tr.episode(EpisodeKind::Detach, t, Some(k), y);
+    eng.mode.sprags[k].contact = Contact::Lifted;
+    let tt = &mut tr.sprags[k];
+    if let Some(a) = tt.rub_since.take() {
+        tt.rub_time += t - a;
+    }
+}
+
+fn handle_event(
+    i: usize,
+    t: f64,
+    st: &mut Dopri5,
+    eng: &mut Engine<'_>,
+    tr: &mut Track,
+    shortest: &[bool],
+) {
+    let y = st.y.clone();
+    let dw = y[DW];
+    match i {
+        EV_RAMP_END => {
+            tr.events.ramp_end += 1;
+            tr.episode(EpisodeKind::RampEnd, t, None, &y);
+            // The drive holds the overrun speed exactly from here on.
+            st.y[DW] = st.y[WI] - eng.sc.outer_speed_rad_s;
+            eng.mode.phase = Phase::Driven;
+            if !eng.mode.inner_held && st.y[WI] >= eng.sc.release_ratio * eng.sc.outer_speed_rad_s
+            {
+                eng.mode.phase = Phase::Released;
+                tr.release = Some(t);
+                tr.events.release += 1;
+                tr.episode(EpisodeKind::Release, t, None, &y);
+            }
+        }
+        EV_RELEASE => {
+            eng.mode.phase = Phase::Released;
+            tr.release = Some(t);
+            tr.events.release += 1;
+            tr.episode(EpisodeKind::Release, t, None, &y);
+        }
+        EV_SYNC => {
+            eng.mode.phase = Phase::Engaged;
+            tr.sync = Some(t);
+            tr.sync_speed = Some(w_outer(&y));
+            tr.dw_max = dw.max(0.0);
+            tr.dw_max_t = Some(t);
+            tr.events.first_sync += 1;
+            tr.episode(EpisodeKind::FirstSync, t, None, &y);
+            st.y[PSI] = 0.0;
+            let y = st.y.clone();
+            tr.lifted_at_sync = eng
+                .mode
+                .sprags
+                .iter()
+                .filter(|m| m.contact == Contact::Lifted)
+                .count() as u32;
+            tr.first_stage_open = shortest.iter().any(|&b| !b);
+            // Rubbing sprags start to wedge as the inner race overtakes (after the event, Δω ≥ 0).
+            for k in 0..eng.sprags.len() {
+                if eng.mode.sprags[k].contact == Contact::Rubbing {
+                    let tt = &mut tr.sprags[k];
+                    if let Some(a) = tt.rub_since.take() {
+                        tt.rub_time += t - a;
+                    }
+                    eng.start_wedge(k, 0.0, y[WI], w_outer(&y));
+                    eng.mode.contact_seen = true;
+                    tr.sprags[k].first_load = Some(0.0);
+                    if shortest[k] {
+                        tr.first_stage_open = false;
+                    }
+                }
+            }
+            eng.invalidate();
+            set_energy_origin(tr, eng, t, &y);
+        }
+        EV_DW_UP => {
+            tr.events.speed_forward += 1;
+            for k in 0..eng.sprags.len() {
+                if eng.mode.sprags[k].contact == Contact::Rubbing {
+                    touch(eng, tr, k, t, &y, shortest);
+                }
+            }
+        }
+        EV_DW_DOWN => {
+            tr.events.speed_reversal += 1;
+            let popped = eng.mode.saturated;
+            if popped {
+                eng.mode.saturated = false;
+                tr.events.saturation_end += 1;
+                if let Some(s) = tr.sat_since.take() {
+                    tr.sat_time += t - s;
+                }
+            }
+            // A set that popped over has rolled past its limit: when the races stop slipping
+            // its sprags drop back to their touch attitude under their springs instead of
+            // unrolling elastically, so the elastic energy they held is lost in the flip
+            // (booked as slip dissipation, the balance stays closed). A sprag that only
+            // reached its limit while others still held re-grips where it is.
+            eng.invalidate();
+            eng.evaluate(t, &y);
+            let u_before = eng.elastic_energy();
+            let mut any = false;
+            for k in 0..eng.sprags.len() {
+                let m = eng.mode.sprags[k];
+                if m.contact == Contact::AtLimit {
+                    any = true;
+                    if popped {
+                        eng.start_wedge(k, y[PSI], y[WI], w_outer(&y));
+                        eng.kin[k].n_el = 0.0;
+                        eng.kin[k].x = 0.0;
+                    } else {
+                        let sm = &mut eng.mode.sprags[k];
+                        sm.contact = Contact::Wedged;
+                        sm.psi_touch = y[PSI] - m.u_lim;
+                    }
+                    let tt = &mut tr.sprags[k];
+                    if let Some(a) = tt.limit_since.take() {
+                        tt.limit_time += t - a;
+                    }
+                }
+            }
+            if popped {
+                eng.invalidate();
+                eng.evaluate(t, &y);
+                st.y[E_SLIP] += u_before - eng.elastic_energy();
+            }
+            if any {
+                tr.episode(EpisodeKind::Regrip, t, None, &y);
+            }
+        }
+        EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
+            tr.events.lock_window_enter += 1;
+            eng.mode.window = Window::Inside { since: t };
+        }
+        EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO => {
+            tr.events.lock_window_leave += 1;
+            eng.mode.window = Window::Outside;
+        }
+        _ => {
+            let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
+            match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
+                EV_REBOND => {
+                    for j in group_members(eng, k, Contact::Lifted) {
+                        rebond(eng, tr, j, t, &y, shortest);
+                    }
+                }
+                EV_DETACH => {
+                    for j in group_members(eng, k, Contact::Rubbing) {
+                        detach(eng, tr, j, t, &y);
+                    }
+                }
+                EV_UNLOAD => {
+                    tr.events.unload += 1;
+                    tr.episode(EpisodeKind::Unload, t, Some(k), &y);
+                    eng.mode.sprags[k].contact = Contact::Rubbing;
+                    tr.sprags[k].rub_since = Some(t);
+                    eng.kin[k].x = 0.0;
+                    // Lifts at once if the balance is already lifting.
+                    eng.invalidate();
+                    eng.evaluate(t, &y);
+                    if eng.kin[k].group_moment < 0.0 {
+                        for j in group_members(eng, k, Contact::Rubbing) {
+                            detach(eng, tr, j, t, &y);
+                        }
+                    }
+                }
+                _ => reach_limit(eng, tr, k, t, &y),
+            }
+        }
+    }
+    settle_contacts(eng, tr, t, &st.y.clone(), shortest);
+    // A sprag that joins while the set slips ends the pop-over: it carries load below its limit.
+    if eng.mode.saturated
+        && eng
+            .mode
+            .sprags
+            .iter()
+            .any(|m| m.contact == Contact::Wedged)
+    {
+        eng.mode.saturated = false;
+        tr.events.saturation_end += 1;
+        if let Some(s) = tr.sat_since.take() {
+            tr.sat_time += t - s;
+        }
+    }
+    // Pop-over: every loaded sprag at its limit while the inner race still overtakes.
+    if eng.mode.phase == Phase::Engaged && !eng.mode.saturated && st.y[DW] > 0.0 {
+        let loaded: Vec<Contact> = eng
+            .mode
+            .sprags
+            .iter()
+            .map(|m| m.contact)
+            .filter(|c| matches!(c, Contact::Wedged | Contact::AtLimit))
+            .collect();
+        if !loaded.is_empty() && loaded.iter().all(|&c| c == Contact::AtLimit) {
+            eng.mode.saturated = true;
+            tr.sat_eps += 1;
+            tr.sat_since = Some(t);
+            tr.events.saturation_start += 1;
+            let y = st.y.clone();
+            tr.episode(EpisodeKind::PopOver, t, None, &y);
+        }
+    }
+    if eng.mode.phase == Phase::Engaged
+        && eng.mode.contact_seen
+        && eng.mode.window == Window::Outside
+        && st.y[DW].abs() < eng.sc.lockup_tolerance_rad_s
+        && !matches!(i, EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO)
+    {
+        eng.mode.window = Window::Inside { since: t };
+    }
+}

@@ -1,0 +1,803 @@
+//! The reduced engagement system of engine v3: state, per-sprag contact modes, the coupled
+//! quasi-static load solve, torques and event functions (see the module docs of [`super`]).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::engine::SpragCompliance;
+use crate::engine::dopri::{Direction, OdeSystem};
+use super::params::{EngineParams, Scenario};
+use crate::geometry::SpragGeometry;
+use crate::liftoff::SpragLiftoff;
+
+/// State vector layout.
+pub(crate) const PSI: usize = 0; // relative race rotation θ_i − θ_o (rad)
+pub(crate) const WI: usize = 1; // inner ring speed (rad/s)
+pub(crate) const DW: usize = 2; // relative speed Δω = ω_i − ω_o (rad/s)
+pub(crate) const PHI: usize = 3; // outer ring (and cage) angle (rad): gravity phase
+pub(crate) const E_DAMP: usize = 4; // damping dissipation (J)
+pub(crate) const E_SLIP: usize = 5; // slip dissipation (at the limit and rubbing) (J)
+pub(crate) const W_MOTOR: usize = 6; // motor work (J)
+pub(crate) const W_LOAD: usize = 7; // work against the load torque (J)
+pub(crate) const W_DRIVE: usize = 8; // work of the speed drives (J)
+pub(crate) const W_CF: usize = 9; // elastic energy change from centrifugal gap growth (J)
+pub(crate) const N_STATE: usize = 10;
+/// Error-controlled components (the rest are quadratures).
+pub(crate) const N_CONTROLLED: usize = 4;
+
+/// Outer ring speed from the state.
+pub(crate) fn w_outer(y: &[f64]) -> f64 {
+    y[WI] - y[DW]
+}
+
+/// Ring-level event indices (fixed layout; per-sprag events follow).
+pub(crate) const EV_RAMP_END: usize = 0;
+pub(crate) const EV_RELEASE: usize = 1;
+pub(crate) const EV_SYNC: usize = 2;
+pub(crate) const EV_DW_UP: usize = 3;
+pub(crate) const EV_DW_DOWN: usize = 4;
+pub(crate) const EV_WIN_ENTER_HI: usize = 5;
+pub(crate) const EV_WIN_ENTER_LO: usize = 6;
+pub(crate) const EV_WIN_LEAVE_HI: usize = 7;
+pub(crate) const EV_WIN_LEAVE_LO: usize = 8;
+pub(crate) const EV_SPRAG_BASE: usize = 9;
+pub(crate) const EV_PER_SPRAG: usize = 4;
+/// Lifted sprag: the lift-off moment balance turns energising (re-bond).
+pub(crate) const EV_REBOND: usize = 0;
+/// Rubbing sprag: the balance turns lifting (detach).
+pub(crate) const EV_DETACH: usize = 1;
+/// Wedged sprag: its wind-up returns below zero (unload).
+pub(crate) const EV_UNLOAD: usize = 2;
+/// A wedged sprag returns to rubbing only when the races have turned back this far past its
+/// touch point (rad). Between 0 and −this it carries nothing (x ≤ 0 ⇒ F = 0), exactly as a
+/// rubbing sprag at Δω ≈ 0; without the band the noise of a locked Δω around zero would
+/// switch every touching sprag back and forth at every crossing (a Zeno cascade of events).
+pub(crate) const UNLOAD_HYSTERESIS_RAD: f64 = 1e-6;
+/// Wedged sprag: its wind-up reaches the limit attitude.
+pub(crate) const EV_LIMIT: usize = 3;
+
+/// Drive phase of the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Phase {
+    /// Outer ring speed-driven along its spin-up ramp; inner ring under the motor (or held).
+    Ramp,
+    /// Outer ring speed-driven at its overrun speed, inner ring spinning up.
+    Driven,
+    /// Outer ring released, speeds not yet synchronised.
+    Released,
+    /// After the first synchronisation.
+    Engaged,
+}
+
+/// Contact state of one sprag with the inner race.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Contact {
+    /// Centrifugally lifted off the inner race (resting against the cage stop).
+    Lifted,
+    /// Held on the inner race by its spring, unloaded: rubs in overrun, follows the gap.
+    Rubbing,
+    /// Wedged between the races, rolling: its wind-up follows the relative race rotation.
+    Wedged,
+    /// At its limit attitude: cannot rise further; the races slip past it (PCE).
+    AtLimit,
+}
+
+/// Mode of one sprag.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SpragMode {
+    pub contact: Contact,
+    /// ψ at which the current wedged episode started from zero wind-up (rad).
+    pub psi_touch: f64,
+    /// Attitude at zero wind-up of the current episode (rad).
+    pub theta_touch: f64,
+    /// Relative race rotation per attitude at the touch attitude, K (–).
+    pub k_roll: f64,
+    /// Wind-up that brings the sprag to its limit attitude, `K (θ_lim − θ_touch)` (rad).
+    pub u_lim: f64,
+    /// Hunt–Crossley `1.5 χ` of this contact episode (s/m), `χ = (1 − e)/v⁻` with v⁻ the
+    /// approach rate when the episode began.
+    pub chi15: f64,
+}
+
+impl SpragMode {
+    pub fn lifted() -> Self {
+        Self {
+            contact: Contact::Lifted,
+            psi_touch: 0.0,
+            theta_touch: 0.0,
+            k_roll: 1.0,
+            u_lim: 0.0,
+            chi15: 0.0,
+        }
+    }
+}
+
+/// Lock-up window state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Window {
+    Outside,
+    Inside { since: f64 },
+    Locked { since: f64, confirmed: f64 },
+}
+
+/// The discrete mode of the system.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Mode {
+    pub phase: Phase,
+    pub sprags: Vec<SpragMode>,
+    pub contact_seen: bool,
+    pub window: Window,
+    /// Every loaded sprag at its limit while the races advance (the set popped over).
+    pub saturated: bool,
+    /// The inner ring is speed-driven (lift-off scenario) instead of motor-driven.
+    pub inner_held: bool,
+}
+
+/// Precomputed data of one sprag (slot).
+#[derive(Debug, Clone)]
+pub(crate) struct SpragData {
+    pub slot: usize,
+    /// Index of the sprag's type in the layout: the lift-off group it moves with.
+    pub group: usize,
+    pub geom: SpragGeometry,
+    /// Angular position of the slot on the cage (rad).
+    pub angle: f64,
+    /// Lift-off moment balance on the run's speed scale.
+    pub lift: SpragLiftoff,
+    pub theta_lim: f64,
+}
+
+/// Per-sprag quantities of one evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Kin {
+    /// Attitude (rad).
+    pub theta: f64,
+    /// Wind-up u = ψ − ψ_touch (rad), 0 when not wedged.
+    pub u: f64,
+    /// Interference H − G − growth (m).
+    pub d: f64,
+    /// Local approach x (m) of the load solve.
+    pub x: f64,
+    pub n_el: f64,
+    pub k: f64,
+    /// ∂d/∂ψ (m/rad).
+    pub gain: f64,
+    /// ∂x/∂ψ (m/rad).
+    pub beta: f64,
+    /// Total normal force including damping, ≥ 0 (N).
+    pub n_total: f64,
+    /// Spring-held normal force of a rubbing sprag (N).
+    pub n_rub: f64,
+    /// Torque contribution (N·m).
+    pub torque: f64,
+    /// Lift-off moment balance of this slot: > 0 energising, < 0 lifting (N·m).
+    pub moment: f64,
+    /// Mean balance of the unloaded sprags of this sprag's type in the same contact state
+    /// (lifted, or rubbing): the cage moves them as a set, so this decides their state.
+    pub group_moment: f64,
+    pub tan_v: f64,
+}
+
+/// Scalar results of one evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Eval {
+    pub torque: f64,
+    pub psi_dot: f64,
+    pub dw_i: f64,
+    pub dw_o: f64,
+    pub p_damp: f64,
+    pub p_slip: f64,
+    pub p_drive: f64,
+    pub p_cf: f64,
+}
+
+/// The clutch system.
+pub(crate) struct Engine<'a> {
+    pub sprags: Vec<SpragData>,
+    pub compliance: &'a dyn SpragCompliance,
+    pub gap: f64,
+    pub r_i: f64,
+    /// Coupled compliance between loaded sprags, `C = B + c_g 1 1ᵀ` (m/N), n × n.
+    pub coupling: DMatrix<f64>,
+    /// `1.5 (1 − e)` of the Hunt–Crossley law (–).
+    pub hc_factor: f64,
+    pub p: EngineParams,
+    pub sc: Scenario,
+    pub load_rtol: f64,
+    pub mode: Mode,
+    pub kin: Vec<Kin>,
+    pub last: Eval,
+    /// Bitwise memo of the last evaluation's (t, controlled state).
+    memo: Option<(f64, [f64; N_CONTROLLED])>,
+    pub load_solves: u64,
+    pub load_iters: u64,
+    pub real_evals: u64,
+}
+
+impl<'a> Engine<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        sprags: Vec<SpragData>,
+        compliance: &'a dyn SpragCompliance,
+        gap: f64,
+        r_i: f64,
+        hc_factor: f64,
+        p: EngineParams,
+        sc: Scenario,
+        load_rtol: f64,
+    ) -> Self {
+        let n = sprags.len();
+        let cg = compliance.global_compliance_m_per_n();
+        let coupling = DMatrix::from_fn(n, n, |a, b| {
+            compliance.ring_bending_influence_m_per_n(sprags[a].angle - sprags[b].angle) + cg
+        });
+        Self {
+            sprags,
+            compliance,
+            gap,
+            r_i,
+            coupling,
+            hc_factor,
+            p,
+            sc,
+            load_rtol,
+            mode: Mode {
+                phase: Phase::Ramp,
+                sprags: vec![SpragMode::lifted(); n],
+                contact_seen: false,
+                window: Window::Outside,
+                saturated: false,
+                inner_held: false,
+            },
+            kin: vec![Kin::default(); n],
+            last: Eval::default(),
+            memo: None,
+            load_solves: 0,
+            load_iters: 0,
+            real_evals: 0,
+        }
+    }
+
+    /// Forget the cached evaluation (call after every mode change).
+    pub fn invalidate(&mut self) {
+        self.memo = None;
+    }
+
+    /// Outer ring acceleration imposed by the drive in the driven phases (rad/s²).
+    pub fn drive_accel(&self) -> f64 {
+        match self.mode.phase {
+            Phase::Ramp => self.sc.outer_ramp_rad_s2,
+            _ => 0.0,
+        }
+    }
+
+    /// Lift-off moment balance of sprag `k` (N·m; > 0 keeps it on the inner race) at outer
+    /// speed `w_o`, cage angle `phi` and outer acceleration `eps`.
+    pub fn moment(&self, k: usize, w_o: f64, phi: f64, eps: f64) -> f64 {
+        let s = &self.sprags[k];
+        let g = (s.angle + phi).cos();
+        s.lift.spring_moment_n_m + g * s.lift.gravity_moment_n_m + s.lift.euler_moment_n_m(eps)
+            - s.lift.centrifugal_moment_n_m(w_o)
+    }
+
+    /// Attitude at which sprag `k` just spans the gap at growth `growth` (rad).
+    pub fn touch_attitude(&self, k: usize, growth: f64) -> f64 {
+        let g = &self.sprags[k].geom;
+        g.attitude_in_gap(self.gap + growth)
+            .unwrap_or_else(|_| g.limit_attitude())
+    }
+
+    /// Starts a wedged episode of sprag `k` from zero wind-up at ψ = `psi`. Its damping is
+    /// Hunt and Crossley's for the approach rate at this moment, `v⁻ = (∂d/∂ψ) Δω`, with Δω
+    /// floored at the lock-up tolerance (a contact made at a relative speed below it is taken
+    /// as made at it: HC's χ = (1 − e)/v⁻ grows without bound as v⁻ → 0).
+    pub fn start_wedge(&mut self, k: usize, psi: f64, w_i: f64, w_o: f64) {
+        let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
+        let th = self.touch_attitude(k, growth);
+        let g = &self.sprags[k].geom;
+        let kr = g.race_rotation_per_attitude(th);
+        let v_in = g.lift_rate(th) / kr * (w_i - w_o).abs().max(self.sc.lockup_tolerance_rad_s);
+        let chi15 = self.hc_factor / v_in;
+        let m = &mut self.mode.sprags[k];
+        m.contact = Contact::Wedged;
+        m.psi_touch = psi;
+        m.theta_touch = th;
+        m.k_roll = kr;
+        m.u_lim = kr * (self.sprags[k].theta_lim - th).max(0.0);
+        m.chi15 = chi15;
+    }
+
+    /// Solves `x + C F(x) = d` over the loaded sprags (semismooth Newton, warm-started from
+    /// the last solution; F = 0 for x ≤ 0, so an opened contact takes no load) and returns
+    /// the Jacobian's LU for the rate solve.
+    fn solve_load(&mut self, loaded: &[usize]) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+        self.load_solves += 1;
+        let m = loaded.len();
+        if m == 0 {
+            return None;
+        }
+        if let Some(lu) = self.solve_load_in_forces(loaded) {
+            return Some(lu);
+        }
+        let scale = loaded
+            .iter()
+            .map(|&k| self.kin[k].d.abs())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let tol = self.load_rtol * scale;
+        let mut x = DVector::from_fn(m, |a, _| {
+            let kj = &self.kin[loaded[a]];
+            if kj.x > 0.0 && kj.x <= kj.d { kj.x } else { kj.d }
+        });
+        let mut f = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
+        let mut kd = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, m);
+        let residual = |x: &DVector<f64>, f: &mut DVector<f64>, kd: &mut DVector<f64>| {
+            for a in 0..m {
+                let (fa, ka) = if x[a] > 0.0 {
+                    self.compliance.local_force_and_stiffness_near(x[a], f[a])
+                } else {
+                    (0.0, 0.0)
+                };
+                f[a] = fa;
+                kd[a] = ka;
+            }
+            let mut r = x.clone();
+            for a in 0..m {
+                let mut s = 0.0;
+                for b in 0..m {
+                    s += self.coupling[(loaded[a], loaded[b])] * f[b];
+                }
+                r[a] += s - self.kin[loaded[a]].d;
+            }
+            r
+        };
+        let mut r = residual(&x, &mut f, &mut kd);
+        for _ in 0..60 {
+            let rn = r.amax();
+            if rn <= tol {
+                break;
+            }
+            self.load_iters += 1;
+            for a in 0..m {
+                for b in 0..m {
+                    jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] * kd[b]
+                        + if a == b { 1.0 } else { 0.0 };
+                }
+            }
+            let dx = match jac.clone().lu().solve(&r) {
+                Some(v) => v,
+                None => break,
+            };
+            // Backtracking on the residual's max norm (the map is only piecewise smooth).
+            let mut step = 1.0;
+            let mut accepted = false;
+            for _ in 0..30 {
+                let xt = &x - &dx * step;
+                let mut ft = f.clone();
+                let mut kt = DVector::zeros(m);
+                let rt = residual(&xt, &mut ft, &mut kt);
+                if rt.amax() < rn || step < 1e-6 {
+                    x = xt;
+                    f = ft;
+                    kd = kt;
+                    r = rt;
+                    accepted = true;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+        }
+        for (a, &k) in loaded.iter().enumerate() {
+            let kj = &mut self.kin[k];
+            kj.x = x[a];
+            kj.n_el = f[a];
+            kj.k = kd[a];
+        }
+        // The LU of the final Jacobian (stiffnesses at the solution).
+        for a in 0..m {
+            for b in 0..m {
+                jac[(a, b)] =
+                    self.coupling[(loaded[a], loaded[b])] * kd[b] + if a == b { 1.0 } else { 0.0 };
+            }
+        }
+        Some(jac.lu())
+    }
+
+    /// The fast path of the load solve: Newton on the forces, `δ(N) + C N = d`, from the last
+    /// solution, when every loaded sprag carried load last time (the forward law is explicit
+    /// in N). Gives up (None) if a force would leave (0, ∞) or it does not converge in a few
+    /// iterations; the caller then solves the complementarity form from scratch.
+    fn solve_load_in_forces(
+        &mut self,
+        loaded: &[usize],
+    ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+        let m = loaded.len();
+        if loaded.iter().any(|&k| !(self.kin[k].n_el > 0.0)) {
+            return None;
+        }
+        let scale = loaded
+            .iter()
+            .map(|&k| self.kin[k].d.abs())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let tol = self.load_rtol * scale;
+        let mut n = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
+        let mut delta = DVector::zeros(m);
+        let mut comp = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, m);
+        for _ in 0..8 {
+            self.load_iters += 1;
+            for a in 0..m {
+                let (d, c) = self.compliance.local_approach_and_compliance(n[a]);
+                delta[a] = d;
+                comp[a] = c;
+            }
+            let mut r = delta.clone();
+            for a in 0..m {
+                let mut s = 0.0;
+                for b in 0..m {
+                    s += self.coupling[(loaded[a], loaded[b])] * n[b];
+                }
+                r[a] += s - self.kin[loaded[a]].d;
+            }
+            if r.amax() <= tol {
+                for (a, &k) in loaded.iter().enumerate() {
+                    let kj = &mut self.kin[k];
+                    kj.x = delta[a];
+                    kj.n_el = n[a];
+                    kj.k = 1.0 / comp[a];
+                }
+                // The rate system in the x form, J = I + C diag(k).
+                for a in 0..m {
+                    for b in 0..m {
+                        jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] / comp[b]
+                            + if a == b { 1.0 } else { 0.0 };
+                    }
+                }
+                return Some(jac.lu());
+            }
+            for a in 0..m {
+                for b in 0..m {
+                    jac[(a, b)] =
+                        self.coupling[(loaded[a], loaded[b])] + if a == b { comp[a] } else { 0.0 };
+                }
+            }
+            let dn = jac.clone().lu().solve(&r)?;
+            n -= dn;
+            if n.iter().any(|v| !(*v > 0.0 && v.is_finite())) {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// Full evaluation at `(t, y)` in the current mode; fills `self.kin` and `self.last`.
+    pub fn evaluate(&mut self, t: f64, y: &[f64]) -> Eval {
+        let key = (t, [y[PSI], y[WI], y[DW], y[PHI]]);
+        if let Some(m) = &self.memo
+            && m.0.to_bits() == key.0.to_bits()
+            && m.1
+                .iter()
+                .zip(key.1.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        {
+            return self.last;
+        }
+        self.real_evals += 1;
+        let (psi, w_i, w_o, phi) = (y[PSI], y[WI], w_outer(y), y[PHI]);
+        let psi_dot = w_i - w_o;
+        let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
+        let n = self.sprags.len();
+        let mut loaded = Vec::with_capacity(n);
+        for k in 0..n {
+            let m = self.mode.sprags[k];
+            let g = &self.sprags[k].geom;
+            let (prev_x, prev_n) = (self.kin[k].x, self.kin[k].n_el);
+            let mut kin = Kin {
+                x: prev_x,
+                n_el: prev_n,
+                ..Kin::default()
+            };
+            match m.contact {
+                Contact::Wedged | Contact::AtLimit => {
+                    let u = if m.contact == Contact::AtLimit {
+                        m.u_lim
+                    } else {
+                        psi - m.psi_touch
+                    };
+                    let th = m.theta_touch + u / m.k_roll;
+                    kin.theta = th;
+                    kin.u = u;
+                    kin.d = g.height(th) - self.gap - growth;
+                    kin.gain = if m.contact == Contact::Wedged {
+                        g.lift_rate(th) / m.k_roll
+                    } else {
+                        0.0
+                    };
+                    kin.tan_v = g.wedge(th).inner_wedge_angle_rad.tan();
+                    loaded.push(k);
+                }
+                Contact::Rubbing => {
+                    kin.n_el = 0.0;
+                    kin.x = 0.0;
+                    kin.theta = self.touch_attitude(k, growth);
+                    kin.tan_v = g.wedge(kin.theta).inner_wedge_angle_rad.tan();
+                }
+                Contact::Lifted => {
+                    kin.n_el = 0.0;
+                    kin.x = 0.0;
+                }
+            }
+            self.kin[k] = kin;
+        }
+        let lu = self.solve_load(&loaded);
+        // Rates of the local approaches: J β = gain.
+        if let Some(lu) = &lu {
+            let g = DVector::from_fn(loaded.len(), |a, _| self.kin[loaded[a]].gain);
+            if let Some(beta) = lu.solve(&g) {
+                for (a, &k) in loaded.iter().enumerate() {
+                    self.kin[k].beta = beta[a];
+                }
+            }
+        }
+        let mut s = 0.0;
+        let (mut t_el, mut t_damp, mut t_slip) = (0.0, 0.0, 0.0);
+        for &k in &loaded {
+            let kj = &mut self.kin[k];
+            s += kj.n_el;
+            let dx = kj.beta * psi_dot;
+            // Hunt–Crossley damping on the local approach, limited so the contact never
+            // pulls; it keeps the sign of ẋ, so its power N_d ẋ is never negative.
+            let n_d = (self.mode.sprags[k].chi15 * kj.n_el * dx).max(-kj.n_el);
+            kj.n_total = kj.n_el + n_d;
+            let el = kj.n_el * kj.gain;
+            let damp = n_d * kj.beta;
+            let slip = if self.mode.sprags[k].contact == Contact::AtLimit {
+                kj.n_el * self.r_i * kj.tan_v
+            } else {
+                0.0
+            };
+            kj.torque = el + damp + slip;
+            t_el += el;
+            t_damp += damp;
+            t_slip += slip;
+        }
+        // Clutch torque without the rubbing drag, for the Euler term of the balance.
+        let t_main = t_el + t_damp + t_slip;
+        let eps_o = self.outer_accel(t_main);
+        let mut t_rub = 0.0;
+        for k in 0..n {
+            let m = self.moment(k, w_o, phi, eps_o);
+            self.kin[k].moment = m;
+            if self.mode.sprags[k].contact == Contact::Rubbing {
+                let lever = self.sprags[k].lift.contact_lever_m;
+                let nr = (m / lever).max(0.0);
+                self.kin[k].n_rub = nr;
+                self.kin[k].n_total = nr;
+                // Overrun friction opposes the relative sliding of the inner race.
+                let tr = self.p.kinetic_friction * nr * self.r_i * psi_dot.signum();
+                self.kin[k].torque = tr;
+                t_rub += tr;
+            }
+        }
+        // Cage coupling: the unloaded sprags of one type (lifted, or rubbing) lift off and
+        // return as a set; their balance is the mean over the set.
+        for k in 0..n {
+            let c = self.mode.sprags[k].contact;
+            if !matches!(c, Contact::Lifted | Contact::Rubbing) {
+                continue;
+            }
+            let g = self.sprags[k].group;
+            let (mut sum, mut cnt) = (0.0, 0.0);
+            for j in 0..n {
+                if self.sprags[j].group == g && self.mode.sprags[j].contact == c {
+                    sum += self.kin[j].moment;
+                    cnt += 1.0;
+                }
+            }
+            self.kin[k].group_moment = sum / cnt;
+        }
+        let torque = t_main + t_rub;
+        let dw_i = if self.mode.inner_held {
+            0.0
+        } else {
+            (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2
+        };
+        let dw_o = self.outer_accel(torque);
+        let driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
+        let mut p_drive = 0.0;
+        if driven {
+            // The drive supplies what the outer ring needs beyond the clutch and load torques.
+            p_drive += (self.p.outer_inertia_kg_m2 * dw_o + self.p.load_torque_n_m - torque) * w_o;
+        }
+        if self.mode.inner_held {
+            p_drive += torque * w_i - self.p.motor_torque_n_m * w_i;
+        }
+        let g_rate = if s > 0.0 {
+            self.compliance
+                .centrifugal_gap_growth_rate_m_s(w_i, w_o, dw_i, dw_o)
+        } else {
+            0.0
+        };
+        let ev = Eval {
+            torque,
+            psi_dot,
+            dw_i,
+            dw_o,
+            p_damp: t_damp * psi_dot,
+            p_slip: (t_slip + t_rub) * psi_dot,
+            p_drive,
+            p_cf: -s * g_rate,
+        };
+        let _ = psi;
+        self.last = ev;
+        self.memo = Some(key);
+        ev
+    }
+
+    /// Outer-ring acceleration at clutch torque `torque` in the current phase.
+    fn outer_accel(&self, torque: f64) -> f64 {
+        if matches!(self.mode.phase, Phase::Ramp | Phase::Driven) {
+            self.drive_accel()
+        } else {
+            (torque - self.p.load_torque_n_m) / self.p.outer_inertia_kg_m2
+        }
+    }
+
+    /// Stored elastic energy at the last evaluation (J): local springs + coupled rings,
+    /// `Σ U_loc(x_k) + ½ Nᵀ C N`.
+    pub fn elastic_energy(&self) -> f64 {
+        let n = self.sprags.len();
+        let mut u = 0.0;
+        for a in 0..n {
+            let na = self.kin[a].n_el;
+            if na <= 0.0 || !self.is_loaded(a) {
+                continue;
+            }
+            u += self.compliance.local_energy_j(self.kin[a].x);
+            for b in 0..n {
+                if self.is_loaded(b) {
+                    u += 0.5 * na * self.coupling[(a, b)] * self.kin[b].n_el;
+                }
+            }
+        }
+        u
+    }
+
+    pub fn is_loaded(&self, k: usize) -> bool {
+        matches!(
+            self.mode.sprags[k].contact,
+            Contact::Wedged | Contact::AtLimit
+        )
+    }
+
+    /// Number of event functions.
+    pub fn event_count(&self) -> usize {
+        EV_SPRAG_BASE + EV_PER_SPRAG * self.sprags.len()
+    }
+
+    fn any(&self, c: Contact) -> bool {
+        self.mode.sprags.iter().any(|m| m.contact == c)
+    }
+}
+
+impl OdeSystem for Engine<'_> {
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let e = self.evaluate(t, y);
+        let w_o = w_outer(y);
+        dy[PSI] = e.psi_dot;
+        dy[WI] = e.dw_i;
+        dy[DW] = e.dw_i - e.dw_o;
+        dy[PHI] = w_o;
+        dy[E_DAMP] = e.p_damp;
+        dy[E_SLIP] = e.p_slip;
+        dy[W_MOTOR] = if self.mode.inner_held {
+            0.0
+        } else {
+            self.p.motor_torque_n_m * y[WI]
+        };
+        dy[W_LOAD] = self.p.load_torque_n_m * w_o;
+        dy[W_DRIVE] = e.p_drive;
+        dy[W_CF] = e.p_cf;
+    }
+
+    fn n_events(&self) -> usize {
+        self.event_count()
+    }
+
+    fn event_direction(&self, i: usize) -> Direction {
+        match i {
+            EV_RAMP_END | EV_RELEASE | EV_SYNC | EV_DW_UP | EV_WIN_ENTER_LO | EV_WIN_LEAVE_HI => {
+                Direction::Up
+            }
+            EV_DW_DOWN | EV_WIN_ENTER_HI | EV_WIN_LEAVE_LO => Direction::Down,
+            _ => match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
+                EV_REBOND | EV_LIMIT => Direction::Up,
+                _ => Direction::Down,
+            },
+        }
+    }
+
+    fn event(&mut self, i: usize, t: f64, y: &[f64]) -> f64 {
+        let dw = y[DW];
+        let phase = self.mode.phase;
+        let engaged = phase == Phase::Engaged;
+        let tol = self.sc.lockup_tolerance_rad_s;
+        let nan = f64::NAN;
+        match i {
+            EV_RAMP_END => {
+                if phase == Phase::Ramp {
+                    w_outer(y) - self.sc.outer_speed_rad_s
+                } else {
+                    nan
+                }
+            }
+            EV_RELEASE => {
+                if phase == Phase::Driven && !self.mode.inner_held {
+                    y[WI] - self.sc.release_ratio * w_outer(y)
+                } else {
+                    nan
+                }
+            }
+            EV_SYNC => {
+                if phase == Phase::Released {
+                    dw
+                } else {
+                    nan
+                }
+            }
+            EV_DW_UP => {
+                if engaged && self.any(Contact::Rubbing) {
+                    dw
+                } else {
+                    nan
+                }
+            }
+            EV_DW_DOWN => {
+                if engaged && self.any(Contact::AtLimit) {
+                    dw
+                } else {
+                    nan
+                }
+            }
+            EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
+                if engaged && self.mode.contact_seen && self.mode.window == Window::Outside {
+                    if i == EV_WIN_ENTER_HI {
+                        dw - tol
+                    } else {
+                        dw + tol
+                    }
+                } else {
+                    nan
+                }
+            }
+            EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO => {
+                if engaged && matches!(self.mode.window, Window::Inside { .. }) {
+                    if i == EV_WIN_LEAVE_HI {
+                        dw - tol
+                    } else {
+                        dw + tol
+                    }
+                } else {
+                    nan
+                }
+            }
+            _ => {
+                let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
+                let m = self.mode.sprags[k];
+                match ((i - EV_SPRAG_BASE) % EV_PER_SPRAG, m.contact) {
+                    (EV_REBOND, Contact::Lifted) | (EV_DETACH, Contact::Rubbing) => {
+                        self.evaluate(t, y);
+                        self.kin[k].group_moment
+                    }
+                    (EV_UNLOAD, Contact::Wedged) => y[PSI] - m.psi_touch + UNLOAD_HYSTERESIS_RAD,
+                    (EV_LIMIT, Contact::Wedged) => y[PSI] - m.psi_touch - m.u_lim,
+                    _ => nan,
+                }
+            }
+        }
+    }
+}

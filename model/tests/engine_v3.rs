@@ -1,0 +1,185 @@
+//! Engine v3 (speed-gated per-sprag states, coupled ring bending): checks that can fail.
+//! Provisional (uncalibrated) parameters; these test the mechanics, not the study's numbers.
+
+use model::engine::v3::*;
+use model::engine::{ChainCompliance, Layout, SpragCompliance};
+use model::params::ModelParams;
+use model::statics::InstalledClutch;
+
+fn setup() -> (InstalledClutch, ChainCompliance) {
+    let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
+    let comp = ChainCompliance::coupled(&inst);
+    (inst, comp)
+}
+
+fn six_e(inst: &InstalledClutch) -> Layout {
+    let e = inst.sprag("E", 0.025e-3).unwrap();
+    Layout::two_type(inst.baseline().clone(), e, 15, &[1, 3, 6, 8, 11, 13])
+}
+
+#[test]
+fn reruns_are_bit_identical_and_the_energy_balance_closes() {
+    let (inst, comp) = setup();
+    let clutch = Clutch::from_installed(&inst, &comp);
+    let lay = six_e(&inst);
+    let p = EngineParams::default();
+    let run = || simulate(&clutch, &lay, &p, &Scenario::default(), &solver_settings(), false).unwrap();
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    let e = &a.energy;
+    let dissipated = e.damping_dissipation_j + e.slip_dissipation_j;
+    assert!(e.damping_dissipation_j >= 0.0 && e.slip_dissipation_j >= 0.0, "{e:?}");
+    assert!(dissipated > 0.0, "{e:?}");
+    assert!(
+        e.residual_j.abs() < 1e-4 * dissipated.max(1e-3),
+        "energy residual {e:?}"
+    );
+    // The episodes are in time order and the long sprags engage at the first sync.
+    assert!(a.episodes.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+    assert!(a.episodes.iter().any(|x| x.kind == EpisodeKind::FirstSync));
+    let long_first: Vec<_> = a
+        .sprags
+        .iter()
+        .filter(|s| s.difference_m > 0.0)
+        .map(|s| s.first_load_time_s)
+        .collect();
+    assert!(long_first.iter().all(|t| t.is_some()), "{long_first:?}");
+}
+
+#[test]
+fn an_all_lifted_set_recontacts_at_its_threshold_with_the_free_flight_speed_difference() {
+    let (inst, comp) = setup();
+    let clutch = Clutch::from_installed(&inst, &comp);
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    // A critical speed well below the synchronisation speed: the whole set is lifted then.
+    let p = EngineParams {
+        baseline_critical_speed_rad_s: 1780.0,
+        ..EngineParams::default()
+    };
+    let r = simulate(&clutch, &lay, &p, &Scenario::default(), &solver_settings(), false).unwrap();
+    let m = &r.metrics;
+    assert_eq!(m.lifted_at_sync, 15, "the baseline set is lifted at the sync");
+    let (t_s, w_s) = (m.sync_time_s.unwrap(), m.sync_speed_rad_s.unwrap());
+    let rb = r
+        .episodes
+        .iter()
+        .find(|e| e.kind == EpisodeKind::Rebond && e.time_s > t_s)
+        .expect("a re-bond after the sync");
+    // Free flight: constant torques, so Δω = (T_m/I_i + T_L/I_o)(t − t_s) and the outer ring
+    // decelerates at T_L/I_o.
+    let a_rel = p.motor_torque_n_m / p.inner_inertia_kg_m2 + p.load_torque_n_m / p.outer_inertia_kg_m2;
+    let a_o = p.load_torque_n_m / p.outer_inertia_kg_m2;
+    let dt = rb.time_s - t_s;
+    let dw = rb.omega_inner_rad_s - rb.omega_outer_rad_s;
+    assert!((dw / (a_rel * dt) - 1.0).abs() < 1e-6, "{dw} vs {}", a_rel * dt);
+    assert!((rb.omega_outer_rad_s - (w_s - a_o * dt)).abs() < 1e-6 * w_s);
+    // The cage moves the lifted set together: over 15 equally spaced slots the gravity
+    // moments cancel, so the set returns at the closed-form critical speed at the ring's
+    // deceleration, ω_c = sqrt((M_T + M_E(−a_o)) / (m r_G L_c)), on the run's scale.
+    let lift = inst.liftoff().sprag(inst.baseline()).unwrap();
+    let scale = p.baseline_critical_speed_rad_s.powi(2) * lift.centrifugal_coefficient_kg_m2
+        / lift.spring_moment_n_m;
+    let mut run_lift = lift.clone();
+    run_lift.spring_moment_n_m *= scale;
+    let w_c = run_lift.critical_speed_rad_s(0.0, -a_o);
+    assert!(
+        (rb.omega_outer_rad_s / w_c - 1.0).abs() < 1e-7,
+        "re-bond at {} vs closed form {w_c}",
+        rb.omega_outer_rad_s
+    );
+    // … and every sprag of the set returns at that instant.
+    let together = r
+        .episodes
+        .iter()
+        .filter(|e| e.kind == EpisodeKind::Rebond && e.time_s == rb.time_s)
+        .count();
+    assert_eq!(together, 15);
+}
+
+/// Elastic energy of n equal baseline sprags, equally spaced, wound up to their limit, from
+/// the compliance law alone (scalar solve per wind-up, Simpson's rule over the wind-up):
+/// independent of the engine's load solve and integrator.
+fn limit_energy(inst: &InstalledClutch, comp: &ChainCompliance, n: usize) -> f64 {
+    let g = inst.baseline();
+    let gap = inst.installed_gap_m();
+    let th_t = g.attitude_in_gap(gap).unwrap();
+    let k = g.race_rotation_per_attitude(th_t);
+    let u_lim = k * (g.limit_attitude() - th_t);
+    let bend: f64 = (0..n)
+        .map(|j| comp.ring_bending_influence_m_per_n(2.0 * std::f64::consts::PI * j as f64 / n as f64))
+        .sum::<f64>()
+        + comp.global_compliance_m_per_n() * n as f64;
+    let torque = |u: f64| {
+        let th = th_t + u / k;
+        let d = g.height(th) - gap;
+        // Solve d = δ_loc(N) + bend N for N by bisection.
+        let (mut lo, mut hi) = (0.0, 1e6);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if comp.local_approach_m(mid) + bend * mid > d {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        n as f64 * lo * g.lift_rate(th) / k
+    };
+    let m = 400;
+    let h = u_lim / m as f64;
+    let mut s = torque(0.0) + torque(u_lim);
+    for i in 1..m {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * torque(i as f64 * h);
+    }
+    s * h / 3.0
+}
+
+#[test]
+fn pop_over_onset_without_damping_matches_the_energy_bound() {
+    let (inst, comp) = setup();
+    let clutch = Clutch::from_installed(&inst, &comp);
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    let p = EngineParams {
+        motor_torque_n_m: 0.0,
+        load_torque_n_m: 0.0,
+        restitution: 1.0,
+        ..EngineParams::default()
+    };
+    let i_red = p.inner_inertia_kg_m2 * p.outer_inertia_kg_m2
+        / (p.inner_inertia_kg_m2 + p.outer_inertia_kg_m2);
+    let u = limit_energy(&inst, &comp, 15);
+    let dw_bound = (2.0 * u / i_red).sqrt();
+    let sc = Scenario {
+        max_engagement_s: 0.05,
+        ..Scenario::default()
+    };
+    let limits = |f: f64| {
+        let r = impact(&clutch, &lay, &p, &sc, &solver_settings(), f * dw_bound, 0.0).unwrap();
+        r.solver.events.limit_reached
+    };
+    assert_eq!(limits(0.97), 0, "below the bound (Δω {dw_bound:.2} rad/s) no sprag reaches its limit");
+    assert!(limits(1.03) > 0, "above the bound (Δω {dw_bound:.2} rad/s) the set reaches its limit");
+}
+
+#[test]
+fn the_liftoff_test_releases_long_sprags_later() {
+    let (inst, comp) = setup();
+    let clutch = Clutch::from_installed(&inst, &comp);
+    let r = liftoff_test(
+        &clutch,
+        &six_e(&inst),
+        &EngineParams::default(),
+        &LiftoffTest::default(),
+        &solver_settings(),
+    )
+    .unwrap();
+    let speed = |name: &str| {
+        r.releases
+            .iter()
+            .filter(|s| s.type_name == name)
+            .map(|s| s.speed_rad_s.expect("released within the ramp"))
+            .fold(0.0, f64::max)
+    };
+    let (base, long) = (speed("baseline"), speed("E"));
+    assert!(long > base, "E {long} vs baseline {base}");
+    assert_eq!(r.stages.len(), 15);
+}
