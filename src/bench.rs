@@ -177,11 +177,11 @@ fn event_total(e: &EventCounts) -> u64 {
         e.first_sync,
         e.speed_forward,
         e.speed_reversal,
-        e.cage_at_stop,
-        e.contact,
-        e.contact_lost,
+        e.ramp_end,
+        e.detach,
+        e.rebond,
+        e.unload,
         e.limit_reached,
-        e.friction_slide,
         e.saturation_start,
         e.saturation_end,
         e.lock_window_enter,
@@ -1091,11 +1091,8 @@ const SWEEP_DIMS: [(&str, &str); 12] = [
     ("outer_inertia_kg_m2", "× [0.5, 2] log-uniform"),
     ("motor_torque_n_m", "× [0.5, 2] log-uniform"),
     ("load_torque_n_m", "× [0.5, 2] log-uniform"),
-    (
-        "free_play_m",
-        "× [0.5, min(2, 0.98 × geometric bound / calibrated)] log-uniform",
-    ),
-    ("hunt_crossley_s_m", "× [0.5, 2] log-uniform"),
+    ("baseline_critical_speed_rad_s", "× [0.8, 1.25] log-uniform"),
+    ("restitution", "[0.2, 0.95] uniform"),
     ("static_friction", "× [0.5, 2] log-uniform"),
     ("kinetic_friction", "[0.5, 1] × static"),
     ("outer_speed_rad_s", "× [0.5, 2] log-uniform"),
@@ -1122,10 +1119,6 @@ fn sweep_bench(path: &Path) -> Result<u8> {
     let candidates = space::candidates(&study);
     let base: EngineParams = problem.engine;
     let base_scenario: Scenario = problem.scenario;
-    let inst = problem.setup.clutch();
-    // The cage stop needs a baseline attitude in [0, θ_lim]: c_0 < G − H_base(0).
-    let free_play_bound = inst.installed_gap_m() - inst.baseline().height(0.0);
-    let free_play_hi = (0.98 * free_play_bound / base.free_play_m).min(2.0);
     let points = latin_hypercube(SWEEP_SAMPLES, SWEEP_DIMS.len(), SWEEP_SEED);
     let samples: Vec<(Design, EngineParams, Scenario)> = points
         .iter()
@@ -1138,8 +1131,8 @@ fn sweep_bench(path: &Path) -> Result<u8> {
             e.outer_inertia_kg_m2 *= log_factor(u[2], 0.5, 2.0);
             e.motor_torque_n_m *= log_factor(u[3], 0.5, 2.0);
             e.load_torque_n_m *= log_factor(u[4], 0.5, 2.0);
-            e.free_play_m *= log_factor(u[5], 0.5, free_play_hi);
-            e.hunt_crossley_s_m *= log_factor(u[6], 0.5, 2.0);
+            e.baseline_critical_speed_rad_s *= log_factor(u[5], 0.8, 1.25);
+            e.restitution = 0.2 + 0.75 * u[6];
             e.static_friction *= log_factor(u[7], 0.5, 2.0);
             e.kinetic_friction = e.static_friction * (0.5 + 0.5 * u[8]);
             let mut s = base_scenario;
@@ -1162,10 +1155,7 @@ fn sweep_bench(path: &Path) -> Result<u8> {
         println!("{name:<28} {range}");
     }
     println!(
-        "(× = times the study's calibrated value; free play: calibrated {:.1} µm, geometric bound G − H_base(0) = {:.1} µm, so × [0.5, {:.3}]; {} candidate designs)",
-        base.free_play_m * 1e6,
-        free_play_bound * 1e6,
-        free_play_hi,
+        "(× = times the study's calibrated value; {} candidate designs)",
         candidates.len()
     );
 
@@ -1304,6 +1294,7 @@ fn sweep_bench(path: &Path) -> Result<u8> {
     println!("sweep wall time {wall:.1} s on {workers} threads");
 
     // Invalid inputs must come back as engine errors listing the problem, never as a panic.
+    let inst = problem.setup.clutch();
     let compliance = ChainCompliance::new(inst);
     let clutch = ClutchModel::from_installed(inst, &compliance);
     let six_e = commands::parse_design(&problem, "6E").or_else(|_| {
@@ -1315,9 +1306,9 @@ fn sweep_bench(path: &Path) -> Result<u8> {
     let layout = problem.layout(&six_e).map_err(|e| anyhow::anyhow!(e))?;
     let probes: [(&str, EngineParams, Scenario); 6] = [
         (
-            "free play beyond the geometric bound",
+            "restitution above 1",
             EngineParams {
-                free_play_m: 1.05 * free_play_bound,
+                restitution: 1.5,
                 ..base
             },
             base_scenario,
@@ -1437,8 +1428,8 @@ mod tests {
             "did not lock up within # s (|Δω| = # rad/s, after # episode(s))"
         );
         assert_eq!(
-            reason_class("params.free_play_m: -1 m"),
-            "params.free_play_m: # m"
+            reason_class("params.restitution: -1 m"),
+            "params.restitution: # m"
         );
     }
 

@@ -438,7 +438,6 @@ pub fn trace_columns(run: &RunResult) -> Vec<(String, Vec<f64>)> {
             "relative_rotation_rad".to_string(),
             col(&|x| x.relative_rotation_rad),
         ),
-        ("cage_tilt_rad".to_string(), col(&|x| x.tilt_rad)),
         (
             "clutch_torque_n_m".to_string(),
             col(&|x| x.clutch_torque_n_m),
@@ -450,15 +449,7 @@ pub fn trace_columns(run: &RunResult) -> Vec<(String, Vec<f64>)> {
             format!("sprag{k}_normal_force_n"),
             col(&|x| x.normal_force_n[k]),
         ));
-        cols.push((
-            format!("sprag{k}_state_code"),
-            col(&|x| match x.state[k] {
-                model::engine::SpragState::Clear => 0.0,
-                model::engine::SpragState::Loaded => 1.0,
-                model::engine::SpragState::AtLimit => 2.0,
-                model::engine::SpragState::Sliding => 3.0,
-            }),
-        ));
+        cols.push((format!("sprag{k}_state_code"), col(&|x| x.state[k].code())));
     }
     cols
 }
@@ -626,7 +617,6 @@ struct CalibrationMeta {
     study: PathBuf,
     output: PathBuf,
     unit_reading: String,
-    rebond_speed_rad_s: Option<f64>,
 }
 
 #[derive(Debug, serde::Deserialize)]
@@ -673,7 +663,6 @@ pub fn calibrate(path: &Path) -> Result<u8> {
         targets: file.targets,
         free: file.free,
         fixed: file.fixed,
-        rebond_speed_rad_s: file.calibration.rebond_speed_rad_s,
         scenario: problem.scenario,
         settings: problem.solver,
         max_iters: file.settings.max_iters,
@@ -704,13 +693,13 @@ pub fn calibrate(path: &Path) -> Result<u8> {
         ));
     }
     text.push_str(&format!(
-        "\n[engine]\ninner_inertia_kg_m2 = {:?}\nouter_inertia_kg_m2 = {:?}\nmotor_torque_n_m = {:?}\nload_torque_n_m = {:?}\nfree_play_m = {:?}\nhunt_crossley_s_m = {:?}\nstatic_friction = {:?}\nkinetic_friction = {:?}\n",
+        "\n[engine]\ninner_inertia_kg_m2 = {:?}\nouter_inertia_kg_m2 = {:?}\nmotor_torque_n_m = {:?}\nload_torque_n_m = {:?}\nbaseline_critical_speed_rad_s = {:?}\nrestitution = {:?}\nstatic_friction = {:?}\nkinetic_friction = {:?}\n",
         p.inner_inertia_kg_m2,
         p.outer_inertia_kg_m2,
         p.motor_torque_n_m,
         p.load_torque_n_m,
-        p.free_play_m,
-        p.hunt_crossley_s_m,
+        p.baseline_critical_speed_rad_s,
+        p.restitution,
         p.static_friction,
         p.kinetic_friction
     ));
@@ -718,7 +707,7 @@ pub fn calibrate(path: &Path) -> Result<u8> {
     let sidecar = serde_json::json!({
         "calibration_file": path.display().to_string(),
         "unit_reading": result.unit_reading,
-        "objective": "sum of squared relative residuals (weights 1) over response time, engagement time, peak outer-ring acceleration, maximum speed difference",
+        "objective": "sum of weighted squared relative residuals (weights 1, 1, 1, 1, 100) over response time, engagement time, peak outer-ring acceleration, maximum speed difference and the re-bond speed",
         "optimiser": "argmin Nelder-Mead on logistic-transformed bounded parameters, fixed start and restarts",
         "objective_value": result.objective,
         "iterations": result.iterations,
@@ -750,7 +739,7 @@ pub fn calibrate(path: &Path) -> Result<u8> {
         );
     }
     println!(
-        "  objective {:.6}, {} iterations, {} engine runs, accepted (|r| ≤ 15 % on t_r, t_e, peak): {}",
+        "  objective {:.6}, {} iterations, {} engine runs, accepted (|r| ≤ 15 % on t_r, t_e, peak, Δω_max): {}",
         result.objective, result.iterations, result.evaluations, result.accepted
     );
     for (k, v) in &result.fitted {

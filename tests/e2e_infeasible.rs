@@ -2,7 +2,7 @@
 //! margins.
 //!
 //! Two variants of the bundled study that no design can pass: a Hertz limit of 1 % of the
-//! declared one, and a required engagement torque 1000 times the declared one. For each, the
+//! declared one, and a required engagement torque 1000 times the one in effect. For each, the
 //! printed "binds N designs, worst margin M" lines are checked against `evaluations.csv`
 //! (grouped by each design's binding constraint), the outputs are still written, and the
 //! summary recommends nothing.
@@ -124,12 +124,8 @@ fn tiny_hertz_limit_leaves_no_feasible_design() {
 #[test]
 fn huge_required_torque_leaves_no_feasible_design() {
     let dir = work_dir("infeasible_torque");
-    let torque = declared("constraints", "required_engagement_torque_n_m") * 1000.0;
-    let text = replace_key(
-        &study_text(),
-        "required_engagement_torque_n_m",
-        &format!("required_engagement_torque_n_m = {torque:?}"),
-    );
+    let torque = required_torque(&dir, &study()) * 1000.0;
+    let text = with_required_torque(&study_text(), torque);
     let printed = run_infeasible(&dir, "huge_torque.toml", &text);
     // The torque enters the lift budget and the minimum long count; one of them binds.
     assert!(

@@ -1,10 +1,12 @@
 //! The mission's CI check: the README's main job on the bundled study.
 //!
-//! `optimize studies/slow_connect.toml --out DIR --cache-dir DIR` exits 0, recommends the
-//! study's published choice (6 long sprags of type E), writes every output file, and
-//! `summary.json` has the documented shape. Besides the published choice nothing is
-//! hard-coded: the recommendation is re-derived from `evaluations.csv` with the rule the study
-//! declares, and the counts, front and hypervolume are checked against the tables.
+//! `optimize studies/slow_connect.toml --out DIR --cache-dir DIR` exits 0, writes every
+//! output file, and `summary.json` has the documented shape. Nothing about the answer is
+//! hard-coded: the recommendation must be what the rule the study declares picks, re-derived
+//! here from `evaluations.csv`, and the counts, front and hypervolume are checked against the
+//! tables. The study's published choice (6 long sprags of type E) is printed beside the
+//! model's, not asserted: with engine v3 the model recommends otherwise (README "What the
+//! bundled study gives"), and tuning toward the published answer is not allowed.
 
 mod common;
 
@@ -13,10 +15,8 @@ use std::fs;
 
 use common::*;
 
-/// The study's published choice.
+/// The study's published choice (printed beside the model's, not asserted).
 const PUBLISHED_DESIGN: &str = "6E";
-const PUBLISHED_TYPE: &str = "E";
-const PUBLISHED_COUNT: u64 = 6;
 
 fn f(v: &str) -> f64 {
     v.parse()
@@ -24,15 +24,14 @@ fn f(v: &str) -> f64 {
 }
 
 #[test]
-fn main_job_recommends_the_published_design() {
+fn main_job_recommends_the_declared_rules_pick() {
     let dir = work_dir("main");
     let cache = dir.join("cache");
     let (run, out) = main_job(&dir, &study(), "out", &cache, &[]);
     run.expect_code(0);
     eprintln!("main job, cold cache: {:.2} s wall", run.wall.as_secs_f64());
     assert!(
-        run.stdout
-            .contains(&format!("recommended design: {PUBLISHED_DESIGN}")),
+        run.stdout.contains("recommended design: "),
         "stdout names the recommendation:\n{}",
         run.stdout
     );
@@ -100,13 +99,23 @@ fn main_job_recommends_the_published_design() {
 
     // The recommendation.
     let rec = &s["recommended"];
-    assert_eq!(rec["design"].as_str(), Some(PUBLISHED_DESIGN), "{rec:#}");
-    assert_eq!(rec["types"], serde_json::json!([PUBLISHED_TYPE]), "{rec:#}");
-    assert_eq!(rec["long_count"].as_u64(), Some(PUBLISHED_COUNT), "{rec:#}");
+    let rec_design = rec["design"]
+        .as_str()
+        .expect("recommended.design")
+        .to_string();
+    let rec_count = rec["long_count"].as_u64().expect("recommended.long_count");
+    eprintln!(
+        "recommended: {rec_design} ({}); the study's published choice: {PUBLISHED_DESIGN}",
+        rec["explicit"].as_str().unwrap_or("")
+    );
+    assert!(
+        rec["types"].as_array().is_some_and(|t| !t.is_empty()),
+        "{rec:#}"
+    );
     let slots = rec["slots"]
         .as_array()
         .expect("recommended.slots is a list");
-    assert_eq!(slots.len() as u64, PUBLISHED_COUNT);
+    assert_eq!(slots.len() as u64, rec_count);
     let distinct: BTreeSet<u64> = slots.iter().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(distinct.len(), slots.len(), "slots are distinct");
     let rec_obj = objectives(rec);
@@ -246,10 +255,10 @@ fn main_job_recommends_the_published_design() {
     let fewest = pool.iter().map(|r| f(&r[c_count]) as u64).min().unwrap();
     let rec_row = pool
         .iter()
-        .find(|r| r[c_design] == PUBLISHED_DESIGN)
+        .find(|r| r[c_design] == rec_design)
         .unwrap_or_else(|| {
             panic!(
-                "{PUBLISHED_DESIGN} survives the declared rule's stages; survivors: {:?}",
+                "{rec_design} survives the declared rule's stages; survivors: {:?}",
                 pool.iter().map(|r| &r[c_design]).collect::<Vec<_>>()
             )
         });
@@ -260,7 +269,7 @@ fn main_job_recommends_the_published_design() {
         .is_some_and(|t| t["metric"].as_str() == Some("long_count"))
     {
         assert_eq!(
-            PUBLISHED_COUNT, fewest,
+            rec_count, fewest,
             "the first tie-break (fewest long sprags) is honoured"
         );
     }
@@ -271,7 +280,7 @@ fn main_job_recommends_the_published_design() {
             .filter(|(r, _)| **r == "true")
             .map(|(_, d)| d)
             .collect::<Vec<_>>(),
-        vec![PUBLISHED_DESIGN],
+        vec![rec_design.as_str()],
         "exactly the recommended row is flagged"
     );
 
@@ -302,17 +311,14 @@ fn main_job_recommends_the_published_design() {
     assert!((0.0..=1.0).contains(&share));
     assert_eq!(
         r["nominal"].as_str(),
-        Some(PUBLISHED_DESIGN),
+        Some(rec_design.as_str()),
         "the robustness assessment's nominal choice is the recommendation"
     );
 
     // The reports name the recommendation.
     for name in ["report.html", "report.md"] {
         let text = fs::read_to_string(out.join(name)).unwrap();
-        assert!(
-            text.contains(PUBLISHED_DESIGN),
-            "{name} names {PUBLISHED_DESIGN}"
-        );
+        assert!(text.contains(&rec_design), "{name} names {rec_design}");
     }
 
     // The same job on the warm cache: nothing simulated, same answer.

@@ -63,16 +63,8 @@ fn counts(v: &serde_json::Value) -> Vec<(String, Option<u64>)> {
 fn study_with_required_torque(dir: &Path, factor: f64) -> std::path::PathBuf {
     let studies = dir.join(format!("studies_{factor}"));
     copy_dir(&repo().join("studies"), &studies);
-    let text = study_text();
-    let declared: toml::Table = text.parse().unwrap();
-    let t = declared["constraints"]["required_engagement_torque_n_m"]
-        .as_float()
-        .unwrap();
-    let text = replace_key(
-        &text,
-        "required_engagement_torque_n_m",
-        &format!("required_engagement_torque_n_m = {}", t * factor),
-    );
+    let t = required_torque(dir, &study());
+    let text = with_required_torque(&study_text(), t * factor);
     let path = studies.join("slow_connect.toml");
     fs::write(&path, text).unwrap();
     path
@@ -199,9 +191,11 @@ fn minimum_long_counts_follow_the_physics() {
     // "3 E cannot transmit torque".
     assert!(n[4] > 3, "{computed:?}");
 
-    // The count rises with the required torque and falls with it.
-    let higher = statics_json(&dir, &study_with_required_torque(&dir, 1.5));
-    let lower = statics_json(&dir, &study_with_required_torque(&dir, 0.5));
+    // The count rises with the required torque and falls with it. The counts are steps (the
+    // capacity of n long sprags jumps where ring bending between few loads stops dominating),
+    // so the factors are chosen to cross at least one step either way for every type.
+    let higher = statics_json(&dir, &study_with_required_torque(&dir, 2.0));
+    let lower = statics_json(&dir, &study_with_required_torque(&dir, 0.25));
     for ((mid, hi), lo) in computed.iter().zip(counts(&higher)).zip(counts(&lower)) {
         let (m, h, l) = (mid.1.unwrap(), hi.1.unwrap(), lo.1.unwrap());
         assert!(h > m && l < m, "{}: {l} < {m} < {h} expected", mid.0);

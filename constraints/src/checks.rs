@@ -261,7 +261,8 @@ impl Constraint for StrengthRing {
     }
 }
 
-/// Every type present lifts off below the rated overrun speed.
+/// Every type present (or, with `WearScope::Short`, the shortest type present) lifts off
+/// below the rated overrun speed; the longer types that rub by design are named in the detail.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Wear;
 
@@ -272,16 +273,39 @@ impl Constraint for Wear {
 
     fn evaluate(&self, ctx: &DesignContext) -> Result<Check, ConstraintError> {
         let params = ctx.clutch().params();
+        let types = ctx.catalog().types();
+        let present = ctx.types_present();
+        let shortest = present
+            .iter()
+            .map(|&t| types[t].sprag.difference_m)
+            .fold(f64::INFINITY, f64::min);
         let mut worst: Option<Check> = None;
-        for t in ctx.types_present() {
-            let e = &ctx.catalog().types()[t];
+        let mut rubbing = Vec::new();
+        for &t in &present {
+            let e = &types[t];
             let mut c = wear_check(&e.liftoff_band, params);
+            let checked = params.liftoff.wear_scope == model::params::WearScope::All
+                || e.sprag.difference_m <= shortest;
+            if !checked {
+                if !c.ok {
+                    rubbing.push(e.sprag.name.clone());
+                }
+                continue;
+            }
             c.detail = format!("type {}: {}", e.sprag.name, c.detail);
             if worst.as_ref().is_none_or(|w| c.margin < w.margin) {
                 worst = Some(c);
             }
         }
-        worst.ok_or_else(|| ConstraintError::BadDesign("no slots".into()))
+        let mut w = worst.ok_or_else(|| ConstraintError::BadDesign("no slots".into()))?;
+        if !rubbing.is_empty() {
+            w.detail = format!(
+                "{}; by the study's wear scope the longer type(s) {} keep inner-race contact at rated overrun (they rub, not checked)",
+                w.detail,
+                rubbing.join(", ")
+            );
+        }
+        Ok(w)
     }
 }
 
@@ -387,7 +411,7 @@ mod tests {
             .chain(model::params::STUDY_LONG_TYPES)
             .map(|(n, d)| c.sprag(n, d).unwrap())
             .collect();
-        TypeCatalog::new(c, types).unwrap()
+        TypeCatalog::new(c, types, None).unwrap()
     }
 
     fn design(long_type: usize, long_slots: &[usize]) -> Vec<usize> {

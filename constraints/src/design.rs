@@ -50,7 +50,8 @@ pub struct TypeEntry {
     pub lift_available_m: f64,
     /// Height at the reference common tilt (m).
     pub reference_height_m: f64,
-    /// Steady lift-off band.
+    /// Steady lift-off band, on the engagement run's speed scale when the catalogue was
+    /// built with one (see [`TypeCatalog::new`]).
     pub liftoff_band: LiftoffBand,
     /// Minimum long count at the clutch's required engagement torque (long types; `None` for
     /// the baseline, or when no count carries it).
@@ -66,10 +67,13 @@ pub struct TypeCatalog {
 
 impl TypeCatalog {
     /// Computes the per-type data (including the minimum long counts: a few load-sharing
-    /// solves per long type).
+    /// solves per long type). `run_critical_speed_rad_s`: the engagement run's speed scale
+    /// (the baseline's critical speed at rest there); the lift-off bands, and so the wear
+    /// check, are then on that scale.
     pub fn new(
         clutch: InstalledClutch,
         types: Vec<SpragGeometry>,
+        run_critical_speed_rad_s: Option<f64>,
     ) -> Result<Self, ConstraintError> {
         if types.is_empty() {
             return Err(ConstraintError::BadDesign("the type list is empty".into()));
@@ -79,11 +83,15 @@ impl TypeCatalog {
         for sprag in types {
             let is_long = sprag.difference_m > 0.0;
             let w = sprag.wedge(sprag.limit_attitude());
-            let band = clutch
-                .liftoff()
-                .sprag(&sprag)
-                .map_err(StaticsError::from)?
-                .band(0.0);
+            // The wear check's band, on the engagement run's speed scale when one is given
+            // (the same scale the engine gates contact with), else on the lift-off model's.
+            let lift = match run_critical_speed_rad_s {
+                Some(w) => clutch
+                    .liftoff()
+                    .sprag_on_run_scale(&sprag, clutch.baseline(), w),
+                None => clutch.liftoff().sprag(&sprag),
+            };
+            let band = lift.map_err(StaticsError::from)?.band(0.0);
             let min_long_count = if is_long {
                 long_count::min_long_count(&clutch, &sprag, t_req)?
             } else {

@@ -56,6 +56,8 @@ fn main() {
         );
     }
     // Baseline and 6E runs: neglected sprag inertia terms and step sizes vs the fastest mode.
+    let th_inst = b.attitude_in_gap(inst.installed_gap_m()).unwrap();
+    let k_roll = b.race_rotation_per_attitude(th_inst);
     let e = inst.sprag("E", 0.025e-3).unwrap();
     for (name, lay) in [
         ("baseline", Layout::uniform(b.clone(), 15)),
@@ -85,11 +87,12 @@ fn main() {
                 continue;
             }
             hs.push(h2);
-            let ad1 = (bq.tilt_rad - a.tilt_rad) / h1;
-            let ad2 = (cq.tilt_rad - bq.tilt_rad) / h2;
+            // A wedged sprag's attitude follows the relative rotation: θ = θ_t + ψ/K.
+            let ad1 = (bq.relative_rotation_rad - a.relative_rotation_rad) / (k_roll * h1);
+            let ad2 = (cq.relative_rotation_rad - bq.relative_rotation_rad) / (k_roll * h2);
             let add = 2.0 * (ad2 - ad1) / (h1 + h2);
             acc_max = acc_max.max(add.abs());
-            let hgt = |q: &TracePoint| b.height(b.attitude_at_tilt(q.tilt_rad));
+            let hgt = |q: &TracePoint| b.height(th_inst + q.relative_rotation_rad / k_roll);
             let hd1 = (hgt(bq) - hgt(a)) / h1;
             let hd2 = (hgt(cq) - hgt(bq)) / h2;
             hdd_max = hdd_max.max((2.0 * (hd2 - hd1) / (h1 + h2)).abs());

@@ -1,6 +1,9 @@
 //! Validation table: the calibrated baseline against the study's 20 two-type designs and
-//! four B+D mixes (engine defaults, real compliance chain). `cargo run --release -p model
-//! --example engine_validation [-- --tight]`.
+//! four B+D mixes (engine defaults, real compliance chain with coupled ring bending).
+//! `cargo run --release -p model --example engine_validation [-- --tight] [--sprags]
+//! [--episodes] [--only NAME]
+//! [--params I_o,T_L,T_m,omega_c0,e]` (the last overrides the calibrated values, for
+//! exploration only).
 
 use model::engine::*;
 use model::params::ModelParams;
@@ -27,7 +30,48 @@ fn main() {
     let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
     let comp = ChainCompliance::new(&inst);
     let clutch = ClutchModel::from_installed(&inst, &comp);
-    let params = EngineParams::default();
+    let mut params = EngineParams::default();
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--params") {
+        let v: Vec<f64> = args[i + 1].split(',').map(|x| x.parse().unwrap()).collect();
+        params.outer_inertia_kg_m2 = v[0];
+        params.load_torque_n_m = v[1];
+        params.motor_torque_n_m = v[2];
+        params.baseline_critical_speed_rad_s = v[3];
+        params.restitution = v[4];
+    }
+    if args.iter().any(|a| a == "--liftoff") {
+        let lay = Layout::uniform(inst.baseline().clone(), 15);
+        let t0 = std::time::Instant::now();
+        let r = liftoff_test(
+            &clutch,
+            &lay,
+            &params,
+            &LiftoffTest::default(),
+            &SolverSettings::default(),
+        );
+        println!("{:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+        match r {
+            Ok(r) => {
+                println!("{} episodes", r.episodes.len());
+                for e in r.episodes.iter().take(40) {
+                    println!(
+                        "{:?} {:.6} {:?} {:.3}",
+                        e.kind, e.time_s, e.slot, e.omega_outer_rad_s
+                    );
+                }
+                for s in &r.releases {
+                    println!("{s:?}");
+                }
+            }
+            Err(e) => println!("{e}"),
+        }
+        return;
+    }
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .map(|i| args[i + 1].clone());
     let scenario = Scenario::default();
     let settings = if tight {
         SolverSettings::default().tightened(0.1)
@@ -76,7 +120,7 @@ fn main() {
         comp.describe()
     );
     println!(
-        "{:<10} {:>8} {:>8} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8} {:>8} {:>6} {:>6} {:>7}",
+        "{:<10} {:>8} {:>8} {:>9} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8} {:>8} {:>6} {:>6} {:>7} {:>6}",
         "design",
         "t_r ms",
         "t_e ms",
@@ -91,10 +135,17 @@ fn main() {
         "N_pk",
         "steps",
         "rhs",
-        "ms"
+        "ms",
+        "stage1"
     );
     let mut base_m: Option<Metrics> = None;
     for (name, lay) in &designs {
+        if let Some(o) = &only
+            && name != o
+            && name != "baseline"
+        {
+            continue;
+        }
         let t0 = std::time::Instant::now();
         let r = simulate(&clutch, lay, &params, &scenario, &settings, false).unwrap();
         let el = t0.elapsed().as_secs_f64() * 1e3;
@@ -111,7 +162,7 @@ fn main() {
             .map(|s| s.peak_normal_force_n)
             .fold(0.0, f64::max);
         println!(
-            "{:<10} {:>8} {:>8} {:>9.1} {:>8.2} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>8.0} {:>6} {:>6} {:>7.2}{}",
+            "{:<10} {:>8} {:>8} {:>9.1} {:>8.2} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>8.0} {:>6} {:>6} {:>7.2} {:>6}{}",
             name,
             ms(m.response_time_s),
             ms(m.engagement_time_s),
@@ -133,18 +184,41 @@ fn main() {
             r.solver.steps,
             r.solver.rhs_evaluations,
             el,
+            m.first_stage_limit_margin
+                .map(|v| format!("{v:.3}"))
+                .unwrap_or("--".into()),
             r.reason
                 .map(|x| format!("  FAILED: {x}"))
                 .unwrap_or_default()
         );
+        if std::env::args().any(|a| a == "--episodes") {
+            println!(
+                "    rebond speed {:?}, lifted at sync {}, first-stage margin {:?}, energy residual {:.2e} (dissipated {:.3} J)",
+                m.rebond_speed_rad_s,
+                m.lifted_at_sync,
+                m.first_stage_limit_margin,
+                r.energy.residual_j,
+                r.energy.damping_dissipation_j + r.energy.slip_dissipation_j
+            );
+            for e in &r.episodes {
+                println!(
+                    "    {:>9.3} ms {:<10} slot {:>4} w_i {:8.2} w_o {:8.2}",
+                    e.time_s * 1e3,
+                    format!("{:?}", e.kind),
+                    e.slot.map(|s| s.to_string()).unwrap_or("-".into()),
+                    e.omega_inner_rad_s,
+                    e.omega_outer_rad_s
+                );
+            }
+        }
         if std::env::args().any(|a| a == "--sprags") {
             let mut seen = std::collections::BTreeSet::new();
             for s in &r.sprags {
                 if seen.insert(s.type_name.clone()) {
                     println!(
-                        "    {:<9} clearance {:7.2} um first load {:>7} ms  N_pk {:8.0}  p0 {:6.0} MPa  margin {:.3}  limit {} ({:.2} ms)",
+                        "    {:<9} w_c {:7.1} rad/s first load {:>7} ms  N_pk {:8.0}  p0 {:6.0} MPa  margin {:.3}  limit {} ({:.2} ms) rub {:.1} ms",
                         s.type_name,
-                        s.stop_clearance_m * 1e6,
+                        s.critical_speed_rad_s,
                         s.first_load_time_s
                             .map(|t| format!("{:.3}", t * 1e3))
                             .unwrap_or("--".into()),
@@ -152,7 +226,8 @@ fn main() {
                         s.peak_pressure_pa / 1e6,
                         s.min_limit_margin,
                         s.limit_episodes,
-                        s.limit_time_s * 1e3
+                        s.limit_time_s * 1e3,
+                        s.rubbing_time_s * 1e3
                     );
                 }
             }

@@ -5,55 +5,32 @@
 //! # The default fit ([`CalibrationSetup::study_baseline`])
 //!
 //! Targets (study Table 4 / §3.2.1): t_r = 0.0188 s, t_e = 0.0386 s, peak outer acceleration
-//! 7673.64 rad/s², Δω_max = 74.52 rad/s. Objective: the sum of squared relative residuals,
-//! all four weights 1. Acceptance: |relative residual| ≤ 15 % on t_r, t_e and the peak
-//! acceleration.
+//! 7673.64 rad/s², Δω_max = 74.52 rad/s, and the **re-bond speed** 1900 rad/s (the outer
+//! speed at which the baseline sprags, lifted at the first synchronisation, return to the
+//! inner race). Objective: `Σ w_i ((model_i − target_i)/target_i)²`, weights 1 on the four
+//! metrics and 100 on the re-bond speed (a 1 % miss of the speed then costs as much as a 10 %
+//! miss of a time: the speed is the better-defined datum). Acceptance: |relative residual|
+//! ≤ 15 % on the four metrics. A run that does not lock up is charged the hard end as its
+//! engagement time; one with no re-bond is charged its synchronisation speed.
 //!
-//! Identifiable set. Of the six unknowns (I_i, I_o, T_m, T_L, c_0, χ) only four are fitted:
-//!
-//! - the **re-bond speed** (1900 rad/s, the outer speed where the speeds first meet) ties
-//!   the motor torque: with constant torques from the release at 0.9 ω_o0 the speeds meet at
-//!   the mean of 1800 and 2000 only if `T_m/I_i = T_L/I_o` (the general relation is in
-//!   [`CalibrationSetup::rebond_speed_rad_s`]);
-//! - **I_i = 4.7e-3 kg·m² is fixed (assumed, same order as the fitted I_o)**: five free
-//!   parameters against four targets are not identifiable. Measured: with I_i free as well
-//!   the objective drops from 0.026 to 0.0033 (t_r −4 %, t_e 0 %, peak −0.1 %, Δω −4 %), but
-//!   only by moving along a one-parameter family to I_i = 1.8e-3 kg·m², I_o = 1.0e-2 kg·m²
-//!   and χ = 1854 s/m, an even more over-damped contact; fixing I_i keeps χ at 334 s/m;
-//! - the study's "constant deceleration period ≈ 0.1 s" is **not used**: with constant
-//!   torques `Δω_max ≤ (a_m + a_L) t_r`, so Δω_max/t_r = 3964 rad/s² needs a relative
-//!   acceleration of ≥ 4000 rad/s², which closes the 200 rad/s release gap in ≤ 0.05 s, not
-//!   0.1 s. The two data conflict under any unit reading; the fit keeps Δω_max.
-//!
-//! Free: I_o, T_L, c_0, χ, log-transformed and bounded (`p = exp(ln lo + (ln hi − ln lo) σ(x))`,
-//! σ logistic), argmin Nelder–Mead from fixed starts (I_o 4.7e-3, T_L 9.4, c_0 180 µm capped
-//! at 0.9 × the geometric maximum, χ 200), 300 iterations, then two restarts from the best
-//! point with halved and third simplices: fully reproducible. Each candidate is also run
-//! at 5× tighter tolerances and the worse objective counts (`robust_tightening`): the lock-up
-//! criterion is a threshold, and an unguarded fit parks on the knife edge where a Δω
-//! extremum grazes the window (seen: t_e jumping 43.7 → 52.6 ms with the tolerance).
+//! Free (all physically bounded, fitted in log space, `p = exp(ln lo + (ln hi − ln lo) σ(x))`):
+//! I_o ∈ [1e-3, 3e-2] kg·m², T_L ∈ [1, 40] N·m, T_m ∈ [1, 40] N·m, the run-scale baseline
+//! critical speed ω_c0 ∈ [1500, 2500] rad/s and the restitution e ∈ [0.2, 0.95] (lubricated
+//! hardened steel line contacts at these approach speeds: 0.3–0.9; the bounds are wider so a
+//! fit at a bound is visible). **I_i = 4.7e-3 kg·m² is fixed (assumed)**: with it free the
+//! inertias are not separately identifiable from ring-level times (only their ratio and the
+//! torques enter). argmin Nelder–Mead from fixed starts, then restarts from the best point
+//! with smaller simplices: fully reproducible. Each candidate is also run at 5× tighter
+//! tolerances and the worse objective counts (`robust_tightening`), so the fit cannot sit on
+//! a numerical knife edge of the lock-up threshold.
 //!
 //! Result (real compliance chain, default `ModelParams`; [`DEFAULT_CALIBRATED`], reproduced
-//! bit for bit by the test): I_o = 7.533e-3 kg·m², T_L = 15.83 N·m, T_m = 9.874 N·m (tied),
-//! c_0 = 175.2 µm, χ = 333.6 s/m; residuals t_r −9.5 % (17.02 ms), t_e +12.1 % (43.26 ms),
-//! peak acceleration +0.9 % (7740 rad/s²), Δω_max −4.7 % (70.99 rad/s); objective 0.0259,
-//! 399 iterations, 1601 engine runs, ≈ 3.3 s.
-//!
-//! What the fit says about the physics (read before using the numbers):
-//!
-//! - the **free play is large** (175 µm, near the geometric maximum of 179 µm below the
-//!   installed gap): the study's 17 ms from synchronisation to the Δω maximum is mostly free
-//!   flight of the races before any sprag touches;
-//! - the **contact damping is heavy**: at the impact rates (δ̇ ≈ 0.015 m/s) 1.5 χ δ̇ ≈ 8, far
-//!   outside Hunt–Crossley's light-damping range (effectively a plastic impact). Without it the
-//!   clutch rebounds after the first impact (contact lost, free flight, re-impact) and cannot
-//!   lock up within 20 ms of the Δω maximum as the study's does; bounded fits (χ ≤ 100 s/m)
-//!   reach objectives ≥ 0.5 and fail the acceptance;
-//! - consequently the calibrated baseline has **no saturation (PCE) episode** (minimum limit
-//!   margin 0.33): the damping absorbs the impact before the sprags reach their limit. Peak
-//!   normal forces (17 kN) and p0 (7.3 GPa) are dominated by the damping force and are a
-//!   property of this calibration, not of the statics (the elastic force alone is bounded by
-//!   the lift budget).
+//! bit for bit by the test; `optimize calibrate studies/calibration/baseline.toml` writes the
+//! same numbers with their residuals into `studies/calibration/baseline_fit.toml`): five
+//! unknowns against five targets, so the fit is exactly determined and its residuals are
+//! ≈ 0 (≤ 0.02 %); they measure the optimiser, not the model's adequacy, which the long-sprag
+//! predictions and the study's trends test instead. The restitution lands at e ≈ 0.81,
+//! inside its physical range; no parameter sits at a bound.
 
 use std::cell::Cell;
 
@@ -66,14 +43,14 @@ use crate::engine::{
 };
 
 /// Parameters of the default calibration ([`CalibrationSetup::study_baseline`] run with the
-/// default clutch; reproduced by the test `default_calibration_is_reproduced`).
+/// default clutch; reproduced by the test `default_calibration_is_reproduced_and_accepted`).
 pub const DEFAULT_CALIBRATED: EngineParams = EngineParams {
     inner_inertia_kg_m2: 4.7e-3,
-    outer_inertia_kg_m2: 0.007_533_221_129_724_872,
-    motor_torque_n_m: 9.874_006_897_519_093,
-    load_torque_n_m: 15.826_186_679_880_848,
-    free_play_m: 1.751_730_063_826_943_8e-4,
-    hunt_crossley_s_m: 333.617_003_955_989_05,
+    outer_inertia_kg_m2: 0.005196381378785082,
+    motor_torque_n_m: 12.076946464032824,
+    load_torque_n_m: 7.739037243694797,
+    baseline_critical_speed_rad_s: 1864.354024804106,
+    restitution: 0.8056962431002117,
     static_friction: 0.10,
     kinetic_friction: 0.08,
 };
@@ -90,10 +67,10 @@ pub enum CalParam {
     MotorTorque,
     /// [`EngineParams::load_torque_n_m`].
     LoadTorque,
-    /// [`EngineParams::free_play_m`].
-    FreePlay,
-    /// [`EngineParams::hunt_crossley_s_m`].
-    HuntCrossley,
+    /// [`EngineParams::baseline_critical_speed_rad_s`].
+    BaselineCriticalSpeed,
+    /// [`EngineParams::restitution`].
+    Restitution,
 }
 
 impl CalParam {
@@ -104,8 +81,8 @@ impl CalParam {
             CalParam::OuterInertia => "outer_inertia_kg_m2",
             CalParam::MotorTorque => "motor_torque_n_m",
             CalParam::LoadTorque => "load_torque_n_m",
-            CalParam::FreePlay => "free_play_m",
-            CalParam::HuntCrossley => "hunt_crossley_s_m",
+            CalParam::BaselineCriticalSpeed => "baseline_critical_speed_rad_s",
+            CalParam::Restitution => "restitution",
         }
     }
 
@@ -115,8 +92,8 @@ impl CalParam {
             CalParam::OuterInertia => p.outer_inertia_kg_m2 = v,
             CalParam::MotorTorque => p.motor_torque_n_m = v,
             CalParam::LoadTorque => p.load_torque_n_m = v,
-            CalParam::FreePlay => p.free_play_m = v,
-            CalParam::HuntCrossley => p.hunt_crossley_s_m = v,
+            CalParam::BaselineCriticalSpeed => p.baseline_critical_speed_rad_s = v,
+            CalParam::Restitution => p.restitution = v,
         }
     }
 
@@ -126,8 +103,8 @@ impl CalParam {
             CalParam::OuterInertia => p.outer_inertia_kg_m2,
             CalParam::MotorTorque => p.motor_torque_n_m,
             CalParam::LoadTorque => p.load_torque_n_m,
-            CalParam::FreePlay => p.free_play_m,
-            CalParam::HuntCrossley => p.hunt_crossley_s_m,
+            CalParam::BaselineCriticalSpeed => p.baseline_critical_speed_rad_s,
+            CalParam::Restitution => p.restitution,
         }
     }
 }
@@ -158,8 +135,11 @@ pub struct CalibrationTargets {
     pub peak_outer_accel_rad_s2: f64,
     /// Maximum speed difference (rad/s). Study: 74.52.
     pub max_speed_difference_rad_s: f64,
+    /// Outer speed at the baseline's re-bond after the first synchronisation (rad/s).
+    /// Study: 1900.
+    pub rebond_speed_rad_s: f64,
     /// Weights of the squared relative residuals, in the order above.
-    pub weights: [f64; 4],
+    pub weights: [f64; 5],
 }
 
 impl Default for CalibrationTargets {
@@ -169,7 +149,8 @@ impl Default for CalibrationTargets {
             engagement_time_s: 0.0386,
             peak_outer_accel_rad_s2: 7673.64,
             max_speed_difference_rad_s: 74.52,
-            weights: [1.0, 1.0, 1.0, 1.0],
+            rebond_speed_rad_s: 1900.0,
+            weights: [1.0, 1.0, 1.0, 1.0, 100.0],
         }
     }
 }
@@ -183,10 +164,6 @@ pub struct CalibrationSetup {
     pub free: Vec<FreeParam>,
     /// Values of the parameters that are not free.
     pub fixed: EngineParams,
-    /// If set, the motor torque is tied to the others so that the speeds first meet at this
-    /// outer speed (rad/s), the study's re-bond speed: with constant torques the pre-sync
-    /// accelerations satisfy `a_L / (a_m + a_L) = (ω_o0 − ω_rb) / ((1 − r) ω_o0)`.
-    pub rebond_speed_rad_s: Option<f64>,
     /// Scenario of the baseline run.
     pub scenario: Scenario,
     /// Solver settings of the baseline runs.
@@ -211,42 +188,47 @@ impl CalibrationSetup {
             free: vec![
                 FreeParam {
                     param: CalParam::OuterInertia,
-                    lower: 1e-4,
-                    upper: 0.1,
-                    start: 4.7e-3,
+                    lower: 1e-3,
+                    upper: 3e-2,
+                    start: 5.3e-3,
                 },
                 FreeParam {
                     param: CalParam::LoadTorque,
-                    lower: 0.1,
-                    upper: 40.0,
-                    start: 9.4,
-                },
-                FreeParam {
-                    param: CalParam::FreePlay,
-                    lower: 1e-6,
-                    upper: 230e-6,
-                    start: 180e-6,
-                },
-                FreeParam {
-                    param: CalParam::HuntCrossley,
                     lower: 1.0,
-                    upper: 5000.0,
-                    start: 200.0,
+                    upper: 40.0,
+                    start: 8.0,
+                },
+                FreeParam {
+                    param: CalParam::MotorTorque,
+                    lower: 1.0,
+                    upper: 40.0,
+                    start: 11.7,
+                },
+                FreeParam {
+                    param: CalParam::BaselineCriticalSpeed,
+                    lower: 1500.0,
+                    upper: 2500.0,
+                    start: 1860.0,
+                },
+                FreeParam {
+                    param: CalParam::Restitution,
+                    lower: 0.2,
+                    upper: 0.95,
+                    start: 0.3,
                 },
             ],
-            // Only I_i, μ_s and μ_k are used as given; the rest are overwritten by the free
-            // parameters and the re-bond tie.
+            // Only I_i, v_ref, μ_s and μ_k are used as given; the rest are overwritten by the
+            // free parameters.
             fixed: EngineParams {
                 inner_inertia_kg_m2: 4.7e-3,
-                outer_inertia_kg_m2: 4.7e-3,
-                motor_torque_n_m: 9.4,
-                load_torque_n_m: 9.4,
-                free_play_m: 180e-6,
-                hunt_crossley_s_m: 200.0,
+                outer_inertia_kg_m2: 5e-3,
+                motor_torque_n_m: 11.0,
+                load_torque_n_m: 8.0,
+                baseline_critical_speed_rad_s: 1880.0,
+                restitution: 0.5,
                 static_friction: 0.10,
                 kinetic_friction: 0.08,
             },
-            rebond_speed_rad_s: Some(1900.0),
             scenario: Scenario::default(),
             settings: SolverSettings::default(),
             max_iters: 300,
@@ -281,7 +263,7 @@ pub struct CalibrationResult {
     pub params: EngineParams,
     /// Free parameters and their fitted values, in setup order.
     pub fitted: Vec<(CalParam, f64)>,
-    /// Residuals (t_r, t_e, peak accel, Δω_max).
+    /// Residuals (t_r, t_e, peak accel, Δω_max, re-bond speed).
     pub residuals: Vec<Residual>,
     /// Objective: Σ w (relative residual)².
     pub objective: f64,
@@ -289,7 +271,7 @@ pub struct CalibrationResult {
     pub iterations: u64,
     /// Engine runs.
     pub evaluations: u64,
-    /// Acceptance: |relative residual| ≤ 15 % on t_r, t_e and peak acceleration.
+    /// Acceptance: |relative residual| ≤ 15 % on t_r, t_e, peak acceleration and Δω_max.
     pub accepted: bool,
     /// The baseline run at the fitted parameters (without trace).
     pub baseline_run: RunResult,
@@ -323,13 +305,6 @@ impl Problem<'_, '_> {
             let (lo, hi) = (f.lower.ln(), f.upper.ln());
             let s = 1.0 / (1.0 + (-xi).exp());
             f.param.set(&mut p, (lo + (hi - lo) * s).exp());
-        }
-        if let Some(rb) = self.setup.rebond_speed_rad_s {
-            let sc = &self.setup.scenario;
-            let frac =
-                (sc.outer_speed_rad_s - rb) / ((1.0 - sc.release_ratio) * sc.outer_speed_rad_s);
-            let a_l = p.load_torque_n_m / p.outer_inertia_kg_m2;
-            p.motor_torque_n_m = p.inner_inertia_kg_m2 * a_l * (1.0 - frac) / frac;
         }
         p
     }
@@ -366,6 +341,13 @@ impl Problem<'_, '_> {
                 "max_speed_difference_rad_s",
                 t.max_speed_difference_rad_s,
                 m.max_speed_difference_rad_s,
+            ),
+            (
+                "rebond_speed_rad_s",
+                t.rebond_speed_rad_s,
+                m.rebond_speed_rad_s
+                    .or(m.sync_speed_rad_s)
+                    .unwrap_or(self.setup.scenario.outer_speed_rad_s),
             ),
         ];
         rows.iter()
@@ -441,22 +423,6 @@ fn validate(setup: &CalibrationSetup) -> Result<(), CalibrationError> {
         if setup.free[..i].iter().any(|g| g.param == f.param) {
             p.push(format!("free[{i}] ({}): listed twice", f.param.key()));
         }
-        if f.param == CalParam::MotorTorque && setup.rebond_speed_rad_s.is_some() {
-            p.push(
-                "free: motor_torque_n_m cannot be free while tied by rebond_speed_rad_s"
-                    .to_string(),
-            );
-        }
-    }
-    if let Some(rb) = setup.rebond_speed_rad_s {
-        let sc = &setup.scenario;
-        let lo = sc.release_ratio * sc.outer_speed_rad_s;
-        if !(rb.is_finite() && rb > lo && rb < sc.outer_speed_rad_s) {
-            p.push(format!(
-                "rebond_speed_rad_s: {rb} must lie between the release speed {lo} and the drive speed {}",
-                sc.outer_speed_rad_s
-            ));
-        }
     }
     let t = &setup.targets;
     for (k, v) in [
@@ -467,6 +433,7 @@ fn validate(setup: &CalibrationSetup) -> Result<(), CalibrationError> {
             "targets.max_speed_difference_rad_s",
             t.max_speed_difference_rad_s,
         ),
+        ("targets.rebond_speed_rad_s", t.rebond_speed_rad_s),
     ] {
         if !(v.is_finite() && v > 0.0) {
             p.push(format!("{k}: must be positive and finite, got {v}"));
@@ -508,18 +475,6 @@ pub fn calibrate(
     sprag_count: usize,
     setup: &CalibrationSetup,
 ) -> Result<CalibrationResult, CalibrationError> {
-    // The free play cannot exceed the baseline sprag's lift range below the installed gap.
-    let mut setup = setup.clone();
-    let max_play = clutch.installed_gap_m - clutch.reference.height(0.0);
-    for f in setup.free.iter_mut() {
-        if f.param == CalParam::FreePlay && max_play > 0.0 {
-            f.upper = f.upper.min(0.995 * max_play);
-            if f.start >= f.upper {
-                f.start = 0.9 * f.upper;
-            }
-        }
-    }
-    let setup = &setup;
     validate(setup)?;
     setup.fixed.validate()?;
     setup.scenario.validate()?;
@@ -581,7 +536,7 @@ pub fn calibrate(
     let run = prob.run(&params)?;
     let residuals = prob.residuals(&run);
     let objective = objective(&residuals);
-    let accepted = residuals[..3].iter().all(|r| r.relative.abs() <= 0.15);
+    let accepted = residuals[..4].iter().all(|r| r.relative.abs() <= 0.15);
     Ok(CalibrationResult {
         unit_reading: "rad".to_string(),
         params,
@@ -616,7 +571,11 @@ mod tests {
         assert_eq!(r.unit_reading, "rad");
         // Deterministic: the shipped defaults are exactly this fit.
         assert_eq!(r.params, DEFAULT_CALIBRATED, "{:?}", r.params);
-        assert!(r.residuals.iter().all(|x| x.relative.abs() < 0.15));
+        // The documented episode emerges: lifted at the first sync, re-bond, pop-over.
+        let m = &r.baseline_run.metrics;
+        assert_eq!(m.lifted_at_sync, 15);
+        assert!(m.rebond_speed_rad_s.is_some());
+        assert!(m.saturation_episodes >= 1);
     }
 
     #[test]
@@ -630,11 +589,11 @@ mod tests {
             param: CalParam::MotorTorque,
             lower: 1.0,
             upper: 10.0,
-            start: 5.0,
+            start: 50.0,
         });
-        s.targets.weights = [0.0; 4];
+        s.targets.weights = [0.0; 5];
         match calibrate(&clutch, 15, &s) {
-            Err(CalibrationError::Invalid(list)) => assert_eq!(list.len(), 3, "{list:?}"),
+            Err(CalibrationError::Invalid(list)) => assert_eq!(list.len(), 4, "{list:?}"),
             other => panic!("{:?}", other.map(|r| r.objective)),
         }
     }

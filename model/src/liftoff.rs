@@ -168,6 +168,41 @@ impl LiftoffModel {
         })
     }
 
+    /// The factor on every type's spring moment that puts the balance on the engagement
+    /// run's speed scale: the baseline sprag's critical speed at rest (gravity neutral, no ring
+    /// acceleration) becomes `baseline_critical_speed_rad_s` (README "Speed scale"). Gravity
+    /// and Euler moments are physical and stay as they are.
+    pub fn run_spring_scale(
+        &self,
+        baseline: &SpragGeometry,
+        baseline_critical_speed_rad_s: f64,
+    ) -> Result<f64, LiftoffError> {
+        if !(baseline_critical_speed_rad_s.is_finite() && baseline_critical_speed_rad_s > 0.0) {
+            return Err(LiftoffError::BadInput {
+                name: "baseline_critical_speed_rad_s",
+                value: baseline_critical_speed_rad_s,
+            });
+        }
+        let b = self.sprag(baseline)?;
+        Ok(
+            baseline_critical_speed_rad_s.powi(2) * b.centrifugal_coefficient_kg_m2
+                / b.spring_moment_n_m,
+        )
+    }
+
+    /// The lift-off data of one type on the run's speed scale (see [`Self::run_spring_scale`]).
+    pub fn sprag_on_run_scale(
+        &self,
+        sprag: &SpragGeometry,
+        baseline: &SpragGeometry,
+        baseline_critical_speed_rad_s: f64,
+    ) -> Result<SpragLiftoff, LiftoffError> {
+        let scale = self.run_spring_scale(baseline, baseline_critical_speed_rad_s)?;
+        let mut s = self.sprag(sprag)?;
+        s.spring_moment_n_m *= scale;
+        Ok(s)
+    }
+
     /// The lift-off data of one sprag type in the installed gap.
     pub fn sprag(&self, sprag: &SpragGeometry) -> Result<SpragLiftoff, LiftoffError> {
         let attitude = sprag.attitude_in_gap(self.installed_gap_m)?;

@@ -343,6 +343,18 @@ pub enum WearBasis {
     BandMax,
 }
 
+/// Which sprags the wear check holds to lifting off below the rated overrun speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WearScope {
+    /// Every type present: no sprag may rub at rated overrun. Default.
+    #[default]
+    All,
+    /// The shortest type present only: the longer sprags keep inner-race contact at rated
+    /// overrun by design (the slow-connect idea) and their rubbing is reported, not checked.
+    Short,
+}
+
 /// Centrifugal lift-off model (PHYSICS §4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -365,6 +377,8 @@ pub struct LiftoffParams {
     pub rated_overrun_speed_rad_s: f64,
     /// Band edge compared with the rated overrun speed. Default `band_min`.
     pub wear_basis: WearBasis,
+    /// Which sprags the wear check applies to. Default `all`.
+    pub wear_scope: WearScope,
 }
 
 impl Default for LiftoffParams {
@@ -375,6 +389,7 @@ impl Default for LiftoffParams {
             reference_band_rad_s: [1268.32, 1340.54],
             rated_overrun_speed_rad_s: 2000.0,
             wear_basis: WearBasis::BandMin,
+            wear_scope: WearScope::All,
         }
     }
 }

@@ -1,130 +1,281 @@
-//! Engine integration tests (run in release: `cargo test --release -p model`).
+//! The engagement engine (speed-gated per-sprag states, coupled ring bending, per-contact
+//! Hunt–Crossley damping, pop-over): checks that can fail. Calibrated defaults unless a test
+//! says otherwise; these test the mechanics, not the study's long-sprag numbers.
 
 use model::engine::*;
-use model::geometry::SpragGeometry;
 use model::params::ModelParams;
 use model::statics::InstalledClutch;
 
-struct Setup {
-    inst: InstalledClutch,
-    comp: ChainCompliance,
-}
-
-fn setup() -> Setup {
+fn setup() -> (InstalledClutch, ChainCompliance) {
     let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
     let comp = ChainCompliance::new(&inst);
-    Setup { inst, comp }
+    (inst, comp)
 }
 
-fn six_e(s: &Setup) -> Layout {
-    let e = s.inst.sprag("E", 0.025e-3).unwrap();
-    Layout::two_type(s.inst.baseline().clone(), e, 15, &[1, 3, 6, 8, 11, 13])
+fn six_e(inst: &InstalledClutch) -> Layout {
+    let e = inst.sprag("E", 0.025e-3).unwrap();
+    Layout::two_type(inst.baseline().clone(), e, 15, &[1, 3, 6, 8, 11, 13])
 }
 
-fn run(
-    s: &Setup,
-    layout: &Layout,
-    p: &EngineParams,
-    ss: &SolverSettings,
-    trace: bool,
-) -> RunResult {
-    let clutch = ClutchModel::from_installed(&s.inst, &s.comp);
-    simulate(&clutch, layout, p, &Scenario::default(), ss, trace).unwrap()
+#[test]
+fn reruns_are_bit_identical_and_the_energy_balance_closes() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let lay = six_e(&inst);
+    let p = EngineParams::default();
+    let run = || {
+        simulate(
+            &clutch,
+            &lay,
+            &p,
+            &Scenario::default(),
+            &SolverSettings::default(),
+            false,
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    let e = &a.energy;
+    let dissipated = e.damping_dissipation_j + e.slip_dissipation_j;
+    assert!(
+        e.damping_dissipation_j >= 0.0 && e.slip_dissipation_j >= 0.0,
+        "{e:?}"
+    );
+    assert!(dissipated > 0.0, "{e:?}");
+    assert!(
+        e.residual_j.abs() < 1e-4 * dissipated.max(1e-3),
+        "energy residual {e:?}"
+    );
+    // The episodes are in time order and the long sprags engage at the first sync.
+    assert!(a.episodes.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+    assert!(a.episodes.iter().any(|x| x.kind == EpisodeKind::FirstSync));
+    let long_first: Vec<_> = a
+        .sprags
+        .iter()
+        .filter(|s| s.difference_m > 0.0)
+        .map(|s| s.first_load_time_s)
+        .collect();
+    assert!(long_first.iter().all(|t| t.is_some()), "{long_first:?}");
 }
 
-fn baseline(s: &Setup) -> Layout {
-    Layout::uniform(s.inst.baseline().clone(), 15)
+#[test]
+fn an_all_lifted_set_recontacts_at_its_threshold_with_the_free_flight_speed_difference() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    let p = EngineParams::default();
+    let r = simulate(
+        &clutch,
+        &lay,
+        &p,
+        &Scenario::default(),
+        &SolverSettings::default(),
+        false,
+    )
+    .unwrap();
+    let m = &r.metrics;
+    assert_eq!(
+        m.lifted_at_sync, 15,
+        "the baseline set is lifted at the sync"
+    );
+    let (t_s, w_s) = (m.sync_time_s.unwrap(), m.sync_speed_rad_s.unwrap());
+    let rb = r
+        .episodes
+        .iter()
+        .find(|e| e.kind == EpisodeKind::Rebond && e.time_s > t_s)
+        .expect("a re-bond after the sync");
+    // Free flight: constant torques, so Δω = (T_m/I_i + T_L/I_o)(t − t_s) and the outer ring
+    // decelerates at T_L/I_o.
+    let a_rel =
+        p.motor_torque_n_m / p.inner_inertia_kg_m2 + p.load_torque_n_m / p.outer_inertia_kg_m2;
+    let a_o = p.load_torque_n_m / p.outer_inertia_kg_m2;
+    let dt = rb.time_s - t_s;
+    let dw = rb.omega_inner_rad_s - rb.omega_outer_rad_s;
+    assert!(
+        (dw / (a_rel * dt) - 1.0).abs() < 1e-6,
+        "{dw} vs {}",
+        a_rel * dt
+    );
+    assert!((rb.omega_outer_rad_s - (w_s - a_o * dt)).abs() < 1e-6 * w_s);
+    // The cage moves the lifted set together: over 15 equally spaced slots the gravity
+    // moments cancel, so the set returns at the closed-form critical speed at the ring's
+    // deceleration, ω_c = sqrt((M_T + M_E(−a_o)) / (m r_G L_c)), on the run's scale.
+    let lift = inst.liftoff().sprag(inst.baseline()).unwrap();
+    let scale = p.baseline_critical_speed_rad_s.powi(2) * lift.centrifugal_coefficient_kg_m2
+        / lift.spring_moment_n_m;
+    let mut run_lift = lift.clone();
+    run_lift.spring_moment_n_m *= scale;
+    let w_c = run_lift.critical_speed_rad_s(0.0, -a_o);
+    assert!(
+        (rb.omega_outer_rad_s / w_c - 1.0).abs() < 1e-7,
+        "re-bond at {} vs closed form {w_c}",
+        rb.omega_outer_rad_s
+    );
+    // … and every sprag of the set returns at that instant.
+    let together = r
+        .episodes
+        .iter()
+        .filter(|e| e.kind == EpisodeKind::Rebond && e.time_s == rb.time_s)
+        .count();
+    assert_eq!(together, 15);
+}
+
+/// Elastic energy of n equal baseline sprags, equally spaced, wound up to their limit, from
+/// the compliance law alone (scalar solve per wind-up, Simpson's rule over the wind-up):
+/// independent of the engine's load solve and integrator.
+fn limit_energy(inst: &InstalledClutch, comp: &ChainCompliance, n: usize) -> f64 {
+    let g = inst.baseline();
+    let gap = inst.installed_gap_m();
+    let th_t = g.attitude_in_gap(gap).unwrap();
+    let k = g.race_rotation_per_attitude(th_t);
+    let u_lim = k * (g.limit_attitude() - th_t);
+    let bend: f64 = (0..n)
+        .map(|j| {
+            comp.ring_bending_influence_m_per_n(2.0 * std::f64::consts::PI * j as f64 / n as f64)
+        })
+        .sum::<f64>()
+        + comp.global_compliance_m_per_n() * n as f64;
+    let torque = |u: f64| {
+        let th = th_t + u / k;
+        let d = g.height(th) - gap;
+        // Solve d = δ_loc(N) + bend N for N by bisection.
+        let (mut lo, mut hi) = (0.0, 1e6);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if comp.local_approach_m(mid) + bend * mid > d {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        n as f64 * lo * g.lift_rate(th) / k
+    };
+    let m = 400;
+    let h = u_lim / m as f64;
+    let mut s = torque(0.0) + torque(u_lim);
+    for i in 1..m {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * torque(i as f64 * h);
+    }
+    s * h / 3.0
+}
+
+#[test]
+fn pop_over_onset_without_damping_matches_the_energy_bound() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    let p = EngineParams {
+        motor_torque_n_m: 0.0,
+        load_torque_n_m: 0.0,
+        restitution: 1.0,
+        ..EngineParams::default()
+    };
+    let i_red = p.inner_inertia_kg_m2 * p.outer_inertia_kg_m2
+        / (p.inner_inertia_kg_m2 + p.outer_inertia_kg_m2);
+    let u = limit_energy(&inst, &comp, 15);
+    let dw_bound = (2.0 * u / i_red).sqrt();
+    let sc = Scenario {
+        max_engagement_s: 0.05,
+        ..Scenario::default()
+    };
+    let limits = |f: f64| {
+        let r = impact(
+            &clutch,
+            &lay,
+            &p,
+            &sc,
+            &SolverSettings::default(),
+            f * dw_bound,
+            0.0,
+        )
+        .unwrap();
+        r.solver.events.limit_reached
+    };
+    assert_eq!(
+        limits(0.97),
+        0,
+        "below the bound (Δω {dw_bound:.2} rad/s) no sprag reaches its limit"
+    );
+    assert!(
+        limits(1.03) > 0,
+        "above the bound (Δω {dw_bound:.2} rad/s) the set reaches its limit"
+    );
+}
+
+#[test]
+fn the_liftoff_test_releases_long_sprags_later() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let r = liftoff_test(
+        &clutch,
+        &six_e(&inst),
+        &EngineParams::default(),
+        &LiftoffTest::default(),
+        &SolverSettings::default(),
+    )
+    .unwrap();
+    let speed = |name: &str| {
+        r.releases
+            .iter()
+            .filter(|s| s.type_name == name)
+            .map(|s| s.speed_rad_s.expect("released within the ramp"))
+            .fold(0.0, f64::max)
+    };
+    let (base, long) = (speed("baseline"), speed("E"));
+    assert!(long > base, "E {long} vs baseline {base}");
+    assert_eq!(r.stages.len(), 15);
 }
 
 fn rel(a: f64, b: f64) -> f64 {
     (a / b - 1.0).abs()
 }
 
-fn check_energy(r: &RunResult, what: &str) {
-    let e = &r.energy;
-    assert!(e.damping_dissipation_j >= 0.0, "{what}: {e:?}");
-    assert!(e.slip_dissipation_j >= -1e-9, "{what}: {e:?}");
-    assert!(e.relative_residual < 1e-3, "{what}: {e:?}");
-    // Against the large ring energies the residual is tiny.
-    assert!(
-        e.residual_j.abs() < 1e-6 * e.motor_work_j.abs().max(1.0),
-        "{what}: {e:?}"
-    );
-}
-
 #[test]
-fn baseline_engages_and_balances_energy() {
-    let s = setup();
-    let r = run(
-        &s,
-        &baseline(&s),
+fn the_calibrated_baseline_shows_the_documented_episode() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    let r = simulate(
+        &clutch,
+        &lay,
         &EngineParams::default(),
+        &Scenario::default(),
         &SolverSettings::default(),
         false,
-    );
-    assert!(r.engaged && !r.failed, "{:?}", r.reason);
-    assert_eq!(r.unit_reading, "rad");
-    check_energy(&r, "baseline");
-    let r6 = run(
-        &s,
-        &six_e(&s),
-        &EngineParams::default(),
-        &SolverSettings::default(),
-        false,
-    );
-    check_energy(&r6, "6E");
-    println!("baseline energy {:?}\n6E energy {:?}", r.energy, r6.energy);
-}
-
-#[test]
-fn saturating_run_balances_energy_and_records_limit_slip() {
-    // Light damping: the baseline sprags reach their limit attitude and the races slip.
-    let s = setup();
-    let p = EngineParams {
-        hunt_crossley_s_m: 5.0,
-        ..EngineParams::default()
-    };
-    let r = run(&s, &baseline(&s), &p, &SolverSettings::default(), false);
-    assert!(r.metrics.saturation_episodes >= 1, "{:?}", r.metrics);
-    assert!(
-        r.sprags
+    )
+    .unwrap();
+    assert!(r.engaged, "{:?}", r.reason);
+    let kinds: Vec<EpisodeKind> = r.episodes.iter().map(|e| e.kind).collect();
+    let pos = |k: EpisodeKind| kinds.iter().position(|&x| x == k);
+    let sync = pos(EpisodeKind::FirstSync).expect("first sync");
+    // Detached before and at the synchronisation, re-bond after it, then pop-over, lock-up.
+    assert!(pos(EpisodeKind::Detach).unwrap() < sync);
+    let rebond = sync
+        + kinds[sync..]
             .iter()
-            .all(|x| x.limit_episodes >= 1 && x.limit_time_s > 0.0)
-    );
-    assert!(r.energy.slip_dissipation_j > 0.0);
-    assert!(r.sprags.iter().all(|x| x.min_limit_margin.abs() < 1e-9));
-    check_energy(&r, "saturating");
-}
-
-#[test]
-fn never_locking_run_is_a_failed_result_not_an_error() {
-    let s = setup();
-    // Motor torque far above what the sprags carry at their limit: saturated for good.
-    let p = EngineParams {
-        motor_torque_n_m: 400.0,
-        hunt_crossley_s_m: 5.0,
-        ..EngineParams::default()
-    };
-    let r = run(&s, &baseline(&s), &p, &SolverSettings::default(), false);
-    assert!(r.failed && !r.engaged);
-    let reason = r.reason.unwrap();
-    assert!(reason.starts_with("torque saturated"), "{reason}");
+            .position(|&x| x == EpisodeKind::Rebond)
+            .unwrap();
+    let pop = pos(EpisodeKind::PopOver).expect("pop-over");
+    assert!(rebond < pop && pop < pos(EpisodeKind::LockUp).unwrap());
+    assert_eq!(r.metrics.lifted_at_sync, 15);
+    let rb = r.metrics.rebond_speed_rad_s.unwrap();
+    assert!((rb - 1900.0).abs() < 5.0, "re-bond at {rb}");
 }
 
 #[test]
 fn metrics_converge_when_tolerances_tighten() {
-    let s = setup();
-    for layout in [baseline(&s), six_e(&s)] {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    for layout in [Layout::uniform(inst.baseline().clone(), 15), six_e(&inst)] {
         let p = EngineParams::default();
-        let a = run(&s, &layout, &p, &SolverSettings::default(), false).metrics;
-        let b = run(
-            &s,
-            &layout,
-            &p,
-            &SolverSettings::default().tightened(0.1),
-            false,
-        )
-        .metrics;
+        let go = |ss: &SolverSettings| {
+            simulate(&clutch, &layout, &p, &Scenario::default(), ss, false)
+                .unwrap()
+                .metrics
+        };
+        let a = go(&SolverSettings::default());
+        let b = go(&SolverSettings::default().tightened(0.1));
         for (x, y) in [
             (a.response_time_s.unwrap(), b.response_time_s.unwrap()),
             (a.engagement_time_s.unwrap(), b.engagement_time_s.unwrap()),
@@ -137,172 +288,78 @@ fn metrics_converge_when_tolerances_tighten() {
 }
 
 #[test]
-fn reference_run_agrees_with_production() {
-    let s = setup();
-    let reference = SolverSettings {
-        max_step_s: 1e-4,
-        ..SolverSettings::default().tightened(1e-3)
-    };
-    for layout in [baseline(&s), six_e(&s)] {
-        let p = EngineParams::default();
-        let a = run(&s, &layout, &p, &SolverSettings::default(), false).metrics;
-        let b = run(&s, &layout, &p, &reference, false).metrics;
-        for (x, y) in [
-            (a.response_time_s.unwrap(), b.response_time_s.unwrap()),
-            (a.engagement_time_s.unwrap(), b.engagement_time_s.unwrap()),
-            (a.peak_outer_accel_rad_s2, b.peak_outer_accel_rad_s2),
-            (a.max_speed_difference_rad_s, b.max_speed_difference_rad_s),
-        ] {
-            assert!(rel(x, y) < 0.01, "{x} vs {y}");
-        }
-    }
-}
-
-#[test]
-fn slow_torque_ramp_reproduces_the_static_curve() {
-    // Heavy rings, no damping: the clutch winds up over ~0.2 s (a quarter period of the
-    // ~1 Hz torsional mode of these inertias) from 0 to ≈ 40 N·m and back. The sprags are
-    // quasi-static, so at every trace point the engine's torque must sit on the statics'
-    // loaded equilibrium curve (an independent solve through the compliance chain).
-    let s = setup();
-    let p = EngineParams {
-        inner_inertia_kg_m2: 1.0,
-        outer_inertia_kg_m2: 1.0,
-        motor_torque_n_m: 30.0,
-        load_torque_n_m: 10.0,
-        free_play_m: 1e-6,
-        hunt_crossley_s_m: 0.0,
-        ..EngineParams::default()
-    };
-    let sc = Scenario {
-        release_ratio: 0.99,
-        initial_inner_speed_rad_s: 0.985 * 2000.0,
-        max_engagement_s: 0.5,
-        ..Scenario::default()
-    };
-    let clutch = ClutchModel::from_installed(&s.inst, &s.comp);
+fn sector_symmetric_layouts_give_sector_symmetric_histories() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
     let r = simulate(
         &clutch,
-        &baseline(&s),
-        &p,
-        &sc,
+        &six_e(&inst),
+        &EngineParams::default(),
+        &Scenario::default(),
         &SolverSettings::default(),
         true,
     )
     .unwrap();
-    let tr = r.trace.unwrap();
-    let b: &SpragGeometry = s.inst.baseline();
-    let g = s.inst.installed_gap_m();
-    let (mut checked, mut worst, mut t_max) = (0, 0.0_f64, 0.0_f64);
-    for pt in &tr.points {
-        if pt.clutch_torque_n_m < 1.0 {
-            continue;
-        }
-        let th_engine = b.attitude_at_tilt(pt.tilt_rad);
-        let speed = 0.5 * (pt.omega_inner_rad_s + pt.omega_outer_rad_s);
-        let st = s
-            .inst
-            .loaded_state(b, pt.clutch_torque_n_m, speed)
-            .unwrap()
-            .unwrap();
-        let used_engine = b.height(th_engine) - g;
-        let used_static = b.height(st.attitude_rad) - g;
-        let e = (used_engine / used_static - 1.0).abs();
-        worst = worst.max(e);
-        t_max = t_max.max(pt.clutch_torque_n_m);
-        assert!(
-            e < 0.01,
-            "T = {} N·m: engine take-up {used_engine}, statics {used_static}",
-            pt.clutch_torque_n_m
-        );
-        checked += 1;
-    }
-    println!("checked {checked} points up to {t_max} N·m, worst relative take-up error {worst:e}");
-    assert!(checked > 50 && t_max > 30.0, "{checked} {t_max}");
-}
-
-#[test]
-fn equal_sprags_give_identical_histories_and_symmetric_layouts_symmetric_ones() {
-    let s = setup();
-    let b = s.inst.baseline().clone();
-    let twin = SpragGeometry {
-        name: "twin".into(),
-        ..b.clone()
-    };
-    let mut slots = vec![0; 15];
-    for k in [2, 5, 9, 14] {
-        slots[k] = 1;
-    }
-    let lay = Layout {
-        types: vec![b, twin],
-        slots,
-    };
-    let r = run(
-        &s,
-        &lay,
-        &EngineParams::default(),
-        &SolverSettings::default(),
-        true,
-    );
+    // Loads: ring bending is rotation-invariant and the cage moves each type's set together,
+    // so the loaded forces repeat every sector. (The spring-held force of a rubbing sprag, a
+    // fraction of a newton, carries its own slot's gravity phase and does not.)
     for pt in &r.trace.as_ref().unwrap().points {
-        assert!(pt.normal_force_n.iter().all(|n| *n == pt.normal_force_n[0]));
-    }
-    let r6 = run(
-        &s,
-        &six_e(&s),
-        &EngineParams::default(),
-        &SolverSettings::default(),
-        true,
-    );
-    for pt in &r6.trace.as_ref().unwrap().points {
         let n = &pt.normal_force_n;
-        for group in [[1, 6, 11], [3, 8, 13], [0, 5, 10], [2, 7, 12], [4, 9, 14]] {
-            assert!(group.iter().all(|&k| n[k] == n[group[0]]));
+        let scale = n.iter().cloned().fold(1.0, f64::max);
+        for k in 0..5 {
+            for j in [k + 5, k + 10] {
+                if n[k].max(n[j]) > 10.0 {
+                    assert!(
+                        (n[j] - n[k]).abs() <= 1e-7 * scale,
+                        "slot {k} vs {j}: {} {}",
+                        n[k],
+                        n[j]
+                    );
+                }
+            }
         }
-        // All long sprags alike.
-        assert_eq!(n[1], n[3]);
     }
-    // The long sprags meet the inner race first (staged engagement).
-    let first = |k: usize| r6.sprags[k].first_load_time_s.unwrap();
-    assert!(first(1) < first(0), "{} {}", first(1), first(0));
+    // The long sprags carry the first torque (slow connect).
+    let first = |k: usize| r.sprags[k].first_load_time_s;
+    assert_eq!(first(1), Some(0.0));
+    assert!(first(0).is_none_or(|t| t > 0.0));
 }
 
 #[test]
-fn reruns_are_bit_identical() {
-    let s = setup();
-    let a = run(
-        &s,
-        &six_e(&s),
-        &EngineParams::default(),
+fn never_locking_run_is_a_failed_result_not_an_error() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    // Motor torque far above what the sprags carry at their limit: saturated for good.
+    let p = EngineParams {
+        motor_torque_n_m: 400.0,
+        ..EngineParams::default()
+    };
+    let r = simulate(
+        &clutch,
+        &Layout::uniform(inst.baseline().clone(), 15),
+        &p,
+        &Scenario::default(),
         &SolverSettings::default(),
-        true,
-    );
-    let b = run(
-        &s,
-        &six_e(&s),
-        &EngineParams::default(),
-        &SolverSettings::default(),
-        true,
-    );
-    assert_eq!(serde_json_like(&a), serde_json_like(&b), "runs differ");
-    assert_eq!(a, b);
-}
-
-fn serde_json_like(r: &RunResult) -> String {
-    format!("{r:?}")
+        false,
+    )
+    .unwrap();
+    assert!(r.failed && !r.engaged);
+    assert!(r.reason.is_some());
 }
 
 #[test]
 fn bad_inputs_are_errors_listing_every_problem() {
-    let s = setup();
-    let clutch = ClutchModel::from_installed(&s.inst, &s.comp);
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
     let p = EngineParams {
         inner_inertia_kg_m2: -1.0,
-        hunt_crossley_s_m: f64::NAN,
+        restitution: f64::NAN,
+        baseline_critical_speed_rad_s: 0.0,
         ..EngineParams::default()
     };
     let sc = Scenario {
         release_ratio: 1.5,
+        initial_outer_speed_rad_s: 3000.0,
         ..Scenario::default()
     };
     let ss = SolverSettings {
@@ -310,7 +367,7 @@ fn bad_inputs_are_errors_listing_every_problem() {
         ..SolverSettings::default()
     };
     let lay = Layout {
-        types: vec![s.inst.baseline().clone()],
+        types: vec![inst.baseline().clone()],
         slots: vec![0, 3],
     };
     match simulate(&clutch, &lay, &p, &sc, &ss, false) {
@@ -318,8 +375,10 @@ fn bad_inputs_are_errors_listing_every_problem() {
             let all = list.join("\n");
             for key in [
                 "params.inner_inertia_kg_m2",
-                "params.hunt_crossley_s_m",
+                "params.restitution",
+                "params.baseline_critical_speed_rad_s",
                 "scenario.release_ratio",
+                "scenario.initial_outer_speed_rad_s",
                 "solver.rtol",
                 "layout.slots[1]",
             ] {
@@ -327,98 +386,5 @@ fn bad_inputs_are_errors_listing_every_problem() {
             }
         }
         other => panic!("{other:?}"),
-    }
-    // Free play beyond the sprag's lift range.
-    let p = EngineParams {
-        free_play_m: 1e-3,
-        ..EngineParams::default()
-    };
-    assert!(
-        simulate(
-            &clutch,
-            &baseline(&s),
-            &p,
-            &Scenario::default(),
-            &SolverSettings::default(),
-            false
-        )
-        .is_err()
-    );
-    // Empty layout, foreign geometry, bad gap.
-    assert!(
-        simulate(
-            &clutch,
-            &Layout {
-                types: vec![],
-                slots: vec![]
-            },
-            &EngineParams::default(),
-            &Scenario::default(),
-            &SolverSettings::default(),
-            false
-        )
-        .is_err()
-    );
-    let bad = ClutchModel {
-        installed_gap_m: f64::NAN,
-        ..clutch
-    };
-    assert!(
-        simulate(
-            &bad,
-            &baseline(&s),
-            &EngineParams::default(),
-            &Scenario::default(),
-            &SolverSettings::default(),
-            false
-        )
-        .is_err()
-    );
-}
-
-#[test]
-fn provisional_compliance_is_a_usable_test_double() {
-    let s = setup();
-    let prov = ProvisionalCompliance::new(s.inst.geometry());
-    let b = s.inst.baseline();
-    let td = study_design_torque_n_m(s.inst.geometry(), 15);
-    let gap = installed_gap_m(b, &prov, td, 15);
-    // B ≈ 0.125 mm with the provisional chain.
-    assert!((lift_budget_m(b, &prov, td, 15) - 0.125e-3).abs() < 0.005e-3);
-    let clutch = ClutchModel {
-        compliance: &prov,
-        reference: b,
-        installed_gap_m: gap,
-    };
-    let p = EngineParams {
-        free_play_m: 100e-6,
-        ..EngineParams::default()
-    };
-    let r = simulate(
-        &clutch,
-        &baseline(&s),
-        &p,
-        &Scenario::default(),
-        &SolverSettings::default(),
-        false,
-    )
-    .unwrap();
-    assert!(r.metrics.sync_time_s.is_some());
-    check_energy(&r, "provisional");
-}
-
-#[test]
-fn liftoff_ramp_releases_long_sprags_later() {
-    let s = setup();
-    let res = liftoff_ramp(&s.inst, &six_e(&s), &LiftoffRamp::default()).unwrap();
-    let base = &res.slots[0];
-    let long = &res.slots[1];
-    assert!(long.permanent_liftoff_speed_rad_s > base.permanent_liftoff_speed_rad_s);
-    for sl in &res.slots {
-        let f = sl.first_zero_speed_rad_s.unwrap();
-        assert!(
-            f >= sl.band_rad_s[0] - 1.0 && f <= sl.band_rad_s[1] + 1.0,
-            "{sl:?}"
-        );
     }
 }

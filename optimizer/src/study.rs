@@ -35,6 +35,7 @@ use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use model::params::WearScope;
 use toml::de::{DeTable, DeValue};
 
 /// One problem found in a study file.
@@ -273,10 +274,15 @@ pub struct ConstraintSpec {
     pub ring_stress_limit_pa: f64,
     /// Minimum PCE (limit attitude) margin during engagement (fraction of the lift).
     pub pce_min_margin: f64,
-    /// Torque the long sprags must carry alone in first engagement (N·m).
-    pub required_engagement_torque_n_m: f64,
+    /// Torque the long sprags must carry alone in first engagement (N·m). When the study does
+    /// not declare it, the clutch setup takes the ring equations' locked clutch torque
+    /// (`model::engine::locked_clutch_torque_n_m`) of the study's engine parameters.
+    pub required_engagement_torque_n_m: Option<f64>,
     /// Rated overrun speed for the wear check (rad/s).
     pub rated_overrun_speed_rad_s: f64,
+    /// Which sprags the wear check applies to (`wear_applies_to`: "all", the default, or
+    /// "short").
+    pub wear_scope: WearScope,
 }
 
 /// A validated study.
@@ -896,6 +902,7 @@ mod schema {
         "pce_min_margin",
         "required_engagement_torque_n_m",
         "rated_overrun_speed_rad_s",
+        "wear_applies_to",
     ];
     pub const OBJECTIVES: &[&str] = &["minimise"];
     pub const SEARCH: &[&str] = &[
@@ -1496,7 +1503,7 @@ impl Loader {
             "constraints",
             "required_engagement_torque_n_m",
             1e6,
-            true,
+            false,
         );
         let rated = r.positive(
             cons_t,
@@ -1505,6 +1512,20 @@ impl Loader {
             1e5,
             true,
         );
+        let wear_scope = match r
+            .string(cons_t, "constraints", "wear_applies_to", false)
+            .as_deref()
+        {
+            None | Some("all") => WearScope::All,
+            Some("short") => WearScope::Short,
+            Some(other) => {
+                r.bad(
+                    "constraints.wear_applies_to",
+                    format!("must be \"all\" or \"short\", got \"{other}\""),
+                );
+                WearScope::All
+            }
+        };
 
         // [objectives]
         let obj_t = r.table(root, "", "objectives", true).unwrap_or(&empty);
@@ -1642,8 +1663,9 @@ impl Loader {
                 hertz_limit_pa: hertz? * 1e6,
                 ring_stress_limit_pa: ring? * 1e6,
                 pce_min_margin: pce?,
-                required_engagement_torque_n_m: treq?,
+                required_engagement_torque_n_m: treq,
                 rated_overrun_speed_rad_s: rated?,
+                wear_scope,
             },
             objectives,
             search: SearchSpec {
@@ -2380,14 +2402,16 @@ pub fn to_toml_table(study: &Study) -> toml::Table {
         to_mpa(k.ring_stress_limit_pa),
     );
     t.insert("pce_min_margin".into(), V::Float(k.pce_min_margin));
-    t.insert(
-        "required_engagement_torque_n_m".into(),
-        V::Float(k.required_engagement_torque_n_m),
-    );
+    if let Some(v) = k.required_engagement_torque_n_m {
+        t.insert("required_engagement_torque_n_m".into(), V::Float(v));
+    }
     t.insert(
         "rated_overrun_speed_rad_s".into(),
         V::Float(k.rated_overrun_speed_rad_s),
     );
+    if k.wear_scope == WearScope::Short {
+        t.insert("wear_applies_to".into(), V::String("short".into()));
+    }
     root.insert("constraints".into(), V::Table(t));
 
     let mut t = toml::Table::new();
@@ -2856,8 +2880,17 @@ mod tests {
             hertz_limit_pa: p.range(1.0, 1e5) * 1e6,
             ring_stress_limit_pa: p.range(1.0, 1e5) * 1e6,
             pce_min_margin: p.range(0.0, 0.99),
-            required_engagement_torque_n_m: p.range(0.01, 1e6),
+            required_engagement_torque_n_m: if p.bool() {
+                Some(p.range(0.01, 1e6))
+            } else {
+                None
+            },
             rated_overrun_speed_rad_s: p.range(1.0, 1e5),
+            wear_scope: if p.bool() {
+                WearScope::Short
+            } else {
+                WearScope::All
+            },
         };
         let objectives: Vec<String> = p
             .subset(&OBJECTIVE_NAMES, 1)

@@ -110,6 +110,42 @@ pub fn replace_key(text: &str, key: &str, line: &str) -> String {
     out
 }
 
+/// The required engagement torque in effect for the study at `path` (N·m), as
+/// `optimize statics --json` reports it (a study may leave it to the ring equations).
+pub fn required_torque(dir: &Path, path: &Path) -> f64 {
+    let run = optimize(
+        dir,
+        ["statics".as_ref(), path.as_os_str(), "--json".as_ref()],
+    );
+    run.expect_code(0);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).expect("statics JSON");
+    v["required_engagement_torque_n_m"]
+        .as_f64()
+        .expect("required_engagement_torque_n_m in the statics JSON")
+}
+
+/// The study text with `required_engagement_torque_n_m = value` in `[constraints]`
+/// (replacing the declared one, or added at the top of the section).
+pub fn with_required_torque(text: &str, value: f64) -> String {
+    let line = format!("required_engagement_torque_n_m = {value:?}");
+    if text
+        .lines()
+        .any(|l| l.trim_start().starts_with("required_engagement_torque_n_m"))
+    {
+        return replace_key(text, "required_engagement_torque_n_m", &line);
+    }
+    let mut out = String::new();
+    for l in text.lines() {
+        out.push_str(l);
+        out.push('\n');
+        if l.trim() == "[constraints]" {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
 /// One finished `optimize` run.
 #[derive(Debug)]
 pub struct Run {

@@ -11,19 +11,12 @@
 //! [`ComplianceChain::contact_power_law`] and [`ComplianceChain::local_linear_compliance_m_per_n`],
 //! checked against [`ComplianceChain::local_approach_m`] in the tests).
 //!
-//! [`ChainCompliance::coupled`] (engine v3) removes the ring bending from the local law and
-//! hands the chain's influence function to the engine through
+//! [`ChainCompliance::new`] removes the ring bending from the local law and hands the chain's
+//! influence function to the engine through
 //! [`SpragCompliance::ring_bending_influence_m_per_n`], so the engine couples it between the
 //! loaded sprags at their slot angles, as the statics' load sharing does.
-//!
-//! *Simplification (of [`ChainCompliance::new`], engine v2):* the local ring bending here is
-//! the 15-equal-load term of the chain, per sprag, whatever the others carry. The statics' load sharing couples ring bending between
-//! the loaded sprags ([`ComplianceChain::ring_bending_influence_m_per_n`]); while only the
-//! long sprags carry (first engagement) the engine's rings are therefore stiffer than the
-//! statics' (under 6 long sprags the ring bending per newton is ≈ 16× the 15-load value).
-//! Coupling it would not move the calibrated baseline (15 equal loads, where the two agree),
-//! only the long-sprag predictions; it is a follow-up, since the engine's load solve would
-//! become a coupled system of 15 unknowns in every right-hand-side evaluation.
+//! [`ChainCompliance::from_chain`] keeps the chain's 15-equal-load bending term in the local
+//! law instead (a sprag's bending whatever the others carry).
 
 use super::compliance::SpragCompliance;
 use crate::compliance::ComplianceChain;
@@ -46,15 +39,10 @@ pub struct ChainCompliance {
 const P: f64 = 0.9;
 
 impl ChainCompliance {
-    /// The adapter for an installed clutch (force ratio at the baseline's limit attitude).
+    /// The adapter for an installed clutch (force ratio at the baseline's limit attitude),
+    /// with ring bending coupled between sprags: the local law is contacts + strut only, and
+    /// the bending influence function is exposed for the engine's coupled load solve.
     pub fn new(installed: &InstalledClutch) -> Self {
-        let ratio = installed.limit_force_ratio(installed.baseline());
-        Self::from_chain(installed.chain().clone(), ratio)
-    }
-
-    /// The adapter with ring bending coupled between sprags (engine v3): the local law is
-    /// contacts + strut only, and the bending influence function is exposed.
-    pub fn coupled(installed: &InstalledClutch) -> Self {
         let ratio = installed.limit_force_ratio(installed.baseline());
         let chain = installed.chain().clone();
         let bending =
@@ -72,7 +60,8 @@ impl ChainCompliance {
         self.bending_removed > 0.0
     }
 
-    /// The adapter for a chain and an outer/inner force ratio.
+    /// The adapter for a chain and an outer/inner force ratio, with the chain's 15-equal-load
+    /// ring bending kept in the local law (nothing coupled).
     pub fn from_chain(chain: ComplianceChain, force_ratio: f64) -> Self {
         let palmgren = (chain.approach_model() == ApproachModel::Palmgren).then(|| {
             let law = chain.contact_power_law(force_ratio, 5900.0);
@@ -111,10 +100,7 @@ impl ChainCompliance {
             None => {
                 let d = self.chain.local_approach_m(n, self.force_ratio);
                 let s = self.chain.local_stiffness_n_per_m(n, self.force_ratio);
-                (
-                    d - self.bending_removed * n,
-                    1.0 / s - self.bending_removed,
-                )
+                (d - self.bending_removed * n, 1.0 / s - self.bending_removed)
             }
         }
     }
@@ -288,7 +274,11 @@ impl SpragCompliance for ChainCompliance {
     fn describe(&self) -> String {
         format!(
             "{}compliance chain ({:?} contacts, force ratio {:.6}, c_g {:.6e} m/N)",
-            if self.is_coupled() { "coupled-bending " } else { "" },
+            if self.is_coupled() {
+                "coupled-bending "
+            } else {
+                ""
+            },
             self.chain.approach_model(),
             self.force_ratio,
             self.global
@@ -304,8 +294,9 @@ mod tests {
     #[test]
     fn coupled_adapter_sums_back_to_the_local_law_under_equal_loads() {
         let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
-        let local = ChainCompliance::new(&inst);
-        let coupled = ChainCompliance::coupled(&inst);
+        let ratio = inst.limit_force_ratio(inst.baseline());
+        let local = ChainCompliance::from_chain(inst.chain().clone(), ratio);
+        let coupled = ChainCompliance::new(&inst);
         assert!(coupled.is_coupled() && !local.is_coupled());
         let n = inst.sprag_count();
         let bend: f64 = (0..n)
@@ -334,8 +325,8 @@ mod tests {
             let mut p = ModelParams::default();
             p.contact.approach_model = model;
             let inst = InstalledClutch::from_study(&p).unwrap();
-            let a = ChainCompliance::new(&inst);
-            let rho = a.force_ratio();
+            let rho = inst.limit_force_ratio(inst.baseline());
+            let a = ChainCompliance::from_chain(inst.chain().clone(), rho);
             for n in [10.0, 500.0, 5900.0, 12000.0] {
                 let d = inst.chain().local_approach_m(n, rho);
                 assert!(
@@ -374,7 +365,11 @@ mod warm_start_tests {
     #[test]
     fn warm_started_inverse_matches_the_cold_one() {
         let inst = InstalledClutch::from_study(&ModelParams::default()).unwrap();
-        for a in [ChainCompliance::new(&inst), ChainCompliance::coupled(&inst)] {
+        let ratio = inst.limit_force_ratio(inst.baseline());
+        for a in [
+            ChainCompliance::new(&inst),
+            ChainCompliance::from_chain(inst.chain().clone(), ratio),
+        ] {
             for n in [1e-3, 1.0, 50.0, 5900.0, 20000.0] {
                 let d = a.local_approach_m(n);
                 for g in [1e-12, 1e-3, 0.5 * n, n, 2.0 * n, 1e7] {

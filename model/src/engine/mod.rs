@@ -1,133 +1,95 @@
-//! Per-sprag dynamic engagement engine (PHYSICS.md §5): the study's engagement run
-//! (speed-driven outer ring, inner ring spinning up, release at 90 %, engagement under a
-//! constant load) for any sprag layout, with per-sprag forces, states and events.
+//! Per-sprag dynamic engagement engine, v3 (PHYSICS.md §5, §5a): the study's engagement run
+//! (outer ring spun up and speed-driven in overrun, inner ring spinning up, release at 90 %,
+//! engagement under a constant load) for any sprag layout, with per-sprag contact states
+//! gated by **speed** (the centrifugal lift-off moment balance), not by a common free play.
 //!
 //! # Unit reading: "rad"
 //!
-//! The study's engagement figures are read as printed, rad/s and rad/s²: peak outer-ring
+//! The study's engagement figures are read as printed, rad/s and rad/s² (peak outer-ring
 //! acceleration 7673.64 rad/s², maximum speed difference 74.52 rad/s, response 0.0188 s,
-//! engagement 0.0386 s. Only under this reading can the baseline's documented overload/slip
-//! ("PCE") episode happen: its relative race rotation over the response, ≈ ½ · 74.52 · 0.0188
-//! ≈ 0.7 rad, exceeds the ≈ 0.26 rad take-up to the limit attitude, and the torque level
-//! I_o · a ≈ T_d for a plausible output inertia (~6e-3 kg·m²). Under the deg reading the
-//! take-up would be ~6 µm, 5 % of the lift budget: no PCE would be possible and the wedge
-//! differences Δ (5–25 µm) would exceed the whole engagement take-up. The study's absolute
-//! speed level (2000 rad/s) conflicts with its centrifugal lift-off band only for a clutch
-//! that relies on centrifugal lift-off; here the cage holds the sprags off in overrun (below),
-//! so the run keeps the study's speeds. Every [`RunResult`] carries `unit_reading: "rad"`.
+//! engagement 0.0386 s, re-bond near 1900 rad/s). Every [`RunResult`] carries
+//! `unit_reading: "rad"`.
+//!
+//! # Speed scale (one, stated)
+//!
+//! The study's engagement run (overrun ≈ 2000 rad/s, baseline re-bond ≈ 1900 rad/s) and its
+//! lift-off band (1268–1341 rad/s) cannot both hold for one clutch (PHYSICS §6). The engine
+//! works on the **run's** scale: the energising (spring) moment of the lift-off model
+//! ([`crate::liftoff`], calibrated to the band's shape) is scaled by one factor so that the
+//! baseline sprag's critical speed at rest is [`EngineParams::baseline_critical_speed_rad_s`],
+//! which the calibration fits to the baseline run's 1900 rad/s re-bond (baseline data only).
+//! Every type's spring moment is scaled by the same factor, so the long types' thresholds
+//! follow from the model's own Δ-dependence (≈ +2 % per 0.005 mm). The gravity and Euler
+//! moments are the lift-off model's, unscaled. The wear check uses the same scale.
 //!
 //! # Model
 //!
-//! **Rings.** Inner ring (inertia I_i) driven by a constant motor torque T_m; outer ring
-//! (I_o) speed-driven at ω_o0 until ω_i = r·ω_o (r = 0.9), then free under the constant load
-//! torque T_L and the clutch torque T_c: `I_i ω̇_i = T_m − T_c`, `I_o ω̇_o = T_c − T_L`.
+//! **Rings.** Inner ring (I_i) under a constant motor torque T_m; outer ring (I_o) speed-
+//! driven along a spin-up ramp to ω_o0, held there until ω_i = r·ω_o (r = 0.9), then free under
+//! the constant load T_L and the clutch torque T_c: `I_i ω̇_i = T_m − T_c`,
+//! `I_o ω̇_o = T_c − T_L`. Cage and sprags ride with the outer ring: the centrifugal speed is
+//! ω_o, the gravity phase of slot k is `cos(2πk/n + φ_o)`, φ_o the outer ring's angle.
 //!
-//! **Drag-phased cage.** The cage phases every sprag to one common body tilt α
-//! ([`SpragGeometry::attitude_at_tilt`]: θ_k = π/2 + α − γ_k) and is dragged by the inner race.
-//! In overrun the drag holds it at its disengaged stop α_stop, defined by the baseline
-//! sprag's clearance c_0 (the free play, calibrated): `H_base(θ(α_stop)) = G − c_0`; a long
-//! type then has the clearance `G − H_k(θ_k(α_stop)) ≈ c_0 − Δ`. After the first speed
-//! synchronisation the drag advances the tilt with the relative race rotation ψ = θ_i − θ_o,
-//! `dα = dψ / K_ref(α)` with `K_ref = dθ_rel/dθ` of the reference (Δ = 0) sprag
-//! ([`SpragGeometry::race_rotation_per_attitude`]). Long sprags meet the inner race first
-//! (by ≈ K_g Δ / t of relative rotation, PHYSICS §2) and carry the first torque while
-//! rolling; the shorter ones join when the long ones' local approach has grown by their
-//! extra clearance. After contact the tilt is driven by the rolling of the sprags in contact
-//! (same kinematic relation). A sprag that reaches its limit attitude θ_lim,k cannot rise
-//! further (PCE / overload deflection): its height is clamped at H_k(θ_lim) and it slips
-//! (torque `N R_i tan V_lim`, dissipated). If every sprag in contact is at its limit the
-//! cage cannot advance (the drag clip slips): α freezes and the races slip at the saturated
-//! torque until the relative speed reverses (a *saturation* episode). When Δω reverses,
-//! held sprags unroll from where they are (their tilt offset is kept) and the cage follows
-//! ψ back, down to its stop.
+//! **Per-sprag contact state** (each change a located event, per slot):
+//! - *lifted*: the lift-off balance `M = M_T + g_k M_G + M_E(ω̇_o) − m r_G L_c ω_o²` is
+//!   negative (centrifugal wins); no contact;
+//! - *rubbing*: on the inner race, held by its spring with the normal force `M / l`,
+//!   unloaded; in overrun it drags `μ_k N R_i` (wear), it follows the gap;
+//! - *wedged*: the inner race overtakes (Δω > 0): the sprag rolls from its touch attitude
+//!   θ_t (where it just spans the gap, centrifugal growth included) by the wind-up
+//!   `u = ψ − ψ_touch`, θ = θ_t + u/K (K the rolling ratio at θ_t), interference
+//!   `d = H(θ) − G − g_c(ω)`;
+//! - *at limit*: the wind-up reached `u_lim = K (θ_lim − θ_t)`: the sprag cannot rise further
+//!   and the races slip past it at the torque `N R_i tan V_lim` (PCE, dissipated); it
+//!   re-grips when Δω reverses;
+//! - *popped over*: every loaded sprag at its limit while the inner race still overtakes:
+//!   the clutch torque is saturated and the races slip (the study's overload deflection).
 //!
-//! **Per-sprag contact, quasi-static.** For every sprag, the interference
-//! `δ_k = H_k(θ_k) − G − g_c(ω_i, ω_o) − c_g S`, with the installed gap G, the centrifugal
-//! gap growth g_c and the global ring growth `c_g S` shared by all (S = Σ N), and the local
-//! law `N_k = F(δ_k)` of the compliance chain. The coupled set is solved in every right-hand
-//! side evaluation by a scalar monotone Newton on S (φ(S) = S − Σ F(d_k − c_g S) is concave
-//! and increasing; from S = 0 the iterates rise monotonically; bisection guards), to a
-//! relative tolerance `load_tolerance_factor × rtol` (1e-12 by default), 1–2 iterations per
-//! solve on average (measured: 1418 iterations in 1246 solves for the baseline run).
-//! The elastic torque follows from virtual work on the reduced coordinate,
-//! `T_el = Σ N_k ∂H_k/∂ψ` (= Σ N_k R_i tan V_k for the reference type; for other types it
-//! carries the factor K_k/K_ref, |K_k/K_ref − 1| < 2e-3, which keeps the energy balance exact).
-//! **Damping** is Hunt–Crossley on the local approach, `N_k = N_el,k (1 + 1.5 χ δ̇_k)`, with
-//! `δ̇_k = ∂δ_k/∂ψ · ψ̇` from the linearised load solve (`∂S/∂ψ = Σ k_j ∂H_j/∂ψ / (1 + c_g Σ k_j)`);
-//! the damping force enters the torque as a Rayleigh generalised force `N_d,k ∂δ_k/∂ψ`, so
-//! its power is `Σ N_d,k δ̇_k ≥ 0`. The damping force is limited to `−N_el` (a contact never
-//! pulls); it keeps the sign of δ̇, so dissipation stays ≥ 0. No force jump at contact
-//! (N_el(0) = 0). **Friction:** the inner contact grips while the needed traction ratio
-//! tan V_k ≤ μ_s; above it the sprag slides with μ_k (torque μ_k N R_i, attitude held) — an
-//! event that never fires with these geometries (tan V ≤ tan V_lim = 0.063 < 0.10) but is
-//! implemented and counted. In overrun the sprags do not touch (cage stop) unless a type's
-//! stop clearance is ≤ 0; such a contact drags with `−μ_k N R_i`.
+//! Transitions: lifted → rubbing/wedged when M turns positive (*re-bond*; wedged if Δω > 0);
+//! rubbing → lifted when M turns negative (*detach*); rubbing → wedged when Δω turns positive
+//! (*first sync* or later); wedged → rubbing when u returns to 0 (*unload*; lifted at once if
+//! M < 0); wedged → at limit at u = u_lim (*limit*); at limit → wedged when Δω reverses
+//! (*regrip*). A loaded sprag does not lift: its contact force holds it. There is no common
+//! free play and no cage gate: the cage stop only bounds a lifted sprag's tilt.
 //!
-//! Why quasi-static (measured, `examples/engine_measurements.rs`, default parameters): sprag
-//! mass 6.5e-4 kg, tilt inertia 2.5e-9 kg·m²; the radial contact mode of a sprag between its
-//! two contacts is 92–126 kHz from 10 N to 20 kN (local stiffness 5.4e7–1.0e8 N/m), against a
-//! ring torsional mode of 34–39 Hz (torsional stiffness 130–177 N·m/rad from the statics'
-//! torque–twist curve, I_red = 2.9e-3 kg·m²): a ratio of ~3000. Along the calibrated baseline
-//! run the largest tilt acceleration is 3.4e4 rad/s², i.e. a tilt inertia moment of 8.4e-5
-//! N·m against contact moments of order N_max e = 5.6 N·m (ratio 1.5e-5; 6E: 9.4e-6), and the
-//! sprag's radial inertia force m|Ḧ| ≤ 7 mN against N_max = 17 kN. The comparison run is the
-//! test `slow_torque_ramp_reproduces_the_static_curve`: an undamped wind-up to 40 N·m whose
-//! take-up matches the statics' loaded equilibrium (an independent solve through the chain) to
-//! better than 1 % at every step. Before contact the free cage/sprag tilt is kinematic
-//! (dragged).
+//! **Load solve, ring bending coupled.** The loaded sprags' local approaches x solve
+//! `x + C F(x) = d` with F the local contact + strut law and `C = B + c_g 1 1ᵀ`, B the
+//! thin-ring bending influence between the slots' angles
+//! ([`SpragCompliance::ring_bending_influence_m_per_n`]) and c_g the Lamé ring growth: the
+//! statics' load sharing, solved by a semismooth Newton warm-started from the last solution
+//! in every right-hand-side evaluation (F = 0 for x ≤ 0, so an opened contact carries
+//! nothing). Layout therefore matters through ring bending (and through each slot's gravity
+//! phase), no more. The elastic torque is `Σ N_k ∂d_k/∂ψ` (virtual work).
+//!
+//! **Damping**: Hunt–Crossley on the local approach, `N = N_el (1 + 1.5 χ ẋ)`,
+//! `χ = (1 − e)/v_ref` from a coefficient of restitution e in a physical range, limited so a
+//! contact never pulls; enters the torque as a Rayleigh force `N_d ∂x/∂ψ` (power ≥ 0).
+//! **Friction**: tan V ≤ tan V_lim = 0.063 < μ_s, so a wedged inner contact always grips
+//! (no slide state); slip happens only at the limit and while rubbing.
+//!
+//! Why quasi-static sprags: the radial contact mode of a sprag is ~100 kHz against a ring mode
+//! of tens of Hz (`examples/engine_measurements.rs`); the tilt of a lifted sprag is not
+//! integrated (it rests at the cage stop), its return is taken as instantaneous.
 //!
 //! # Numerics
 //!
-//! The reduced state is (ψ, ω_i, Δω, α) plus quadratures for the energy balance (damping and
-//! slip dissipation, motor, load and drive work, centrifugal exchange; not error-controlled).
-//! Δω rather than ω_o is integrated so that the error control acts on the relative speed
-//! (70 rad/s) rather than on the absolute speed (1900 rad/s). The system is **not stiff**:
-//! explicit Dormand–Prince 5(4) with Hairer's PI controller and 5th-order dense output
-//! (`engine/dopri.rs`); measured h·ω_max = 0.25 for the median post-sync step (limit ≈ 3.3 on the real
-//! axis), and the heavy contact damping of the calibration gives a decay rate
-//! c_eff/I_red ≲ 500 1/s, h·λ ≲ 0.5. Every mode change happens **only** at a located event:
-//! Illinois root finding on the dense output of the accepted step, the state placed at the
-//! right end of the final bracket (the event function already on its new side); never inside
-//! a stage. Events: release, first synchronisation, cage back at its stop, Δω reversal (only
-//! while a sprag is held or the cage frozen — otherwise the zero crossings of a locked Δω
-//! would be noise), per sprag type: contact onset/loss, limit reached, friction slide;
-//! lock-up window enter/leave (a brief excursion out of and back into the window within one
-//! step is found on the dense output too). `Dopri5::step` returns why it stopped
-//! (internal step, event, stop time, failure), diffsol style. Runs are deterministic (no
-//! parallelism inside a run, no hash-map iteration, pure right-hand side with a bitwise
-//! memo of the last evaluation): reruns are bit-identical (tested).
+//! State (ψ, ω_i, Δω, φ_o) plus energy quadratures (damping, slip, motor, load, drives,
+//! centrifugal exchange). Dormand–Prince 5(4) with dense output (`engine/dopri.rs`); every
+//! mode change only at a located event (Illinois on the dense output, state placed on the
+//! event's new side); `Dopri5::step` returns why it stopped. Largest step 0.5 ms so the gravity
+//! phase (one revolution ≈ 3 ms) is sampled finely. Runs are deterministic (no parallelism,
+//! no hash maps, pure right-hand side with a bitwise memo): reruns are bit-identical.
 //!
-//! Per-run statistics ([`SolverStats`]): accepted/rejected steps, right-hand-side and model
-//! evaluations, load solves and their iterations, events by kind, step range. Typical
-//! baseline run: 217 steps, 5 rejected, 1340 RHS evaluations, ≈ 2 ms (criterion median,
-//! `benches/engagement.rs`; 6E ≈ 3–4 ms on the shared 2-core machine).
+//! # Metrics (after the first synchronisation t_s)
 //!
-//! Sprags of one type share every input (tilt, gap, ring growth): in this model a sprag's
-//! history depends on its slot only through its type, so the engine computes each type once
-//! and reports per slot. Per-slot effects (gravity during engagement, ring bending between
-//! point loads, tolerances) would break this symmetry; the lift-off ramp has the gravity phase
-//! per slot.
+//! `t_r` (to the Δω maximum, on the dense output), `t_e` (entry into the lock-up window that
+//! was then held `lockup_hold_s`), peak |ω̇_o|, Δω_max, peak torque, pop-over episodes; the
+//! re-bond speed; the first-stage limit margin of mixed layouts (the dynamic minimum-count
+//! check); per sprag: peak forces and p0, limit margin, first load, limit episodes, rubbing
+//! time, detach/re-bond counts; and `episodes`, the run's events in time order.
 //!
-//! # Metrics (all after the first synchronisation t_s)
-//!
-//! - response time `t_r = t(max Δω) − t_s`, the maximum of Δω = ω_i − ω_o located on the
-//!   dense output (root of d(Δω)/dt);
-//! - engagement time `t_e = t_in − t_s`, t_in the time Δω entered the lock-up window
-//!   |Δω| < `lockup_tolerance_rad_s` for the last time before staying inside for
-//!   `lockup_hold_s` (only after the first sprag contact);
-//! - peak outer-ring acceleration: max |ω̇_o| from the right-hand side at every accepted step
-//!   end, at both sides of every event, and at interior extrema suggested by the dense output
-//!   (parabola through start, middle and end rates, right-hand side at its vertex);
-//! - maximum speed difference Δω_max; peak clutch torque; saturation episodes and time;
-//! - per sprag ([`SpragResult`]): stop clearance, peak normal force (with damping), Hertz p0 at
-//!   it, minimum margin to the limit `1 − (H − G)/(H_lim − G)`, time of first load (the
-//!   staged engagement), slip-at-limit and friction-slide episodes and durations.
-//!
-//! A run that does not lock up within the simulated time is `failed` with the reason (e.g.
-//! "torque saturated: the sprags in contact slipped at their limit attitude and never
-//! locked"); invalid input is an [`EngineError`] listing every problem, never a panic.
-//!
-//! # API
+//! [`scenarios`] holds the lift-off test and the impact scenario on the same state machine.
+//! [`ENGINE_VERSION`] goes into cache keys.
 //!
 //! ```no_run
 //! use model::engine::*;
@@ -140,39 +102,33 @@
 //! let layout = Layout::two_type(inst.baseline().clone(), e, 15, &[1, 3, 6, 8, 11, 13]);
 //! let r = simulate(&clutch, &layout, &EngineParams::default(), &Scenario::default(),
 //!                  &SolverSettings::default(), false).unwrap();
-//! println!("{:?} {:?}", r.metrics.engagement_time_s, r.metrics.peak_outer_accel_rad_s2);
+//! println!("{:?} {:?}", r.metrics.engagement_time_s, r.episodes.len());
 //! ```
-//!
-//! [`SpragCompliance`] is the small interface to the compliance chain; [`ChainCompliance`]
-//! adapts [`crate::compliance::ComplianceChain`] (production), [`ProvisionalCompliance`] is a
-//! closed-form test double. [`liftoff_ramp`] runs the overrun lift-off scenario through
-//! [`crate::liftoff`]. [`ENGINE_VERSION`] goes into cache keys.
 
 mod chain;
 mod compliance;
 mod dopri;
-mod liftoff_ramp;
 mod params;
 mod result;
 mod run;
+pub mod scenarios;
 mod system;
-pub mod v3;
 
 pub use chain::ChainCompliance;
 pub use compliance::{ProvisionalCompliance, SpragCompliance};
-pub use liftoff_ramp::{LiftoffRamp, LiftoffRampResult, SlotLiftoff, liftoff_ramp};
 pub use params::{EngineError, EngineParams, Scenario, SolverSettings};
 pub use result::{
-    EnergyBalance, EventCounts, Metrics, RunResult, SolverStats, SpragResult, SpragState, Trace,
-    TracePoint,
+    EnergyBalance, Episode, EpisodeKind, EventCounts, Metrics, RunResult, SolverStats, SpragResult,
+    SpragState, Trace, TracePoint,
 };
 pub use run::simulate;
+pub use scenarios::{LiftoffResult, LiftoffTest, ReleaseStage, SlotRelease, impact, liftoff_test};
 
 use crate::geometry::{ClutchGeometry, SpragGeometry};
 use params::Problems;
 
 /// Version of the engine's results; part of every cache key. Bump whenever results change.
-pub const ENGINE_VERSION: &str = "engine-2";
+pub const ENGINE_VERSION: &str = "engine-3";
 
 /// Sprag layout of one design: the types and which type sits in each slot.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -254,12 +210,15 @@ impl Layout {
     }
 }
 
-/// The clutch as the engine sees it: compliance, the reference (Δ = 0) sprag that defines
-/// the cage kinematics and the free play, and the installed gap.
+/// The clutch as the engine sees it: compliance (with ring bending coupled between sprags,
+/// see [`ChainCompliance::new`]), the lift-off moment balance, the reference (Δ = 0) sprag
+/// and the installed gap.
 #[derive(Clone, Copy)]
 pub struct ClutchModel<'a> {
     /// The compliance chain.
     pub compliance: &'a dyn SpragCompliance,
+    /// The lift-off moment balance (lift-off scale; the engine rescales its spring moment).
+    pub liftoff: &'a crate::liftoff::LiftoffModel,
     /// Baseline (Δ = 0) sprag of the clutch.
     pub reference: &'a SpragGeometry,
     /// Installed gap G at rest (m): the height a sprag spans when it just touches both races.
@@ -277,14 +236,15 @@ impl std::fmt::Debug for ClutchModel<'_> {
 }
 
 impl<'a> ClutchModel<'a> {
-    /// The engine's view of an installed clutch (the other engineer's statics: lift budget
-    /// and installed gap G = H_base(θ_lim) − B) with the given compliance adapter.
+    /// The engine's view of an installed clutch (the statics' lift budget and installed gap
+    /// G = H_base(θ_lim) − B, its lift-off model) with the given compliance adapter.
     pub fn from_installed(
         installed: &'a crate::statics::InstalledClutch,
         compliance: &'a dyn SpragCompliance,
     ) -> Self {
         Self {
             compliance,
+            liftoff: installed.liftoff(),
             reference: installed.baseline(),
             installed_gap_m: installed.installed_gap_m(),
         }
@@ -320,7 +280,8 @@ impl<'a> ClutchModel<'a> {
 
 /// Lift budget B (m): the radial take-up of `sprag_count` baseline sprags sharing the
 /// design torque equally at the limit attitude, at rest (no centrifugal growth):
-/// `N_d = T_d / (n R_i tan V_lim)`, `B = δ_loc(N_d) + c_g n N_d`.
+/// `N_d = T_d / (n R_i tan V_lim)`, `B = δ_loc(N_d) + (Σ_j b(2πj/n) + c_g n) N_d`, b the ring
+/// bending influence the compliance couples (0 for a local law).
 pub fn lift_budget_m(
     reference: &SpragGeometry,
     compliance: &dyn SpragCompliance,
@@ -332,7 +293,12 @@ pub fn lift_budget_m(
         .wedge(reference.limit_attitude())
         .inner_wedge_angle_rad;
     let nd = design_torque_n_m / (n * reference.clutch.inner_race_radius_m * v.tan());
-    compliance.local_approach_m(nd) + compliance.global_compliance_m_per_n() * n * nd
+    let bending: f64 = (0..sprag_count)
+        .map(|j| {
+            compliance.ring_bending_influence_m_per_n(2.0 * std::f64::consts::PI * j as f64 / n)
+        })
+        .sum();
+    compliance.local_approach_m(nd) + (bending + compliance.global_compliance_m_per_n() * n) * nd
 }
 
 /// Installed gap G = H_base(θ_lim) − B (m).
@@ -343,6 +309,16 @@ pub fn installed_gap_m(
     sprag_count: usize,
 ) -> f64 {
     reference.limit_height() - lift_budget_m(reference, compliance, design_torque_n_m, sprag_count)
+}
+
+/// The clutch torque while the rings turn together under the motor and the load (N·m), from
+/// the ring equations `I_i ω̇ = T_m − T_c`, `I_o ω̇ = T_c − T_L`:
+/// `T_c = (T_m I_o + T_L I_i)/(I_i + I_o)`. The torque the first-engaging (long) sprags must
+/// carry alone once the speeds are matched: the study's required engagement torque where a
+/// study does not declare one.
+pub fn locked_clutch_torque_n_m(p: &EngineParams) -> f64 {
+    (p.motor_torque_n_m * p.outer_inertia_kg_m2 + p.load_torque_n_m * p.inner_inertia_kg_m2)
+        / (p.inner_inertia_kg_m2 + p.outer_inertia_kg_m2)
 }
 
 /// The study's design torque T_d = n R_i F_t with F_t = 374.43 N (Table 3) (N·m).

@@ -52,21 +52,29 @@ impl Problems {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EngineParams {
-    /// Inner ring (input side) polar inertia I_i (kg·m²). Calibrated (fixed in the default
-    /// calibration, see [`crate::calibration`]).
+    /// Inner ring (input side) polar inertia I_i (kg·m²). Assumed (4.7e-3, fixed in the
+    /// calibration: the ring-level targets do not separate the two inertias).
     pub inner_inertia_kg_m2: f64,
     /// Outer ring (output side) polar inertia I_o (kg·m²). Calibrated.
     pub outer_inertia_kg_m2: f64,
-    /// Constant motor torque T_m on the inner ring (N·m). Calibrated (tied to T_L by the
-    /// re-bond speed, see [`crate::calibration`]).
+    /// Constant motor torque T_m on the inner ring (N·m). Calibrated.
     pub motor_torque_n_m: f64,
     /// Constant load (resistance) torque T_L on the outer ring (N·m). Calibrated.
     pub load_torque_n_m: f64,
-    /// Free play c_0 (m): inner-contact clearance of a baseline sprag with the cage at its
-    /// disengaged stop. Calibrated.
-    pub free_play_m: f64,
-    /// Hunt–Crossley damping factor χ (s/m): `N = N_el (1 + 1.5 χ δ̇)`. Calibrated.
-    pub hunt_crossley_s_m: f64,
+    /// Run-scale critical speed of a baseline sprag (rad/s): the outer-ring speed at which
+    /// its lift-off moment balance is neutral at rest, gravity neutral, no ring acceleration.
+    /// It sets the run's energising (spring) moment `M_T,run = k ω_c0²`, `k = m r_G L_c`;
+    /// every type's moment is scaled by the same factor from the lift-off model, so the long
+    /// types' thresholds follow from the model's own Δ-dependence. Calibrated (on the
+    /// baseline's re-bond at 1900 rad/s, see [`crate::calibration`]); this is the one speed
+    /// scale of the engine (README "Speed scale").
+    pub baseline_critical_speed_rad_s: f64,
+    /// Coefficient of restitution e of a sprag–race contact (–), in the physical range
+    /// [0.2, 0.95]: Hunt–Crossley damping `N = N_el (1 + 1.5 χ ẋ)` with `χ = (1 − e)/v⁻`,
+    /// v⁻ the approach rate when the contact episode began (floored at the rate of the
+    /// lock-up tolerance). An impact at speed is lightly damped, a contact made gently is
+    /// heavily damped, as in Hunt and Crossley's law. Calibrated.
+    pub restitution: f64,
     /// Static friction coefficient μ_s at the inner contact (grip check `tan V ≤ μ_s`).
     /// Default 0.10 (handbook: lubricated hardened steel 0.08–0.11).
     pub static_friction: f64,
@@ -75,6 +83,7 @@ pub struct EngineParams {
 }
 
 impl Default for EngineParams {
+    /// The default calibration ([`crate::calibration::DEFAULT_CALIBRATED`]).
     fn default() -> Self {
         crate::calibration::DEFAULT_CALIBRATED
     }
@@ -93,8 +102,16 @@ impl EngineParams {
         p.positive("params.outer_inertia_kg_m2", self.outer_inertia_kg_m2);
         p.non_negative("params.motor_torque_n_m", self.motor_torque_n_m);
         p.non_negative("params.load_torque_n_m", self.load_torque_n_m);
-        p.non_negative("params.free_play_m", self.free_play_m);
-        p.non_negative("params.hunt_crossley_s_m", self.hunt_crossley_s_m);
+        p.positive(
+            "params.baseline_critical_speed_rad_s",
+            self.baseline_critical_speed_rad_s,
+        );
+        p.check(
+            self.restitution.is_finite() && self.restitution > 0.0 && self.restitution <= 1.0,
+            "params.restitution",
+            format!("must be in (0, 1], got {}", self.restitution),
+        );
+
         p.positive("params.static_friction", self.static_friction);
         p.non_negative("params.kinetic_friction", self.kinetic_friction);
         if self.kinetic_friction.is_finite()
@@ -110,12 +127,21 @@ impl EngineParams {
 }
 
 /// The engagement scenario (study §3.2: speed-driven outer ring in overrun, inner ring
-/// spinning up, release at 90 % of the outer speed, engagement under a constant load).
+/// spinning up, release at 90 % of the outer speed, engagement under a constant load). The
+/// outer ring first spins up from `initial_outer_speed_rad_s` along a ramp, so the sprags
+/// start on the inner race (installed, at rest relative to it) and lift off in the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Scenario {
     /// Outer ring speed while speed-driven ω_o0 (rad/s). Default 2000 (study, read as rad/s).
     pub outer_speed_rad_s: f64,
+    /// Outer ring speed at t = 0, where its spin-up ramp starts (rad/s). Default 1700
+    /// (assumed: below every sprag's threshold, so the run starts with the sprags on the
+    /// inner race).
+    pub initial_outer_speed_rad_s: f64,
+    /// Spin-up ramp of the outer ring to `outer_speed_rad_s` (rad/s²). Default 6000 (assumed:
+    /// the ramp ends (50 ms) well before the inner ring reaches the release speed).
+    pub outer_ramp_rad_s2: f64,
     /// The outer ring is released when ω_i reaches this fraction of ω_o. Default 0.9 (study).
     pub release_ratio: f64,
     /// Inner ring speed at t = 0 (rad/s). Default 1600 (assumed; only shifts the spin-up,
@@ -137,6 +163,8 @@ impl Default for Scenario {
     fn default() -> Self {
         Self {
             outer_speed_rad_s: 2000.0,
+            initial_outer_speed_rad_s: 1700.0,
+            outer_ramp_rad_s2: 6000.0,
             release_ratio: 0.9,
             initial_inner_speed_rad_s: 1600.0,
             lockup_tolerance_rad_s: 0.5,
@@ -158,6 +186,19 @@ impl Scenario {
 
     pub(crate) fn validate_into(&self, p: &mut Problems) {
         p.positive("scenario.outer_speed_rad_s", self.outer_speed_rad_s);
+        p.non_negative(
+            "scenario.initial_outer_speed_rad_s",
+            self.initial_outer_speed_rad_s,
+        );
+        p.positive("scenario.outer_ramp_rad_s2", self.outer_ramp_rad_s2);
+        if self.initial_outer_speed_rad_s.is_finite()
+            && self.initial_outer_speed_rad_s > self.outer_speed_rad_s
+        {
+            p.0.push(format!(
+                "scenario.initial_outer_speed_rad_s: {} must not exceed outer_speed_rad_s {}",
+                self.initial_outer_speed_rad_s, self.outer_speed_rad_s
+            ));
+        }
         p.check(
             self.release_ratio.is_finite() && self.release_ratio > 0.0 && self.release_ratio < 1.0,
             "scenario.release_ratio",
@@ -202,8 +243,9 @@ pub struct SolverSettings {
     pub atol_speed_rad_s: f64,
     /// Initial step (s). Default 1e-5.
     pub initial_step_s: f64,
-    /// Largest step (s). Default 1 ms (keeps event detection and peak sampling fine
-    /// against the ~40 Hz ring mode).
+    /// Largest step (s). Default 0.5 ms (keeps event detection fine against the cage's
+    /// gravity phase, one revolution ≈ 3 ms at 2000 rad/s, and peak sampling against the ring
+    /// mode).
     pub max_step_s: f64,
     /// Smallest step before the run is declared a numerical failure (s). Default 1e-14.
     pub min_step_s: f64,
@@ -224,7 +266,7 @@ impl Default for SolverSettings {
             atol_angle_rad: 1e-9,
             atol_speed_rad_s: 1e-6,
             initial_step_s: 1e-5,
-            max_step_s: 1e-3,
+            max_step_s: 5e-4,
             min_step_s: 1e-14,
             max_steps: 200_000,
             load_tolerance_factor: 1e-6,

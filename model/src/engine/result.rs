@@ -1,4 +1,4 @@
-//! Results of one engagement run.
+//! Results of one engine run.
 
 use serde::{Deserialize, Serialize};
 
@@ -9,16 +9,29 @@ pub struct Metrics {
     pub release_time_s: Option<f64>,
     /// Time of the first speed synchronisation (s), if any.
     pub sync_time_s: Option<f64>,
-    /// Outer ring speed at the first synchronisation ("re-bond" speed) (rad/s).
+    /// Outer ring speed at the first synchronisation (rad/s).
     pub sync_speed_rad_s: Option<f64>,
+    /// Outer ring speed at the first re-bond after the first synchronisation (rad/s): a
+    /// sprag lifted at the synchronisation returns to the inner race. None if no sprag was
+    /// lifted then or none returned.
+    pub rebond_speed_rad_s: Option<f64>,
+    /// Sprags lifted off the inner race at the first synchronisation.
+    pub lifted_at_sync: u32,
+    /// Dynamic first-stage margin (the study's §2.2.4 minimum-count question): the smallest
+    /// limit margin `1 − u/u_lim` of the longer sprags from the first synchronisation until
+    /// a sprag of the shortest type in the layout takes load (or the run ends). None for a
+    /// layout of one type. Negative when a long sprag reached its limit alone (−1 per
+    /// limit episode beyond the first reach, so the depth of the failure is visible).
+    pub first_stage_limit_margin: Option<f64>,
     /// Response time t_r (s): first synchronisation → maximum of Δω = ω_i − ω_o after it.
     pub response_time_s: Option<f64>,
     /// Engagement time t_e (s): first synchronisation → entry into the lock-up window that
     /// was then held for `lockup_hold_s`.
     pub engagement_time_s: Option<f64>,
-    /// Peak |ω̇_o| after the first synchronisation (rad/s²), from the right-hand side at every
-    /// accepted step end, at both sides of every event and at interior extrema suggested by
-    /// the dense output.
+    /// Peak outer-ring angular acceleration ω̇_o after the first synchronisation (rad/s²),
+    /// the impact on the output (largest positive value; the free deceleration under the load
+    /// is not an impact), from the right-hand side at every accepted step end, at both sides
+    /// of every event and at interior extrema suggested by the dense output.
     pub peak_outer_accel_rad_s2: f64,
     /// Maximum Δω = ω_i − ω_o after the first synchronisation (rad/s), located on the dense
     /// output.
@@ -37,14 +50,75 @@ pub struct Metrics {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SpragState {
-    /// Clear of the inner race (cage-held or dragged).
-    Clear,
-    /// In contact, rolling with the cage (gripping).
-    Loaded,
-    /// At its limit attitude, height clamped, slipping (PCE / overload deflection).
+    /// Centrifugally lifted off the inner race.
+    Lifted,
+    /// Spring-held on the inner race, unloaded (rubs in overrun).
+    Rubbing,
+    /// Wedged between the races, rolling, carrying load.
+    Wedged,
+    /// At its limit attitude, height clamped, the races slipping past it (PCE).
     AtLimit,
-    /// Inner contact sliding: the needed traction exceeded μ_s.
-    Sliding,
+    /// At its limit while every loaded sprag is: the set has popped over and the races slip
+    /// at the saturated torque; when the slip ends the sprag drops back to its touch attitude
+    /// rather than unrolling.
+    PoppedOver,
+}
+
+impl SpragState {
+    /// A number for plots and tables: 0 lifted, 1 rubbing, 2 wedged, 3 at limit, 4 popped
+    /// over.
+    pub fn code(self) -> f64 {
+        match self {
+            SpragState::Lifted => 0.0,
+            SpragState::Rubbing => 1.0,
+            SpragState::Wedged => 2.0,
+            SpragState::AtLimit => 3.0,
+            SpragState::PoppedOver => 4.0,
+        }
+    }
+}
+
+/// Kind of a run episode (event).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeKind {
+    /// The outer ring reached its overrun speed (end of the spin-up ramp).
+    RampEnd,
+    /// The outer ring was released.
+    Release,
+    /// First speed synchronisation.
+    FirstSync,
+    /// A sprag lost inner-race contact (centrifugal lift-off).
+    Detach,
+    /// A lifted sprag returned to the inner race.
+    Rebond,
+    /// A wedged sprag's load returned to zero (it rubs, or lifts).
+    Unload,
+    /// A sprag reached its limit attitude and slips there.
+    Limit,
+    /// Every loaded sprag at its limit: the set popped over, the races slip.
+    PopOver,
+    /// The races stopped slipping (Δω reversed): sprags at their limit re-grip there; a set
+    /// that popped over drops back to its touch attitude (its elastic energy lost in the flip).
+    Regrip,
+    /// Lock-up confirmed (at the time the window was entered).
+    LockUp,
+}
+
+/// One event of a run, in time order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Episode {
+    /// What happened.
+    pub kind: EpisodeKind,
+    /// When (s).
+    pub time_s: f64,
+    /// The slot, where it concerns one sprag.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slot: Option<usize>,
+    /// Inner ring speed (rad/s).
+    pub omega_inner_rad_s: f64,
+    /// Outer ring speed (rad/s).
+    pub omega_outer_rad_s: f64,
 }
 
 /// Per-sprag results.
@@ -56,8 +130,14 @@ pub struct SpragResult {
     pub type_name: String,
     /// Wedge difference Δ (m).
     pub difference_m: f64,
-    /// Clearance to the inner race with the cage at its stop, at rest (m); negative = preloaded.
-    pub stop_clearance_m: f64,
+    /// Run-scale critical speed at rest, gravity neutral, no ring acceleration (rad/s).
+    pub critical_speed_rad_s: f64,
+    /// Time spent rubbing the inner race in overrun (s).
+    pub rubbing_time_s: f64,
+    /// Lift-offs (detach events).
+    pub detach_count: u32,
+    /// Returns to the inner race (re-bond events).
+    pub rebond_count: u32,
     /// Peak normal force (inner contact, incl. damping) after first sync (N).
     pub peak_normal_force_n: f64,
     /// Peak Hertz pressure at the peak force (Pa).
@@ -65,11 +145,13 @@ pub struct SpragResult {
     /// Peak elastic (Hertz) part of the normal force, damping excluded (N).
     pub peak_elastic_force_n: f64,
     /// Hertz pressure at the peak elastic force (Pa): the strength check uses this, because
-    /// the calibrated Hunt–Crossley term lumps the drivetrain's dissipation into the contact
-    /// law and is not a contact pressure (see `optimizer::clutch::problem`).
+    /// the Hunt–Crossley term is a rate effect of the contact law, not a static contact
+    /// pressure (see `optimizer::clutch::problem`).
     pub peak_elastic_pressure_pa: f64,
-    /// Minimum margin to the limit attitude, `1 − used lift / available lift`, with
-    /// `used = H(θ) − G` and `available = H(θ_lim) − G` (G the installed gap at rest).
+    /// Minimum margin to the limit attitude over the run, `1 − u/u_lim`: the wind-up u
+    /// (relative race rotation since the sprag touched) against the wind-up that brings it
+    /// from its touch attitude to its limit attitude. 1 for a sprag never loaded, 0 at the
+    /// limit.
     pub min_limit_margin: f64,
     /// Time of first load after the first synchronisation (s), if ever loaded.
     pub first_load_time_s: Option<f64>,
@@ -77,34 +159,30 @@ pub struct SpragResult {
     pub limit_episodes: u32,
     /// Total time at the limit (s).
     pub limit_time_s: f64,
-    /// Friction (traction > μ_s) sliding episodes (count).
-    pub slide_episodes: u32,
-    /// Total sliding time (s).
-    pub slide_time_s: f64,
 }
 
 /// Event counts by kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EventCounts {
+    /// End of the outer ring's spin-up ramp.
+    pub ramp_end: u32,
     /// Outer ring released.
     pub release: u32,
     /// First speed synchronisation.
     pub first_sync: u32,
-    /// Δω turned positive again with the cage at its stop.
+    /// Δω turned positive with rubbing sprags (they start to wedge).
     pub speed_forward: u32,
-    /// Δω turned negative (cage reverses, held sprags unroll).
+    /// Δω turned negative with sprags at their limit (they re-grip).
     pub speed_reversal: u32,
-    /// Cage back at its stop.
-    pub cage_at_stop: u32,
-    /// Sprag-type contact onsets.
-    pub contact: u32,
-    /// Sprag-type contact losses.
-    pub contact_lost: u32,
-    /// Sprag-type limit attitude reached.
+    /// Sprag lift-offs.
+    pub detach: u32,
+    /// Sprag returns to the inner race.
+    pub rebond: u32,
+    /// Wedged sprags unloaded to zero.
+    pub unload: u32,
+    /// Sprag limit attitude reached.
     pub limit_reached: u32,
-    /// Sprag-type friction slide onsets.
-    pub friction_slide: u32,
-    /// Saturation (all loaded sprags at the limit) starts.
+    /// Saturation (all loaded sprags at the limit: pop-over) starts.
     pub saturation_start: u32,
     /// Saturation ends.
     pub saturation_end: u32,
@@ -177,10 +255,8 @@ pub struct TracePoint {
     pub omega_outer_rad_s: f64,
     /// Outer ring angular acceleration (rad/s²).
     pub outer_accel_rad_s2: f64,
-    /// Relative race rotation since first sync (rad).
+    /// Relative race rotation ψ (rad).
     pub relative_rotation_rad: f64,
-    /// Common cage tilt α (rad).
-    pub tilt_rad: f64,
     /// Clutch torque (N·m).
     pub clutch_torque_n_m: f64,
     /// Per slot: normal force (N).
@@ -217,6 +293,8 @@ pub struct RunResult {
     pub solver: SolverStats,
     /// Energy balance.
     pub energy: EnergyBalance,
+    /// The run's events in time order.
+    pub episodes: Vec<Episode>,
     /// Time history, if asked for.
     pub trace: Option<Trace>,
 }

@@ -1,4 +1,5 @@
-//! The driver: builds the system, steps the integrator, handles events, collects metrics.
+//! The driver: builds the system for a scenario, steps the integrator, handles events
+//! (mode changes), records episodes and collects the metrics.
 
 use super::compliance::SpragCompliance;
 use super::dopri::{Dopri5, DopriSettings, StepOutcome};
@@ -8,7 +9,7 @@ use super::system::*;
 use super::{ClutchModel, ENGINE_VERSION, Layout};
 
 #[derive(Debug, Clone, Default)]
-struct TypeTrack {
+struct SpragTrack {
     peak_n: f64,
     peak_p0: f64,
     peak_n_el: f64,
@@ -18,15 +19,18 @@ struct TypeTrack {
     limit_eps: u32,
     limit_time: f64,
     limit_since: Option<f64>,
-    slide_eps: u32,
-    slide_time: f64,
-    slide_since: Option<f64>,
+    rub_time: f64,
+    rub_since: Option<f64>,
+    detach: u32,
+    rebond: u32,
 }
 
 struct Track {
     release: Option<f64>,
     sync: Option<f64>,
     sync_speed: Option<f64>,
+    rebond_speed: Option<f64>,
+    lifted_at_sync: u32,
     dw_max: f64,
     dw_max_t: Option<f64>,
     peak_accel: f64,
@@ -36,12 +40,40 @@ struct Track {
     sat_since: Option<f64>,
     lock_entry: Option<f64>,
     events: EventCounts,
-    types: Vec<TypeTrack>,
-    // energy at the start of the window
+    sprags: Vec<SpragTrack>,
+    episodes: Vec<Episode>,
+    /// First stage: open until a sprag of the shortest type takes load.
+    first_stage_open: bool,
+    first_stage_margin: Option<f64>,
     e0_kin: f64,
     e0_el: f64,
     y0: [f64; N_STATE],
     peak_elastic: f64,
+}
+
+impl Track {
+    fn episode(&mut self, kind: EpisodeKind, t: f64, slot: Option<usize>, y: &[f64]) {
+        self.episodes.push(Episode {
+            kind,
+            time_s: t,
+            slot,
+            omega_inner_rad_s: y[WI],
+            omega_outer_rad_s: w_outer(y),
+        });
+    }
+}
+
+/// How a run starts (the scenarios share one state machine).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Start {
+    /// The study's engagement run: spin-up ramp, overrun, release, engagement.
+    Engagement,
+    /// Lift-off test: inner ring held at rest, the outer ring spun up along the ramp from
+    /// `initial_outer_speed_rad_s` to `outer_speed_rad_s`; ends at the top of the ramp.
+    Liftoff,
+    /// Impact: every sprag touching at zero wind-up at t = 0 with relative speed `dw0`, the
+    /// rings at speed `omega` (outer free): the energy-bound and re-contact checks.
+    Impact { dw0: f64, omega: f64 },
 }
 
 /// Runs one engagement simulation (see the module docs of [`super`]).
@@ -53,82 +85,137 @@ pub fn simulate(
     settings: &SolverSettings,
     record_trace: bool,
 ) -> Result<RunResult, EngineError> {
+    run(
+        clutch,
+        layout,
+        params,
+        scenario,
+        settings,
+        record_trace,
+        Start::Engagement,
+    )
+}
+
+/// The run-scale lift-off data of every slot of `layout`.
+pub(crate) fn sprag_data(
+    clutch: &ClutchModel<'_>,
+    layout: &Layout,
+    params: &EngineParams,
+) -> Result<Vec<SpragData>, EngineError> {
+    let lm = clutch.liftoff;
+    let err = |e: crate::liftoff::LiftoffError| EngineError::Invalid(vec![format!("liftoff: {e}")]);
+    // One speed scale: the run's energising (spring) moment is the lift-off model's scaled so
+    // that the baseline sprag's critical speed at rest is `baseline_critical_speed_rad_s`.
+    let scale = lm
+        .run_spring_scale(clutch.reference, params.baseline_critical_speed_rad_s)
+        .map_err(err)?;
+    let n = layout.slots.len();
+    let mut out = Vec::with_capacity(n);
+    for (slot, &ti) in layout.slots.iter().enumerate() {
+        let geom = layout.types[ti].clone();
+        let mut lift = lm.sprag(&geom).map_err(err)?;
+        lift.spring_moment_n_m *= scale;
+        out.push(SpragData {
+            slot,
+            group: ti,
+            theta_lim: geom.limit_attitude(),
+            geom,
+            angle: 2.0 * std::f64::consts::PI * slot as f64 / n as f64,
+            lift,
+        });
+    }
+    Ok(out)
+}
+
+pub(crate) fn run(
+    clutch: &ClutchModel<'_>,
+    layout: &Layout,
+    params: &EngineParams,
+    scenario: &Scenario,
+    settings: &SolverSettings,
+    record_trace: bool,
+    start: Start,
+) -> Result<RunResult, EngineError> {
     let mut p = Problems::default();
     params.validate_into(&mut p);
     scenario.validate_into(&mut p);
     settings.validate_into(&mut p);
     layout.validate_into(clutch.reference, &mut p);
     clutch.validate_into(&mut p);
-    // Free play must leave the baseline sprag a stop attitude inside [0, θ_lim].
-    let reference = clutch.reference.clone();
-    let stop_height = clutch.installed_gap_m - params.free_play_m;
-    let theta_stop = if p.0.is_empty() {
-        match reference.attitude_in_gap(stop_height) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                p.0.push(format!(
-                    "params.free_play_m: {} m leaves no stop attitude for the baseline sprag ({e})",
-                    params.free_play_m
-                ));
-                None
-            }
-        }
-    } else {
-        None
-    };
     p.finish()?;
-    let theta_stop = theta_stop.expect("checked above");
-    let alpha_stop = reference.tilt_at_attitude(theta_stop);
-
-    // Group slots by type (types that hold no slot are dropped; order = type index).
-    let mut types = Vec::new();
-    for (ti, g) in layout.types.iter().enumerate() {
-        let slots: Vec<usize> = layout
-            .slots
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| **t == ti)
-            .map(|(s, _)| s)
-            .collect();
-        if slots.is_empty() {
-            continue;
-        }
-        let theta_lim = g.limit_attitude();
-        types.push(TypeData {
-            geom: g.clone(),
-            count: slots.len() as f64,
-            slots,
-            theta_lim,
-            h_lim: g.height(theta_lim),
-        });
-    }
+    let sprags = sprag_data(clutch, layout, params)?;
+    let n = sprags.len();
     let compliance: &dyn SpragCompliance = clutch.compliance;
     let load_rtol = (settings.load_tolerance_factor * settings.rtol).max(1e-15);
+    let r_i = clutch.reference.clutch.inner_race_radius_m;
     let mut eng = Engine::new(
-        types,
-        reference,
+        sprags,
         compliance,
         clutch.installed_gap_m,
-        alpha_stop,
+        r_i,
+        1.5 * (1.0 - params.restitution),
         *params,
         *scenario,
         load_rtol,
     );
-    let nt = eng.types.len();
+    let min_diff = layout
+        .slots
+        .iter()
+        .map(|&t| layout.types[t].difference_m)
+        .fold(f64::INFINITY, f64::min);
+    let mixed = layout
+        .slots
+        .iter()
+        .any(|&t| layout.types[t].difference_m > min_diff);
+    let shortest: Vec<bool> = eng
+        .sprags
+        .iter()
+        .map(|s| s.geom.difference_m <= min_diff)
+        .collect();
     let mut y0 = vec![0.0; N_STATE];
-    y0[WI] = scenario.initial_inner_speed_rad_s;
-    y0[DW] = scenario.initial_inner_speed_rad_s - scenario.outer_speed_rad_s;
-    y0[ALPHA] = alpha_stop;
-    eng.evaluate(0.0, &y0);
-    for j in 0..nt {
-        eng.mode.types[j].in_contact = eng.kin[j].delta >= 0.0;
+    match start {
+        Start::Engagement => {
+            y0[WI] = scenario.initial_inner_speed_rad_s;
+            y0[DW] = scenario.initial_inner_speed_rad_s - scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = if scenario.initial_outer_speed_rad_s < scenario.outer_speed_rad_s {
+                Phase::Ramp
+            } else {
+                Phase::Driven
+            };
+        }
+        Start::Liftoff => {
+            y0[WI] = 0.0;
+            y0[DW] = -scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = Phase::Ramp;
+            eng.mode.inner_held = true;
+        }
+        Start::Impact { dw0, omega } => {
+            y0[WI] = omega + dw0;
+            y0[DW] = dw0;
+            eng.mode.phase = Phase::Engaged;
+        }
+    }
+    // Initial contact states from the moment balance (installed: on the inner race unless
+    // the balance lifts the sprag already).
+    // The cage moves each type's unloaded sprags as a set: start them all rubbing, then let
+    // the set's mean balance decide.
+    for k in 0..n {
+        eng.mode.sprags[k].contact = Contact::Rubbing;
     }
     eng.invalidate();
-    let stop_clearance: Vec<f64> = eng
-        .types
-        .iter()
-        .map(|t| clutch.installed_gap_m - t.geom.height(t.geom.attitude_at_tilt(alpha_stop)))
-        .collect();
+    eng.evaluate(0.0, &y0);
+    for k in 0..n {
+        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].group_moment >= 0.0;
+        eng.mode.sprags[k].contact = if on {
+            Contact::Rubbing
+        } else {
+            Contact::Lifted
+        };
+        if on && matches!(start, Start::Impact { .. }) {
+            eng.start_wedge(k, 0.0, y0[WI], w_outer(&y0));
+        }
+    }
+    eng.invalidate();
 
     let dopri_settings = DopriSettings {
         rtol: settings.rtol,
@@ -149,6 +236,8 @@ pub fn simulate(
         release: None,
         sync: None,
         sync_speed: None,
+        rebond_speed: None,
+        lifted_at_sync: 0,
         dw_max: 0.0,
         dw_max_t: None,
         peak_accel: 0.0,
@@ -158,18 +247,38 @@ pub fn simulate(
         sat_since: None,
         lock_entry: None,
         events: EventCounts::default(),
-        types: vec![
-            TypeTrack {
-                min_margin: f64::INFINITY,
-                ..TypeTrack::default()
+        sprags: vec![
+            SpragTrack {
+                min_margin: 1.0,
+                ..SpragTrack::default()
             };
-            nt
+            n
         ],
+        episodes: Vec::new(),
+        first_stage_open: false,
+        first_stage_margin: None,
         e0_kin: 0.0,
         e0_el: 0.0,
         y0: [0.0; N_STATE],
         peak_elastic: 0.0,
     };
+    for k in 0..n {
+        if eng.mode.sprags[k].contact == Contact::Rubbing {
+            tr.sprags[k].rub_since = Some(0.0);
+        }
+    }
+    if let Start::Impact { .. } = start {
+        tr.sync = Some(0.0);
+        tr.sync_speed = Some(w_outer(&st.y));
+        tr.dw_max = st.y[DW].max(0.0);
+        tr.dw_max_t = Some(0.0);
+        eng.mode.contact_seen = true;
+        for s in tr.sprags.iter_mut() {
+            s.first_load = Some(0.0);
+            s.rub_since = None;
+        }
+        tr.first_stage_open = mixed;
+    }
     set_energy_origin(&mut tr, &mut eng, st.t, &st.y);
     let mut trace = record_trace.then(Trace::default);
     if let Some(tc) = trace.as_mut() {
@@ -182,13 +291,10 @@ pub fn simulate(
         let t_stop = stop_time(&tr, &eng.mode, scenario);
         let was_engaged = eng.mode.phase == Phase::Engaged;
         let outcome = st.step(&mut eng, t_stop);
-        if matches!(outcome, StepOutcome::Failed(_)) {
-            if let StepOutcome::Failed(m) = outcome {
-                failure = Some(m);
-            }
+        if let StepOutcome::Failed(m) = outcome {
+            failure = Some(m);
             break;
         }
-        // Metrics over the accepted (possibly truncated) step, in the pre-event mode.
         if was_engaged {
             observe_step(&mut tr, &mut eng, &st, &mut ybuf);
             window_recheck(&mut tr, &mut eng, &st, &mut ybuf);
@@ -201,7 +307,7 @@ pub fn simulate(
                 }
             }
             StepOutcome::Event(i) => {
-                handle_event(i, t, &mut st, &mut eng, &mut tr);
+                handle_event(i, t, &mut st, &mut eng, &mut tr, &shortest);
                 eng.invalidate();
                 st.restart(&mut eng);
                 let y = st.y.clone();
@@ -210,6 +316,9 @@ pub fn simulate(
                 }
                 if let Some(tc) = trace.as_mut() {
                     push_trace(tc, &mut eng, t, &y);
+                }
+                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
+                    break;
                 }
             }
             StepOutcome::Stop => {
@@ -228,6 +337,7 @@ pub fn simulate(
                         };
                         tr.lock_entry = Some(since);
                         tr.events.lock_up += 1;
+                        tr.episode(EpisodeKind::LockUp, since, None, &y);
                         eng.invalidate();
                         st.restart(&mut eng);
                         if scenario.settle_s <= 0.0 {
@@ -238,7 +348,6 @@ pub fn simulate(
                         break;
                     }
                     _ if t >= hard => break,
-                    // A stop time that moved (window re-entered inside the step): go on.
                     _ => {}
                 }
             }
@@ -247,29 +356,26 @@ pub fn simulate(
     }
     let t_end = st.t;
     let y_end = st.y.clone();
-    // Close open episodes.
-    for (j, tt) in tr.types.iter_mut().enumerate() {
-        if let Some(s) = tt.limit_since.take() {
-            tt.limit_time += t_end - s;
+    for s in tr.sprags.iter_mut() {
+        if let Some(a) = s.limit_since.take() {
+            s.limit_time += t_end - a;
         }
-        if let Some(s) = tt.slide_since.take() {
-            tt.slide_time += t_end - s;
+        if let Some(a) = s.rub_since.take() {
+            s.rub_time += t_end - a;
         }
-        let _ = j;
     }
-    let frozen_at_end = eng.mode.cage == Cage::Frozen;
+    let saturated_at_end = eng.mode.saturated;
     if let Some(s) = tr.sat_since.take() {
         tr.sat_time += t_end - s;
     }
-    // Energy balance.
     eng.invalidate();
     eng.evaluate(t_end, &y_end);
     let energy = energy_balance(&tr, &mut eng, &y_end);
 
     let engaged = matches!(eng.mode.window, Window::Locked { .. });
-    let reason = if engaged {
-        None
-    } else if let Some(f) = failure {
+    let reason = if start == Start::Liftoff || engaged {
+        failure.clone()
+    } else if let Some(f) = failure.clone() {
         Some(f)
     } else if tr.release.is_none() {
         Some(format!(
@@ -283,12 +389,12 @@ pub fn simulate(
         ))
     } else if !eng.mode.contact_seen {
         Some(format!(
-            "no sprag reached the inner race within {} s after synchronisation",
+            "no sprag took load within {:.4} s after synchronisation (every sprag stayed lifted)",
             t_end - tr.sync.unwrap_or(0.0)
         ))
-    } else if frozen_at_end {
+    } else if saturated_at_end {
         Some(
-            "torque saturated: the sprags in contact slipped at their limit attitude and never locked"
+            "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
                 .to_string(),
         )
     } else {
@@ -297,7 +403,7 @@ pub fn simulate(
             t_end - tr.sync.unwrap_or(0.0),
             y_end[DW].abs(),
             if tr.sat_eps > 0 {
-                format!(", after {} saturation episode(s)", tr.sat_eps)
+                format!(", after {} pop-over episode(s)", tr.sat_eps)
             } else {
                 String::new()
             }
@@ -308,6 +414,13 @@ pub fn simulate(
         release_time_s: tr.release,
         sync_time_s: sync,
         sync_speed_rad_s: tr.sync_speed,
+        rebond_speed_rad_s: tr.rebond_speed,
+        lifted_at_sync: tr.lifted_at_sync,
+        first_stage_limit_margin: if mixed {
+            tr.first_stage_margin.or(Some(1.0))
+        } else {
+            None
+        },
         response_time_s: match (sync, tr.dw_max_t) {
             (Some(s), Some(t)) => Some(t - s),
             _ => None,
@@ -323,29 +436,27 @@ pub fn simulate(
         saturation_time_s: tr.sat_time,
         end_time_s: t_end,
     };
-    let mut sprags: Vec<SpragResult> = Vec::with_capacity(layout.slots.len());
-    for (j, t) in eng.types.iter().enumerate() {
-        let tt = &tr.types[j];
-        for &slot in &t.slots {
-            sprags.push(SpragResult {
-                slot,
-                type_name: t.geom.name.clone(),
-                difference_m: t.geom.difference_m,
-                stop_clearance_m: stop_clearance[j],
-                peak_normal_force_n: tt.peak_n,
-                peak_pressure_pa: tt.peak_p0,
-                peak_elastic_force_n: tt.peak_n_el,
-                peak_elastic_pressure_pa: tt.peak_p0_el,
-                min_limit_margin: tt.min_margin,
-                first_load_time_s: tt.first_load,
-                limit_episodes: tt.limit_eps,
-                limit_time_s: tt.limit_time,
-                slide_episodes: tt.slide_eps,
-                slide_time_s: tt.slide_time,
-            });
-        }
+    let mut sprags = Vec::with_capacity(n);
+    for (k, s) in eng.sprags.iter().enumerate() {
+        let tt = &tr.sprags[k];
+        sprags.push(SpragResult {
+            slot: s.slot,
+            type_name: s.geom.name.clone(),
+            difference_m: s.geom.difference_m,
+            critical_speed_rad_s: s.lift.critical_speed_rad_s(0.0, 0.0),
+            rubbing_time_s: tt.rub_time,
+            detach_count: tt.detach,
+            rebond_count: tt.rebond,
+            peak_normal_force_n: tt.peak_n,
+            peak_pressure_pa: tt.peak_p0,
+            peak_elastic_force_n: tt.peak_n_el,
+            peak_elastic_pressure_pa: tt.peak_p0_el,
+            min_limit_margin: tt.min_margin,
+            first_load_time_s: tt.first_load,
+            limit_episodes: tt.limit_eps,
+            limit_time_s: tt.limit_time,
+        });
     }
-    sprags.sort_by_key(|s| s.slot);
     let solver = SolverStats {
         steps: st.stats.steps,
         rejected_steps: st.stats.rejected,
@@ -361,16 +472,22 @@ pub fn simulate(
         },
         max_step_s: st.stats.max_step,
     };
+    let failed = if start == Start::Liftoff {
+        failure.is_some()
+    } else {
+        !engaged
+    };
     Ok(RunResult {
         unit_reading: "rad".to_string(),
         engine_version: ENGINE_VERSION.to_string(),
         engaged,
-        failed: !engaged,
+        failed,
         reason,
         metrics,
         sprags,
         solver,
         energy,
+        episodes: tr.episodes,
         trace,
     })
 }
@@ -431,10 +548,12 @@ fn energy_balance(tr: &Track, eng: &mut Engine<'_>, y: &[f64]) -> EnergyBalance 
     }
 }
 
-/// Per-type and ring-level peaks at one point (current mode).
+/// Ring-level and per-sprag peaks at one point (current mode).
 fn observe_point(tr: &mut Track, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
     let e = eng.evaluate(t, y);
-    tr.peak_accel = tr.peak_accel.max(e.dw_o.abs());
+    // The impact accelerates the output: the peak is the largest positive ω̇_o (the free
+    // deceleration under the load before any sprag carries is not an impact).
+    tr.peak_accel = tr.peak_accel.max(e.dw_o);
     tr.peak_torque = tr.peak_torque.max(e.torque);
     let dw = y[DW];
     if dw > tr.dw_max {
@@ -443,21 +562,33 @@ fn observe_point(tr: &mut Track, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
     }
     let u = eng.elastic_energy();
     tr.peak_elastic = tr.peak_elastic.max(u - tr.e0_el);
-    for j in 0..eng.types.len() {
-        let k = eng.kin[j];
-        let td = &eng.types[j];
-        let tt = &mut tr.types[j];
-        if k.n_total > tt.peak_n {
-            tt.peak_n = k.n_total;
-            tt.peak_p0 = eng.compliance.peak_pressure_pa(k.n_total);
+    let mut stage_margin = f64::INFINITY;
+    for k in 0..eng.sprags.len() {
+        if !eng.is_loaded(k) {
+            continue;
         }
-        if k.n_el > tt.peak_n_el {
-            tt.peak_n_el = k.n_el;
-            tt.peak_p0_el = eng.compliance.peak_pressure_pa(k.n_el);
+        let kin = eng.kin[k];
+        let m = eng.mode.sprags[k];
+        let tt = &mut tr.sprags[k];
+        if kin.n_total > tt.peak_n {
+            tt.peak_n = kin.n_total;
+            tt.peak_p0 = eng.compliance.peak_pressure_pa(kin.n_total);
         }
-        let avail = td.h_lim - eng.gap;
-        let used = k.height - eng.gap;
-        tt.min_margin = tt.min_margin.min(1.0 - used / avail);
+        if kin.n_el > tt.peak_n_el {
+            tt.peak_n_el = kin.n_el;
+            tt.peak_p0_el = eng.compliance.peak_pressure_pa(kin.n_el);
+        }
+        let margin = if m.u_lim > 0.0 {
+            1.0 - kin.u / m.u_lim
+        } else {
+            0.0
+        };
+        tt.min_margin = tt.min_margin.min(margin);
+        stage_margin = stage_margin.min(margin);
+    }
+    if tr.first_stage_open && stage_margin.is_finite() {
+        let v = tr.first_stage_margin.unwrap_or(1.0).min(stage_margin);
+        tr.first_stage_margin = Some(v);
     }
 }
 
@@ -496,16 +627,12 @@ fn observe_step(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut [f
     let b = st.dense_rate(mid, WI) - st.dense_rate(mid, DW);
     st.dense(th_end, ybuf);
     let y_end = ybuf.to_vec();
-    let c = {
-        let e = eng.evaluate(st.t, &y_end);
-        e.dw_o
-    };
+    let c = eng.evaluate(st.t, &y_end).dw_o;
     if b.abs() > a.abs().max(c.abs()) {
-        // Vertex of the parabola through (0, a), (mid, b), (th_end, c).
         let (x1, x2) = (mid, th_end);
         let denom = x1 * x2 * (x1 - x2);
-        let ca = (x2 * (b - a) - x1 * (c - a)) / denom; // quadratic coefficient
-        let cb = (x1 * x1 * (c - a) - x2 * x2 * (b - a)) / denom; // linear coefficient
+        let ca = (x2 * (b - a) - x1 * (c - a)) / denom;
+        let cb = (x1 * x1 * (c - a) - x2 * x2 * (b - a)) / denom;
         if ca != 0.0 {
             let xv = (-cb / (2.0 * ca)).clamp(0.0, th_end);
             st.dense(xv, ybuf);
@@ -551,7 +678,6 @@ fn window_recheck(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut 
     if dw_at(th_x, ybuf).abs() < tol {
         return;
     }
-    // Re-entry between the extremum and the step end.
     let (mut a, mut b) = (th_x, th_end);
     for _ in 0..60 {
         let m = 0.5 * (a + b);
@@ -569,31 +695,24 @@ fn window_recheck(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut 
     }
 }
 
-fn sprag_state(eng: &Engine<'_>, j: usize) -> SpragState {
-    let k = eng.kin[j];
-    if k.delta.is_nan() || k.delta <= 0.0 {
-        return SpragState::Clear;
-    }
-    match eng.mode.types[j].hold {
-        Hold::Rolling => SpragState::Loaded,
-        Hold::AtLimit => SpragState::AtLimit,
-        Hold::Sliding => SpragState::Sliding,
+fn sprag_state(eng: &Engine<'_>, k: usize) -> SpragState {
+    match eng.mode.sprags[k].contact {
+        Contact::Lifted => SpragState::Lifted,
+        Contact::Rubbing => SpragState::Rubbing,
+        Contact::Wedged => SpragState::Wedged,
+        Contact::AtLimit if eng.mode.saturated => SpragState::PoppedOver,
+        Contact::AtLimit => SpragState::AtLimit,
     }
 }
 
 fn push_trace(tc: &mut Trace, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
     let e = eng.evaluate(t, y);
-    let n_slots: usize = eng.types.iter().map(|t| t.slots.len()).sum();
-    let mut forces = vec![0.0; n_slots];
-    let mut states = vec![SpragState::Clear; n_slots];
-    for j in 0..eng.types.len() {
-        let s = sprag_state(eng, j);
-        for &slot in &eng.types[j].slots {
-            if slot < n_slots {
-                forces[slot] = eng.kin[j].n_total;
-                states[slot] = s;
-            }
-        }
+    let n = eng.sprags.len();
+    let mut forces = vec![0.0; n];
+    let mut states = vec![SpragState::Lifted; n];
+    for k in 0..n {
+        forces[k] = eng.kin[k].n_total;
+        states[k] = sprag_state(eng, k);
     }
     tc.points.push(TracePoint {
         t_s: t,
@@ -601,77 +720,260 @@ fn push_trace(tc: &mut Trace, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
         omega_outer_rad_s: w_outer(y),
         outer_accel_rad_s2: e.dw_o,
         relative_rotation_rad: y[PSI],
-        tilt_rad: y[ALPHA],
         clutch_torque_n_m: e.torque,
         normal_force_n: forces,
         state: states,
     });
 }
 
-fn release_holds(eng: &mut Engine<'_>, tr: &mut Track, t: f64, alpha: f64) {
-    for j in 0..eng.types.len() {
-        let m = eng.mode.types[j];
-        if m.hold != Hold::Rolling {
-            let g = &eng.types[j].geom;
-            let tilt_hold = g.tilt_at_attitude(m.theta_hold);
-            let tm = &mut eng.mode.types[j];
-            tm.offset = alpha - tilt_hold;
-            tm.hold = Hold::Rolling;
-            let tt = &mut tr.types[j];
-            if let Some(s) = tt.limit_since.take() {
-                tt.limit_time += t - s;
+/// A sprag that returns to the inner race (or is on it when Δω turns positive): wedges if
+/// the inner race is overtaking, rubs otherwise.
+fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+    let tt = &mut tr.sprags[k];
+    if let Some(a) = tt.rub_since.take() {
+        tt.rub_time += t - a;
+    }
+    if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 {
+        eng.start_wedge(k, y[PSI], y[WI], w_outer(y));
+        eng.mode.contact_seen = true;
+        if let Some(s) = tr.sync
+            && tr.sprags[k].first_load.is_none()
+        {
+            tr.sprags[k].first_load = Some(t - s);
+        }
+        if shortest[k] {
+            tr.first_stage_open = false;
+        }
+    } else {
+        eng.mode.sprags[k].contact = Contact::Rubbing;
+        tr.sprags[k].rub_since = Some(t);
+    }
+}
+
+/// After a mode change the lift-off balance can jump (the Euler term follows the outer
+/// ring's acceleration, which changes at the ramp's end, at release and whenever the clutch
+/// torque jumps): a sign change that happens *at* the event is not a crossing the integrator
+/// can see, so apply it here, until no sprag changes.
+fn settle_contacts(eng: &mut Engine<'_>, tr: &mut Track, t: f64, y: &[f64], shortest: &[bool]) {
+    // Each pass applies one change and re-evaluates (a change moves the others' balance).
+    for _ in 0..=2 * eng.sprags.len() {
+        eng.invalidate();
+        eng.evaluate(t, y);
+        let mut changed = false;
+        for k in 0..eng.sprags.len() {
+            // Only a jump counts: a balance within a hair of zero is an event's own crossing
+            // (located to the event tolerance), which the event function handles.
+            let band = 1e-6 * eng.sprags[k].lift.spring_moment_n_m;
+            let moment = eng.kin[k].group_moment;
+            let m = eng.mode.sprags[k];
+            match m.contact {
+                // Sprags that crossed their limit in the same step as the located event (equal
+                // sprags cross together): the integrator sees only the first crossing.
+                Contact::Wedged if y[DW] > 0.0 && y[PSI] - m.psi_touch >= m.u_lim => {
+                    reach_limit(eng, tr, k, t, y);
+                    changed = true;
+                }
+                Contact::Wedged
+                    if y[DW] <= 0.0 && y[PSI] - m.psi_touch <= -UNLOAD_HYSTERESIS_RAD =>
+                {
+                    unload(eng, tr, k, t, y);
+                    changed = true;
+                }
+                Contact::Lifted if moment > band => {
+                    for j in group_members(eng, k, Contact::Lifted) {
+                        rebond(eng, tr, j, t, y, shortest);
+                    }
+                    changed = true;
+                }
+                Contact::Rubbing if moment < -band => {
+                    for j in group_members(eng, k, Contact::Rubbing) {
+                        detach(eng, tr, j, t, y);
+                    }
+                    changed = true;
+                }
+                _ => {}
             }
-            if let Some(s) = tt.slide_since.take() {
-                tt.slide_time += t - s;
+            if changed {
+                break;
             }
+        }
+        if !changed {
+            break;
         }
     }
 }
 
-fn handle_event(i: usize, t: f64, st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mut Track) {
-    let dw = st.y[DW];
+/// A wedged sprag whose wind-up returned below zero: it rubs (the lift-off balance then
+/// decides in the settle step whether its set lifts).
+fn unload(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
+    tr.events.unload += 1;
+    tr.episode(EpisodeKind::Unload, t, Some(k), y);
+    eng.mode.sprags[k].contact = Contact::Rubbing;
+    tr.sprags[k].rub_since = Some(t);
+    eng.kin[k].x = 0.0;
+    eng.kin[k].n_el = 0.0;
+}
+
+fn reach_limit(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
+    tr.events.limit_reached += 1;
+    tr.episode(EpisodeKind::Limit, t, Some(k), y);
+    eng.mode.sprags[k].contact = Contact::AtLimit;
+    tr.sprags[k].limit_eps += 1;
+    tr.sprags[k].limit_since = Some(t);
+    if tr.first_stage_open {
+        let v = tr.first_stage_margin.unwrap_or(1.0).min(0.0);
+        tr.first_stage_margin = Some(v - if tr.sprags[k].limit_eps > 1 { 1.0 } else { 0.0 });
+    }
+}
+
+/// The sprags of `k`'s type in contact state `c` (the set the cage moves together).
+fn group_members(eng: &Engine<'_>, k: usize, c: Contact) -> Vec<usize> {
+    let g = eng.sprags[k].group;
+    (0..eng.sprags.len())
+        .filter(|&j| eng.sprags[j].group == g && eng.mode.sprags[j].contact == c)
+        .collect()
+}
+
+fn rebond(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+    tr.events.rebond += 1;
+    tr.sprags[k].rebond += 1;
+    tr.episode(EpisodeKind::Rebond, t, Some(k), y);
+    if tr.sync.is_some() && tr.rebond_speed.is_none() && tr.lifted_at_sync > 0 {
+        tr.rebond_speed = Some(w_outer(y));
+    }
+    touch(eng, tr, k, t, y, shortest);
+}
+
+fn detach(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
+    tr.events.detach += 1;
+    tr.sprags[k].detach += 1;
+    tr.episode(EpisodeKind::Detach, t, Some(k), y);
+    eng.mode.sprags[k].contact = Contact::Lifted;
+    let tt = &mut tr.sprags[k];
+    if let Some(a) = tt.rub_since.take() {
+        tt.rub_time += t - a;
+    }
+}
+
+fn handle_event(
+    i: usize,
+    t: f64,
+    st: &mut Dopri5,
+    eng: &mut Engine<'_>,
+    tr: &mut Track,
+    shortest: &[bool],
+) {
+    let y = st.y.clone();
+    let dw = y[DW];
     match i {
+        EV_RAMP_END => {
+            tr.events.ramp_end += 1;
+            tr.episode(EpisodeKind::RampEnd, t, None, &y);
+            // The drive holds the overrun speed exactly from here on.
+            st.y[DW] = st.y[WI] - eng.sc.outer_speed_rad_s;
+            eng.mode.phase = Phase::Driven;
+            if !eng.mode.inner_held && st.y[WI] >= eng.sc.release_ratio * eng.sc.outer_speed_rad_s {
+                eng.mode.phase = Phase::Released;
+                tr.release = Some(t);
+                tr.events.release += 1;
+                tr.episode(EpisodeKind::Release, t, None, &y);
+            }
+        }
         EV_RELEASE => {
             eng.mode.phase = Phase::Released;
             tr.release = Some(t);
             tr.events.release += 1;
+            tr.episode(EpisodeKind::Release, t, None, &y);
         }
-        EV_SYNC_UP => {
-            if eng.mode.phase == Phase::Released {
-                eng.mode.phase = Phase::Engaged;
-                tr.sync = Some(t);
-                tr.sync_speed = Some(w_outer(&st.y));
-                tr.dw_max = dw.max(0.0);
-                tr.dw_max_t = Some(t);
-                tr.events.first_sync += 1;
-                st.y[PSI] = 0.0;
-                for j in 0..eng.types.len() {
-                    if eng.mode.types[j].in_contact {
-                        tr.types[j].first_load = Some(0.0);
+        EV_SYNC => {
+            eng.mode.phase = Phase::Engaged;
+            tr.sync = Some(t);
+            tr.sync_speed = Some(w_outer(&y));
+            tr.dw_max = dw.max(0.0);
+            tr.dw_max_t = Some(t);
+            tr.events.first_sync += 1;
+            tr.episode(EpisodeKind::FirstSync, t, None, &y);
+            st.y[PSI] = 0.0;
+            let y = st.y.clone();
+            tr.lifted_at_sync = eng
+                .mode
+                .sprags
+                .iter()
+                .filter(|m| m.contact == Contact::Lifted)
+                .count() as u32;
+            tr.first_stage_open = shortest.iter().any(|&b| !b);
+            // Rubbing sprags start to wedge as the inner race overtakes (after the event, Δω ≥ 0).
+            for k in 0..eng.sprags.len() {
+                if eng.mode.sprags[k].contact == Contact::Rubbing {
+                    let tt = &mut tr.sprags[k];
+                    if let Some(a) = tt.rub_since.take() {
+                        tt.rub_time += t - a;
+                    }
+                    eng.start_wedge(k, 0.0, y[WI], w_outer(&y));
+                    eng.mode.contact_seen = true;
+                    tr.sprags[k].first_load = Some(0.0);
+                    if shortest[k] {
+                        tr.first_stage_open = false;
                     }
                 }
-                eng.invalidate();
-                let y = st.y.clone();
-                set_energy_origin(tr, eng, t, &y);
-            } else {
-                tr.events.speed_forward += 1;
             }
-            eng.mode.cage = Cage::Dragged;
+            eng.invalidate();
+            set_energy_origin(tr, eng, t, &y);
         }
-        EV_REVERSE => {
+        EV_DW_UP => {
+            tr.events.speed_forward += 1;
+            for k in 0..eng.sprags.len() {
+                if eng.mode.sprags[k].contact == Contact::Rubbing {
+                    touch(eng, tr, k, t, &y, shortest);
+                }
+            }
+        }
+        EV_DW_DOWN => {
             tr.events.speed_reversal += 1;
-            if eng.mode.cage == Cage::Frozen {
+            let popped = eng.mode.saturated;
+            if popped {
+                eng.mode.saturated = false;
                 tr.events.saturation_end += 1;
                 if let Some(s) = tr.sat_since.take() {
                     tr.sat_time += t - s;
                 }
             }
-            eng.mode.cage = Cage::Dragged;
-            release_holds(eng, tr, t, st.y[ALPHA]);
-        }
-        EV_STOP => {
-            tr.events.cage_at_stop += 1;
-            eng.mode.cage = Cage::Stop;
+            // A set that popped over has rolled past its limit: when the races stop slipping
+            // its sprags drop back to their touch attitude under their springs instead of
+            // unrolling elastically, so the elastic energy they held is lost in the flip
+            // (booked as slip dissipation, the balance stays closed). A sprag that only
+            // reached its limit while others still held re-grips where it is.
+            eng.invalidate();
+            eng.evaluate(t, &y);
+            let u_before = eng.elastic_energy();
+            let mut any = false;
+            for k in 0..eng.sprags.len() {
+                let m = eng.mode.sprags[k];
+                if m.contact == Contact::AtLimit {
+                    any = true;
+                    if popped {
+                        eng.start_wedge(k, y[PSI], y[WI], w_outer(&y));
+                        eng.kin[k].n_el = 0.0;
+                        eng.kin[k].x = 0.0;
+                    } else {
+                        let sm = &mut eng.mode.sprags[k];
+                        sm.contact = Contact::Wedged;
+                        sm.psi_touch = y[PSI] - m.u_lim;
+                    }
+                    let tt = &mut tr.sprags[k];
+                    if let Some(a) = tt.limit_since.take() {
+                        tt.limit_time += t - a;
+                    }
+                }
+            }
+            if popped {
+                eng.invalidate();
+                eng.evaluate(t, &y);
+                st.y[E_SLIP] += u_before - eng.elastic_energy();
+            }
+            if any {
+                tr.episode(EpisodeKind::Regrip, t, None, &y);
+            }
         }
         EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
             tr.events.lock_window_enter += 1;
@@ -682,67 +984,56 @@ fn handle_event(i: usize, t: f64, st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mu
             eng.mode.window = Window::Outside;
         }
         _ => {
-            let j = (i - EV_TYPE_BASE) / EV_PER_TYPE;
-            match (i - EV_TYPE_BASE) % EV_PER_TYPE {
-                EV_CONTACT => {
-                    tr.events.contact += 1;
-                    eng.mode.types[j].in_contact = true;
-                    if let Some(s) = tr.sync
-                        && tr.types[j].first_load.is_none()
-                    {
-                        tr.types[j].first_load = Some(t - s);
+            let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
+            match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
+                EV_REBOND => {
+                    for j in group_members(eng, k, Contact::Lifted) {
+                        rebond(eng, tr, j, t, &y, shortest);
                     }
                 }
-                EV_LOSS => {
-                    tr.events.contact_lost += 1;
-                    eng.mode.types[j].in_contact = false;
+                EV_DETACH => {
+                    for j in group_members(eng, k, Contact::Rubbing) {
+                        detach(eng, tr, j, t, &y);
+                    }
                 }
-                EV_LIMIT => {
-                    tr.events.limit_reached += 1;
-                    let tm = &mut eng.mode.types[j];
-                    tm.hold = Hold::AtLimit;
-                    tm.theta_hold = eng.types[j].theta_lim;
-                    tr.types[j].limit_eps += 1;
-                    tr.types[j].limit_since = Some(t);
-                }
-                _ => {
-                    tr.events.friction_slide += 1;
-                    let th = eng.attitude(j, st.y[ALPHA]);
-                    let tm = &mut eng.mode.types[j];
-                    tm.hold = Hold::Sliding;
-                    tm.theta_hold = th;
-                    tr.types[j].slide_eps += 1;
-                    tr.types[j].slide_since = Some(t);
-                }
+                EV_UNLOAD => unload(eng, tr, k, t, &y),
+                _ => reach_limit(eng, tr, k, t, &y),
             }
         }
     }
-    // Saturation: every sprag in contact held at its limit (or sliding) while the races
-    // still advance: the drag clip slips and the cage freezes.
-    if eng.mode.phase == Phase::Engaged {
-        let m = &eng.mode;
-        let any = m.types.iter().any(|x| x.in_contact);
-        let all_held = m
-            .types
-            .iter()
-            .filter(|x| x.in_contact)
-            .all(|x| x.hold != Hold::Rolling);
-        let dragged = m.cage == Cage::Dragged;
-        if any {
-            eng.mode.contact_seen = true;
+    settle_contacts(eng, tr, t, &st.y.clone(), shortest);
+    // A sprag that joins while the set slips ends the pop-over: it carries load below its limit.
+    if eng.mode.saturated && eng.mode.sprags.iter().any(|m| m.contact == Contact::Wedged) {
+        eng.mode.saturated = false;
+        tr.events.saturation_end += 1;
+        if let Some(s) = tr.sat_since.take() {
+            tr.sat_time += t - s;
         }
-        if dragged && any && all_held && dw > 0.0 {
-            eng.mode.cage = Cage::Frozen;
+    }
+    // Pop-over: every loaded sprag at its limit while the inner race still overtakes.
+    if eng.mode.phase == Phase::Engaged && !eng.mode.saturated && st.y[DW] > 0.0 {
+        let loaded: Vec<Contact> = eng
+            .mode
+            .sprags
+            .iter()
+            .map(|m| m.contact)
+            .filter(|c| matches!(c, Contact::Wedged | Contact::AtLimit))
+            .collect();
+        if !loaded.is_empty() && loaded.iter().all(|&c| c == Contact::AtLimit) {
+            eng.mode.saturated = true;
             tr.sat_eps += 1;
             tr.sat_since = Some(t);
             tr.events.saturation_start += 1;
+            let y = st.y.clone();
+            tr.episode(EpisodeKind::PopOver, t, None, &y);
         }
-        if eng.mode.contact_seen
-            && eng.mode.window == Window::Outside
-            && dw.abs() < eng.sc.lockup_tolerance_rad_s
-            && !matches!(i, EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO)
-        {
-            eng.mode.window = Window::Inside { since: t };
-        }
+    }
+    if eng.mode.phase == Phase::Engaged
+        && eng.mode.contact_seen
+        && eng.mode.window == Window::Outside
+        && st.y[DW].abs() < eng.sc.lockup_tolerance_rad_s
+        && !matches!(i, EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO)
+    {
+        eng.mode.window = Window::Inside { since: t };
     }
 }

@@ -1,51 +1,66 @@
-//! The reduced engagement system: state, modes, quasi-static contact solve, torques and
-//! event functions (see the module docs of [`super`] for the model).
+//! The reduced engagement system of engine v3: state, per-sprag contact modes, the coupled
+//! quasi-static load solve, torques and event functions (see the module docs of [`super`]).
+
+use nalgebra::{DMatrix, DVector};
 
 use super::compliance::SpragCompliance;
 use super::dopri::{Direction, OdeSystem};
 use super::params::{EngineParams, Scenario};
 use crate::geometry::SpragGeometry;
+use crate::liftoff::SpragLiftoff;
 
 /// State vector layout.
-pub(crate) const PSI: usize = 0; // relative race rotation θ_i − θ_o since first sync (rad)
+pub(crate) const PSI: usize = 0; // relative race rotation θ_i − θ_o (rad)
 pub(crate) const WI: usize = 1; // inner ring speed (rad/s)
 pub(crate) const DW: usize = 2; // relative speed Δω = ω_i − ω_o (rad/s)
-
-/// Outer ring speed from the state.
-pub(crate) fn w_outer(y: &[f64]) -> f64 {
-    y[WI] - y[DW]
-}
-pub(crate) const ALPHA: usize = 3; // common cage (body) tilt α (rad)
+pub(crate) const PHI: usize = 3; // outer ring (and cage) angle (rad): gravity phase
 pub(crate) const E_DAMP: usize = 4; // damping dissipation (J)
-pub(crate) const E_SLIP: usize = 5; // slip dissipation (J)
+pub(crate) const E_SLIP: usize = 5; // slip dissipation (at the limit and rubbing) (J)
 pub(crate) const W_MOTOR: usize = 6; // motor work (J)
 pub(crate) const W_LOAD: usize = 7; // work against the load torque (J)
-pub(crate) const W_DRIVE: usize = 8; // work of the outer-ring speed drive (J)
+pub(crate) const W_DRIVE: usize = 8; // work of the speed drives (J)
 pub(crate) const W_CF: usize = 9; // elastic energy change from centrifugal gap growth (J)
 pub(crate) const N_STATE: usize = 10;
 /// Error-controlled components (the rest are quadratures).
 pub(crate) const N_CONTROLLED: usize = 4;
 
-/// Event indices (fixed layout; per-type events follow).
-pub(crate) const EV_RELEASE: usize = 0;
-pub(crate) const EV_SYNC_UP: usize = 1;
-pub(crate) const EV_REVERSE: usize = 2;
-pub(crate) const EV_STOP: usize = 3;
-pub(crate) const EV_WIN_ENTER_HI: usize = 4;
-pub(crate) const EV_WIN_ENTER_LO: usize = 5;
-pub(crate) const EV_WIN_LEAVE_HI: usize = 6;
-pub(crate) const EV_WIN_LEAVE_LO: usize = 7;
-pub(crate) const EV_TYPE_BASE: usize = 8;
-pub(crate) const EV_PER_TYPE: usize = 4;
-pub(crate) const EV_CONTACT: usize = 0;
-pub(crate) const EV_LOSS: usize = 1;
-pub(crate) const EV_LIMIT: usize = 2;
-pub(crate) const EV_SLIDE: usize = 3;
+/// Outer ring speed from the state.
+pub(crate) fn w_outer(y: &[f64]) -> f64 {
+    y[WI] - y[DW]
+}
+
+/// Ring-level event indices (fixed layout; per-sprag events follow).
+pub(crate) const EV_RAMP_END: usize = 0;
+pub(crate) const EV_RELEASE: usize = 1;
+pub(crate) const EV_SYNC: usize = 2;
+pub(crate) const EV_DW_UP: usize = 3;
+pub(crate) const EV_DW_DOWN: usize = 4;
+pub(crate) const EV_WIN_ENTER_HI: usize = 5;
+pub(crate) const EV_WIN_ENTER_LO: usize = 6;
+pub(crate) const EV_WIN_LEAVE_HI: usize = 7;
+pub(crate) const EV_WIN_LEAVE_LO: usize = 8;
+pub(crate) const EV_SPRAG_BASE: usize = 9;
+pub(crate) const EV_PER_SPRAG: usize = 4;
+/// Lifted sprag: the lift-off moment balance turns energising (re-bond).
+pub(crate) const EV_REBOND: usize = 0;
+/// Rubbing sprag: the balance turns lifting (detach).
+pub(crate) const EV_DETACH: usize = 1;
+/// Wedged sprag: its wind-up returns below zero (unload).
+pub(crate) const EV_UNLOAD: usize = 2;
+/// A wedged sprag returns to rubbing only when the races have turned back this far past its
+/// touch point (rad). Between 0 and −this it carries nothing (x ≤ 0 ⇒ F = 0), exactly as a
+/// rubbing sprag at Δω ≈ 0; without the band the noise of a locked Δω around zero would
+/// switch every touching sprag back and forth at every crossing (a Zeno cascade of events).
+pub(crate) const UNLOAD_HYSTERESIS_RAD: f64 = 1e-6;
+/// Wedged sprag: its wind-up reaches the limit attitude.
+pub(crate) const EV_LIMIT: usize = 3;
 
 /// Drive phase of the scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Phase {
-    /// Outer ring speed-driven, inner ring spinning up.
+    /// Outer ring speed-driven along its spin-up ramp; inner ring under the motor (or held).
+    Ramp,
+    /// Outer ring speed-driven at its overrun speed, inner ring spinning up.
     Driven,
     /// Outer ring released, speeds not yet synchronised.
     Released,
@@ -53,26 +68,47 @@ pub(crate) enum Phase {
     Engaged,
 }
 
-/// Cage mode.
+/// Contact state of one sprag with the inner race.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Cage {
-    /// Held at the disengaged stop by the drag (overrun).
-    Stop,
-    /// Dragged / driven with the relative race rotation: dα = dψ / K_ref.
-    Dragged,
-    /// Every sprag in contact is at its limit: the drag clip slips, α frozen.
-    Frozen,
+pub(crate) enum Contact {
+    /// Centrifugally lifted off the inner race (resting against the cage stop).
+    Lifted,
+    /// Held on the inner race by its spring, unloaded: rubs in overrun, follows the gap.
+    Rubbing,
+    /// Wedged between the races, rolling: its wind-up follows the relative race rotation.
+    Wedged,
+    /// At its limit attitude: cannot rise further; the races slip past it (PCE).
+    AtLimit,
 }
 
-/// What holds a sprag type's attitude.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Hold {
-    /// Attitude follows the cage: θ = π/2 + (α − offset) − γ.
-    Rolling,
-    /// At its limit attitude (PCE): height clamped, slips.
-    AtLimit,
-    /// Needed traction above μ_s: the inner contact slides with μ_k, attitude held.
-    Sliding,
+/// Mode of one sprag.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SpragMode {
+    pub contact: Contact,
+    /// ψ at which the current wedged episode started from zero wind-up (rad).
+    pub psi_touch: f64,
+    /// Attitude at zero wind-up of the current episode (rad).
+    pub theta_touch: f64,
+    /// Relative race rotation per attitude at the touch attitude, K (–).
+    pub k_roll: f64,
+    /// Wind-up that brings the sprag to its limit attitude, `K (θ_lim − θ_touch)` (rad).
+    pub u_lim: f64,
+    /// Hunt–Crossley `1.5 χ` of this contact episode (s/m), `χ = (1 − e)/v⁻` with v⁻ the
+    /// approach rate when the episode began.
+    pub chi15: f64,
+}
+
+impl SpragMode {
+    pub fn lifted() -> Self {
+        Self {
+            contact: Contact::Lifted,
+            psi_touch: 0.0,
+            theta_touch: 0.0,
+            k_roll: 1.0,
+            u_lim: 0.0,
+            chi15: 0.0,
+        }
+    }
 }
 
 /// Lock-up window state.
@@ -83,68 +119,69 @@ pub(crate) enum Window {
     Locked { since: f64, confirmed: f64 },
 }
 
-/// Mode of one sprag type.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct TypeMode {
-    pub hold: Hold,
-    /// Attitude while held (rad).
-    pub theta_hold: f64,
-    /// Tilt offset accumulated while held (rad).
-    pub offset: f64,
-    /// On the contact side of the interference (δ ≥ 0), as tracked by events.
-    pub in_contact: bool,
-}
-
 /// The discrete mode of the system.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Mode {
     pub phase: Phase,
-    pub cage: Cage,
-    pub types: Vec<TypeMode>,
+    pub sprags: Vec<SpragMode>,
     pub contact_seen: bool,
     pub window: Window,
+    /// Every loaded sprag at its limit while the races advance (the set popped over).
+    pub saturated: bool,
+    /// The inner ring is speed-driven (lift-off scenario) instead of motor-driven.
+    pub inner_held: bool,
 }
 
-/// Precomputed data of one sprag type in the layout.
+/// Precomputed data of one sprag (slot).
 #[derive(Debug, Clone)]
-pub(crate) struct TypeData {
+pub(crate) struct SpragData {
+    pub slot: usize,
+    /// Index of the sprag's type in the layout: the lift-off group it moves with.
+    pub group: usize,
     pub geom: SpragGeometry,
-    /// How many slots hold this type.
-    pub count: f64,
-    /// The slots.
-    pub slots: Vec<usize>,
+    /// Angular position of the slot on the cage (rad).
+    pub angle: f64,
+    /// Lift-off moment balance on the run's speed scale.
+    pub lift: SpragLiftoff,
     pub theta_lim: f64,
-    pub h_lim: f64,
 }
 
-/// Per-type quantities of one evaluation.
+/// Per-sprag quantities of one evaluation.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Kin {
-    pub height: f64,
-    pub tan_v: f64,
-    /// Interference before the global term: H − G − growth (m).
+    /// Attitude (rad).
+    pub theta: f64,
+    /// Wind-up u = ψ − ψ_touch (rad), 0 when not wedged.
+    pub u: f64,
+    /// Interference H − G − growth (m).
     pub d: f64,
-    /// Local approach δ = d − c_g S (m).
-    pub delta: f64,
+    /// Local approach x (m) of the load solve.
+    pub x: f64,
     pub n_el: f64,
     pub k: f64,
-    /// ∂H/∂ψ (m/rad).
+    /// ∂d/∂ψ (m/rad).
     pub gain: f64,
-    /// ∂δ/∂ψ (m/rad).
+    /// ∂x/∂ψ (m/rad).
     pub beta: f64,
     /// Total normal force including damping, ≥ 0 (N).
     pub n_total: f64,
-    /// Torque contribution of one sprag (N·m).
+    /// Spring-held normal force of a rubbing sprag (N).
+    pub n_rub: f64,
+    /// Torque contribution (N·m).
     pub torque: f64,
+    /// Lift-off moment balance of this slot: > 0 energising, < 0 lifting (N·m).
+    pub moment: f64,
+    /// Mean balance of the unloaded sprags of this sprag's type in the same contact state
+    /// (lifted, or rubbing): the cage moves them as a set, so this decides their state.
+    pub group_moment: f64,
+    pub tan_v: f64,
 }
 
 /// Scalar results of one evaluation.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Eval {
-    pub s: f64,
     pub torque: f64,
     pub psi_dot: f64,
-    pub alpha_dot: f64,
     pub dw_i: f64,
     pub dw_o: f64,
     pub p_damp: f64,
@@ -155,19 +192,21 @@ pub(crate) struct Eval {
 
 /// The clutch system.
 pub(crate) struct Engine<'a> {
-    pub types: Vec<TypeData>,
-    pub reference: SpragGeometry,
+    pub sprags: Vec<SpragData>,
     pub compliance: &'a dyn SpragCompliance,
     pub gap: f64,
-    pub cg: f64,
     pub r_i: f64,
-    pub alpha_stop: f64,
+    /// Coupled compliance between loaded sprags, `C = B + c_g 1 1ᵀ` (m/N), n × n.
+    pub coupling: DMatrix<f64>,
+    /// `1.5 (1 − e)` of the Hunt–Crossley law (–).
+    pub hc_factor: f64,
     pub p: EngineParams,
     pub sc: Scenario,
     pub load_rtol: f64,
     pub mode: Mode,
     pub kin: Vec<Kin>,
     pub last: Eval,
+    /// Bitwise memo of the last evaluation's (t, controlled state).
     memo: Option<(f64, [f64; N_CONTROLLED])>,
     pub load_solves: u64,
     pub load_iters: u64,
@@ -177,43 +216,37 @@ pub(crate) struct Engine<'a> {
 impl<'a> Engine<'a> {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        types: Vec<TypeData>,
-        reference: SpragGeometry,
+        sprags: Vec<SpragData>,
         compliance: &'a dyn SpragCompliance,
         gap: f64,
-        alpha_stop: f64,
+        r_i: f64,
+        hc_factor: f64,
         p: EngineParams,
         sc: Scenario,
         load_rtol: f64,
     ) -> Self {
-        let n = types.len();
-        let r_i = reference.clutch.inner_race_radius_m;
+        let n = sprags.len();
         let cg = compliance.global_compliance_m_per_n();
+        let coupling = DMatrix::from_fn(n, n, |a, b| {
+            compliance.ring_bending_influence_m_per_n(sprags[a].angle - sprags[b].angle) + cg
+        });
         Self {
-            types,
-            reference,
+            sprags,
             compliance,
             gap,
-            cg,
             r_i,
-            alpha_stop,
+            coupling,
+            hc_factor,
             p,
             sc,
             load_rtol,
             mode: Mode {
-                phase: Phase::Driven,
-                cage: Cage::Stop,
-                types: vec![
-                    TypeMode {
-                        hold: Hold::Rolling,
-                        theta_hold: 0.0,
-                        offset: 0.0,
-                        in_contact: false,
-                    };
-                    n
-                ],
+                phase: Phase::Ramp,
+                sprags: vec![SpragMode::lifted(); n],
                 contact_seen: false,
                 window: Window::Outside,
+                saturated: false,
+                inner_held: false,
             },
             kin: vec![Kin::default(); n],
             last: Eval::default(),
@@ -229,71 +262,228 @@ impl<'a> Engine<'a> {
         self.memo = None;
     }
 
-    /// Attitude of type `j` at tilt `alpha` in the current mode.
-    pub fn attitude(&self, j: usize, alpha: f64) -> f64 {
-        let m = &self.mode.types[j];
-        match m.hold {
-            Hold::Rolling => self.types[j].geom.attitude_at_tilt(alpha - m.offset),
-            Hold::AtLimit | Hold::Sliding => m.theta_hold,
+    /// Outer ring acceleration imposed by the drive in the driven phases (rad/s²).
+    pub fn drive_accel(&self) -> f64 {
+        match self.mode.phase {
+            Phase::Ramp => self.sc.outer_ramp_rad_s2,
+            _ => 0.0,
         }
     }
 
-    /// Relative race rotation per unit tilt of the reference sprag at tilt `alpha`.
-    pub fn k_ref(&self, alpha: f64) -> f64 {
-        let th = self.reference.attitude_at_tilt(alpha);
-        self.reference.race_rotation_per_attitude(th)
+    /// Lift-off moment balance of sprag `k` (N·m; > 0 keeps it on the inner race) at outer
+    /// speed `w_o`, cage angle `phi` and outer acceleration `eps`.
+    pub fn moment(&self, k: usize, w_o: f64, phi: f64, eps: f64) -> f64 {
+        let s = &self.sprags[k];
+        let g = (s.angle + phi).cos();
+        s.lift.spring_moment_n_m + g * s.lift.gravity_moment_n_m + s.lift.euler_moment_n_m(eps)
+            - s.lift.centrifugal_moment_n_m(w_o)
     }
 
-    /// Solves `S = Σ m_j F(d_j − c_g S)` (monotone Newton from S = 0; φ is concave and
-    /// increasing, so the iterates rise monotonically to the root; bisection guards).
-    fn solve_load(&mut self) -> f64 {
+    /// Attitude at which sprag `k` just spans the gap at growth `growth` (rad).
+    pub fn touch_attitude(&self, k: usize, growth: f64) -> f64 {
+        let g = &self.sprags[k].geom;
+        g.attitude_in_gap(self.gap + growth)
+            .unwrap_or_else(|_| g.limit_attitude())
+    }
+
+    /// Starts a wedged episode of sprag `k` from zero wind-up at ψ = `psi`. Its damping is
+    /// Hunt and Crossley's for the approach rate at this moment, `v⁻ = (∂d/∂ψ) Δω`, with Δω
+    /// floored at the lock-up tolerance (a contact made at a relative speed below it is taken
+    /// as made at it: HC's χ = (1 − e)/v⁻ grows without bound as v⁻ → 0).
+    pub fn start_wedge(&mut self, k: usize, psi: f64, w_i: f64, w_o: f64) {
+        let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
+        let th = self.touch_attitude(k, growth);
+        let g = &self.sprags[k].geom;
+        let kr = g.race_rotation_per_attitude(th);
+        let v_in = g.lift_rate(th) / kr * (w_i - w_o).abs().max(self.sc.lockup_tolerance_rad_s);
+        let chi15 = self.hc_factor / v_in;
+        let m = &mut self.mode.sprags[k];
+        m.contact = Contact::Wedged;
+        m.psi_touch = psi;
+        m.theta_touch = th;
+        m.k_roll = kr;
+        m.u_lim = kr * (self.sprags[k].theta_lim - th).max(0.0);
+        m.chi15 = chi15;
+    }
+
+    /// Solves `x + C F(x) = d` over the loaded sprags (semismooth Newton, warm-started from
+    /// the last solution; F = 0 for x ≤ 0, so an opened contact takes no load) and returns
+    /// the Jacobian's LU for the rate solve.
+    fn solve_load(
+        &mut self,
+        loaded: &[usize],
+    ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
         self.load_solves += 1;
-        let cg = self.cg;
-        let mut hi = 0.0;
-        for (kj, t) in self.kin.iter().zip(&self.types) {
-            if kj.d > 0.0 {
-                hi += t.count * self.compliance.local_force_n(kj.d);
+        let m = loaded.len();
+        if m == 0 {
+            return None;
+        }
+        if let Some(lu) = self.solve_load_in_forces(loaded) {
+            return Some(lu);
+        }
+        let scale = loaded
+            .iter()
+            .map(|&k| self.kin[k].d.abs())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let tol = self.load_rtol * scale;
+        let mut x = DVector::from_fn(m, |a, _| {
+            let kj = &self.kin[loaded[a]];
+            if kj.x > 0.0 && kj.x <= kj.d {
+                kj.x
+            } else {
+                kj.d
             }
-        }
-        if hi <= 0.0 {
-            return 0.0;
-        }
-        let mut lo = 0.0;
-        let mut s = 0.0;
-        for _ in 0..100 {
+        });
+        let mut f = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
+        let mut kd = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, m);
+        let residual = |x: &DVector<f64>, f: &mut DVector<f64>, kd: &mut DVector<f64>| {
+            for a in 0..m {
+                let (fa, ka) = if x[a] > 0.0 {
+                    self.compliance.local_force_and_stiffness_near(x[a], f[a])
+                } else {
+                    (0.0, 0.0)
+                };
+                f[a] = fa;
+                kd[a] = ka;
+            }
+            let mut r = x.clone();
+            for a in 0..m {
+                let mut s = 0.0;
+                for b in 0..m {
+                    s += self.coupling[(loaded[a], loaded[b])] * f[b];
+                }
+                r[a] += s - self.kin[loaded[a]].d;
+            }
+            r
+        };
+        let mut r = residual(&x, &mut f, &mut kd);
+        for _ in 0..60 {
+            let rn = r.amax();
+            if rn <= tol {
+                break;
+            }
             self.load_iters += 1;
-            let mut sum = 0.0;
-            let mut dsum = 0.0;
-            for (kj, t) in self.kin.iter().zip(&self.types) {
-                let delta = kj.d - cg * s;
-                if delta > 0.0 {
-                    let (f, k) = self.compliance.local_force_and_stiffness(delta);
-                    sum += t.count * f;
-                    dsum += t.count * k;
+            for a in 0..m {
+                for b in 0..m {
+                    jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] * kd[b]
+                        + if a == b { 1.0 } else { 0.0 };
                 }
             }
-            let phi = s - sum;
-            if phi < 0.0 {
-                lo = s;
-            } else {
-                hi = s;
+            let dx = match jac.clone().lu().solve(&r) {
+                Some(v) => v,
+                None => break,
+            };
+            // Backtracking on the residual's max norm (the map is only piecewise smooth).
+            let mut step = 1.0;
+            let mut accepted = false;
+            for _ in 0..30 {
+                let xt = &x - &dx * step;
+                let mut ft = f.clone();
+                let mut kt = DVector::zeros(m);
+                let rt = residual(&xt, &mut ft, &mut kt);
+                if rt.amax() < rn || step < 1e-6 {
+                    x = xt;
+                    f = ft;
+                    kd = kt;
+                    r = rt;
+                    accepted = true;
+                    break;
+                }
+                step *= 0.5;
             }
-            let mut next = s - phi / (1.0 + cg * dsum);
-            if !(next > lo && next < hi && next.is_finite()) {
-                next = 0.5 * (lo + hi);
-            }
-            let done = (next - s).abs() <= self.load_rtol * next.abs().max(1e-9);
-            s = next;
-            if done || hi - lo <= self.load_rtol * hi {
+            if !accepted {
                 break;
             }
         }
-        s
+        for (a, &k) in loaded.iter().enumerate() {
+            let kj = &mut self.kin[k];
+            kj.x = x[a];
+            kj.n_el = f[a];
+            kj.k = kd[a];
+        }
+        // The LU of the final Jacobian (stiffnesses at the solution).
+        for a in 0..m {
+            for b in 0..m {
+                jac[(a, b)] =
+                    self.coupling[(loaded[a], loaded[b])] * kd[b] + if a == b { 1.0 } else { 0.0 };
+            }
+        }
+        Some(jac.lu())
+    }
+
+    /// The fast path of the load solve: Newton on the forces, `δ(N) + C N = d`, from the last
+    /// solution, when every loaded sprag carried load last time (the forward law is explicit
+    /// in N). Gives up (None) if a force would leave (0, ∞) or it does not converge in a few
+    /// iterations; the caller then solves the complementarity form from scratch.
+    fn solve_load_in_forces(
+        &mut self,
+        loaded: &[usize],
+    ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+        let m = loaded.len();
+        if loaded.iter().any(|&k| !(self.kin[k].n_el > 0.0)) {
+            return None;
+        }
+        let scale = loaded
+            .iter()
+            .map(|&k| self.kin[k].d.abs())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let tol = self.load_rtol * scale;
+        let mut n = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
+        let mut delta = DVector::zeros(m);
+        let mut comp = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, m);
+        for _ in 0..8 {
+            self.load_iters += 1;
+            for a in 0..m {
+                let (d, c) = self.compliance.local_approach_and_compliance(n[a]);
+                delta[a] = d;
+                comp[a] = c;
+            }
+            let mut r = delta.clone();
+            for a in 0..m {
+                let mut s = 0.0;
+                for b in 0..m {
+                    s += self.coupling[(loaded[a], loaded[b])] * n[b];
+                }
+                r[a] += s - self.kin[loaded[a]].d;
+            }
+            if r.amax() <= tol {
+                for (a, &k) in loaded.iter().enumerate() {
+                    let kj = &mut self.kin[k];
+                    kj.x = delta[a];
+                    kj.n_el = n[a];
+                    kj.k = 1.0 / comp[a];
+                }
+                // The rate system in the x form, J = I + C diag(k).
+                for a in 0..m {
+                    for b in 0..m {
+                        jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] / comp[b]
+                            + if a == b { 1.0 } else { 0.0 };
+                    }
+                }
+                return Some(jac.lu());
+            }
+            for a in 0..m {
+                for b in 0..m {
+                    jac[(a, b)] =
+                        self.coupling[(loaded[a], loaded[b])] + if a == b { comp[a] } else { 0.0 };
+                }
+            }
+            let dn = jac.clone().lu().solve(&r)?;
+            n -= dn;
+            if n.iter().any(|v| !(*v > 0.0 && v.is_finite())) {
+                return None;
+            }
+        }
+        None
     }
 
     /// Full evaluation at `(t, y)` in the current mode; fills `self.kin` and `self.last`.
-    pub fn evaluate(&mut self, _t: f64, y: &[f64]) -> Eval {
-        let key = (_t, [y[PSI], y[WI], y[DW], y[ALPHA]]);
+    pub fn evaluate(&mut self, t: f64, y: &[f64]) -> Eval {
+        let key = (t, [y[PSI], y[WI], y[DW], y[PHI]]);
         if let Some(m) = &self.memo
             && m.0.to_bits() == key.0.to_bits()
             && m.1
@@ -304,90 +494,140 @@ impl<'a> Engine<'a> {
             return self.last;
         }
         self.real_evals += 1;
-        let (w_i, w_o, alpha) = (y[WI], w_outer(y), y[ALPHA]);
+        let (psi, w_i, w_o, phi) = (y[PSI], y[WI], w_outer(y), y[PHI]);
         let psi_dot = w_i - w_o;
         let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
-        let dalpha_dpsi = if self.mode.cage == Cage::Dragged {
-            1.0 / self.k_ref(alpha)
-        } else {
-            0.0
-        };
-        for j in 0..self.types.len() {
-            let th = self.attitude(j, alpha);
-            let g = &self.types[j].geom;
-            let h = g.height(th);
-            let rolling = self.mode.types[j].hold == Hold::Rolling;
-            let gain = if rolling {
-                g.lift_rate(th) * dalpha_dpsi
-            } else {
-                0.0
-            };
-            let tan_v = g.wedge(th).inner_wedge_angle_rad.tan();
-            self.kin[j] = Kin {
-                height: h,
-                tan_v,
-                d: h - self.gap - growth,
-                gain,
+        let n = self.sprags.len();
+        let mut loaded = Vec::with_capacity(n);
+        for k in 0..n {
+            let m = self.mode.sprags[k];
+            let g = &self.sprags[k].geom;
+            let (prev_x, prev_n) = (self.kin[k].x, self.kin[k].n_el);
+            let mut kin = Kin {
+                x: prev_x,
+                n_el: prev_n,
                 ..Kin::default()
             };
+            match m.contact {
+                Contact::Wedged | Contact::AtLimit => {
+                    let u = if m.contact == Contact::AtLimit {
+                        m.u_lim
+                    } else {
+                        psi - m.psi_touch
+                    };
+                    let th = m.theta_touch + u / m.k_roll;
+                    kin.theta = th;
+                    kin.u = u;
+                    kin.d = g.height(th) - self.gap - growth;
+                    if u < 0.0 {
+                        // Turned back past the touch point (within the unload band): the
+                        // contact is open, whatever the periodic height function says.
+                        kin.d = kin.d.min(0.0);
+                    }
+                    kin.gain = if m.contact == Contact::Wedged {
+                        g.lift_rate(th) / m.k_roll
+                    } else {
+                        0.0
+                    };
+                    kin.tan_v = g.wedge(th).inner_wedge_angle_rad.tan();
+                    loaded.push(k);
+                }
+                Contact::Rubbing => {
+                    kin.n_el = 0.0;
+                    kin.x = 0.0;
+                    kin.theta = self.touch_attitude(k, growth);
+                    kin.tan_v = g.wedge(kin.theta).inner_wedge_angle_rad.tan();
+                }
+                Contact::Lifted => {
+                    kin.n_el = 0.0;
+                    kin.x = 0.0;
+                }
+            }
+            self.kin[k] = kin;
         }
-        let s = self.solve_load();
-        let cg = self.cg;
-        let mut sum_kg = 0.0;
-        let mut sum_k = 0.0;
-        for (kj, t) in self.kin.iter_mut().zip(&self.types) {
-            kj.delta = kj.d - cg * s;
-            let (f, k) = self.compliance.local_force_and_stiffness(kj.delta);
-            kj.n_el = f;
-            kj.k = k;
-            sum_kg += t.count * k * kj.gain;
-            sum_k += t.count * k;
+        let lu = self.solve_load(&loaded);
+        // Rates of the local approaches: J β = gain.
+        if let Some(lu) = &lu {
+            let g = DVector::from_fn(loaded.len(), |a, _| self.kin[loaded[a]].gain);
+            if let Some(beta) = lu.solve(&g) {
+                for (a, &k) in loaded.iter().enumerate() {
+                    self.kin[k].beta = beta[a];
+                }
+            }
         }
-        let s_rate = sum_kg / (1.0 + cg * sum_k); // dS/dψ
-        let chi15 = 1.5 * self.p.hunt_crossley_s_m;
-        let (mut t_el, mut t_damp, mut t_slip, mut drag_n) = (0.0, 0.0, 0.0, 0.0);
-        let overrun_drag = self.mode.cage == Cage::Stop && psi_dot < 0.0;
-        for (j, (kj, t)) in self.kin.iter_mut().zip(&self.types).enumerate() {
-            kj.beta = kj.gain - cg * s_rate;
-            let ddelta = kj.beta * psi_dot;
-            // Hunt–Crossley damping force, limited so the contact never pulls (N ≥ 0);
-            // it keeps the sign of δ̇, so its power N_d δ̇ is never negative.
-            let n_d = (chi15 * kj.n_el * ddelta).max(-kj.n_el);
+        let mut s = 0.0;
+        let (mut t_el, mut t_damp, mut t_slip) = (0.0, 0.0, 0.0);
+        for &k in &loaded {
+            let kj = &mut self.kin[k];
+            s += kj.n_el;
+            let dx = kj.beta * psi_dot;
+            // Hunt–Crossley damping on the local approach, limited so the contact never
+            // pulls; it keeps the sign of ẋ, so its power N_d ẋ is never negative.
+            let n_d = (self.mode.sprags[k].chi15 * kj.n_el * dx).max(-kj.n_el);
             kj.n_total = kj.n_el + n_d;
             let el = kj.n_el * kj.gain;
             let damp = n_d * kj.beta;
-            let slip = match self.mode.types[j].hold {
-                Hold::Rolling => 0.0,
-                Hold::AtLimit => kj.n_el * self.r_i * kj.tan_v,
-                Hold::Sliding => self.p.kinetic_friction * kj.n_el * self.r_i,
+            let slip = if self.mode.sprags[k].contact == Contact::AtLimit {
+                kj.n_el * self.r_i * kj.tan_v
+            } else {
+                0.0
             };
-            if overrun_drag {
-                drag_n += t.count * kj.n_el;
-            }
             kj.torque = el + damp + slip;
-            t_el += t.count * el;
-            t_damp += t.count * damp;
-            t_slip += t.count * slip;
+            t_el += el;
+            t_damp += damp;
+            t_slip += slip;
         }
-        let t_drag = -self.p.kinetic_friction * drag_n * self.r_i;
-        if overrun_drag {
-            let share = -self.p.kinetic_friction * self.r_i;
-            for kj in self.kin.iter_mut() {
-                kj.torque += share * kj.n_el;
+        // Clutch torque without the rubbing drag, for the Euler term of the balance.
+        let t_main = t_el + t_damp + t_slip;
+        let eps_o = self.outer_accel(t_main);
+        let mut t_rub = 0.0;
+        for k in 0..n {
+            let m = self.moment(k, w_o, phi, eps_o);
+            self.kin[k].moment = m;
+            if self.mode.sprags[k].contact == Contact::Rubbing {
+                let lever = self.sprags[k].lift.contact_lever_m;
+                let nr = (m / lever).max(0.0);
+                self.kin[k].n_rub = nr;
+                self.kin[k].n_total = nr;
+                // Overrun friction opposes the relative sliding of the inner race.
+                let tr = self.p.kinetic_friction * nr * self.r_i * psi_dot.signum();
+                self.kin[k].torque = tr;
+                t_rub += tr;
             }
         }
-        let torque = t_el + t_damp + t_slip + t_drag;
-        let dw_i = (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2;
-        let dw_o = if self.mode.phase == Phase::Driven {
+        // Cage coupling: the unloaded sprags of one type (lifted, or rubbing) lift off and
+        // return as a set; their balance is the mean over the set.
+        for k in 0..n {
+            let c = self.mode.sprags[k].contact;
+            if !matches!(c, Contact::Lifted | Contact::Rubbing) {
+                continue;
+            }
+            let g = self.sprags[k].group;
+            let (mut sum, mut cnt) = (0.0, 0.0);
+            for j in 0..n {
+                if self.sprags[j].group == g && self.mode.sprags[j].contact == c {
+                    sum += self.kin[j].moment;
+                    cnt += 1.0;
+                }
+            }
+            self.kin[k].group_moment = sum / cnt;
+        }
+        let torque = t_main + t_rub;
+        let dw_i = if self.mode.inner_held {
             0.0
         } else {
-            (torque - self.p.load_torque_n_m) / self.p.outer_inertia_kg_m2
+            (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2
         };
-        let p_drive = if self.mode.phase == Phase::Driven {
-            (self.p.load_torque_n_m - torque) * w_o
-        } else {
-            0.0
-        };
+        let dw_o = self.outer_accel(torque);
+        let driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
+        let mut p_drive = 0.0;
+        if driven {
+            // The drive supplies what the outer ring needs beyond the clutch and load torques.
+            p_drive += (self.p.outer_inertia_kg_m2 * dw_o + self.p.load_torque_n_m - torque) * w_o;
+        }
+        if self.mode.inner_held {
+            p_drive += torque * w_i - self.p.motor_torque_n_m * w_i;
+        }
         let g_rate = if s > 0.0 {
             self.compliance
                 .centrifugal_gap_growth_rate_m_s(w_i, w_o, dw_i, dw_o)
@@ -395,48 +635,83 @@ impl<'a> Engine<'a> {
             0.0
         };
         let ev = Eval {
-            s,
             torque,
             psi_dot,
-            alpha_dot: dalpha_dpsi * psi_dot,
             dw_i,
             dw_o,
             p_damp: t_damp * psi_dot,
-            p_slip: (t_slip + t_drag) * psi_dot,
+            p_slip: (t_slip + t_rub) * psi_dot,
             p_drive,
             p_cf: -s * g_rate,
         };
+        let _ = psi;
         self.last = ev;
         self.memo = Some(key);
         ev
     }
 
-    /// Stored elastic energy at the last evaluation (J): local springs + global ring.
+    /// Outer-ring acceleration at clutch torque `torque` in the current phase.
+    fn outer_accel(&self, torque: f64) -> f64 {
+        if matches!(self.mode.phase, Phase::Ramp | Phase::Driven) {
+            self.drive_accel()
+        } else {
+            (torque - self.p.load_torque_n_m) / self.p.outer_inertia_kg_m2
+        }
+    }
+
+    /// Stored elastic energy at the last evaluation (J): local springs + coupled rings,
+    /// `Σ U_loc(x_k) + ½ Nᵀ C N`.
     pub fn elastic_energy(&self) -> f64 {
-        let mut u = 0.5 * self.cg * self.last.s * self.last.s;
-        for (kj, t) in self.kin.iter().zip(&self.types) {
-            u += t.count * self.compliance.local_energy_j(kj.delta);
+        let n = self.sprags.len();
+        let mut u = 0.0;
+        for a in 0..n {
+            let na = self.kin[a].n_el;
+            if na <= 0.0 || !self.is_loaded(a) {
+                continue;
+            }
+            u += self.compliance.local_energy_j(self.kin[a].x);
+            for b in 0..n {
+                if self.is_loaded(b) {
+                    u += 0.5 * na * self.coupling[(a, b)] * self.kin[b].n_el;
+                }
+            }
         }
         u
     }
 
+    pub fn is_loaded(&self, k: usize) -> bool {
+        matches!(
+            self.mode.sprags[k].contact,
+            Contact::Wedged | Contact::AtLimit
+        )
+    }
+
     /// Number of event functions.
     pub fn event_count(&self) -> usize {
-        EV_TYPE_BASE + EV_PER_TYPE * self.types.len()
+        EV_SPRAG_BASE + EV_PER_SPRAG * self.sprags.len()
+    }
+
+    fn any(&self, c: Contact) -> bool {
+        self.mode.sprags.iter().any(|m| m.contact == c)
     }
 }
 
 impl OdeSystem for Engine<'_> {
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let e = self.evaluate(t, y);
+        let w_o = w_outer(y);
         dy[PSI] = e.psi_dot;
         dy[WI] = e.dw_i;
         dy[DW] = e.dw_i - e.dw_o;
-        dy[ALPHA] = e.alpha_dot;
+        dy[PHI] = w_o;
         dy[E_DAMP] = e.p_damp;
         dy[E_SLIP] = e.p_slip;
-        dy[W_MOTOR] = self.p.motor_torque_n_m * y[WI];
-        dy[W_LOAD] = self.p.load_torque_n_m * w_outer(y);
+        dy[W_MOTOR] = if self.mode.inner_held {
+            0.0
+        } else {
+            self.p.motor_torque_n_m * y[WI]
+        };
+        dy[W_LOAD] = self.p.load_torque_n_m * w_o;
         dy[W_DRIVE] = e.p_drive;
         dy[W_CF] = e.p_cf;
     }
@@ -447,56 +722,61 @@ impl OdeSystem for Engine<'_> {
 
     fn event_direction(&self, i: usize) -> Direction {
         match i {
-            EV_RELEASE | EV_SYNC_UP | EV_WIN_ENTER_LO | EV_WIN_LEAVE_HI => Direction::Up,
-            EV_REVERSE | EV_STOP | EV_WIN_ENTER_HI | EV_WIN_LEAVE_LO => Direction::Down,
-            _ => match (i - EV_TYPE_BASE) % EV_PER_TYPE {
-                EV_LOSS => Direction::Down,
-                _ => Direction::Up,
+            EV_RAMP_END | EV_RELEASE | EV_SYNC | EV_DW_UP | EV_WIN_ENTER_LO | EV_WIN_LEAVE_HI => {
+                Direction::Up
+            }
+            EV_DW_DOWN | EV_WIN_ENTER_HI | EV_WIN_LEAVE_LO => Direction::Down,
+            _ => match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
+                EV_REBOND | EV_LIMIT => Direction::Up,
+                _ => Direction::Down,
             },
         }
     }
 
     fn event(&mut self, i: usize, t: f64, y: &[f64]) -> f64 {
-        let m = &self.mode;
         let dw = y[DW];
-        let engaged = m.phase == Phase::Engaged;
+        let phase = self.mode.phase;
+        let engaged = phase == Phase::Engaged;
         let tol = self.sc.lockup_tolerance_rad_s;
         let nan = f64::NAN;
         match i {
+            EV_RAMP_END => {
+                if phase == Phase::Ramp {
+                    w_outer(y) - self.sc.outer_speed_rad_s
+                } else {
+                    nan
+                }
+            }
             EV_RELEASE => {
-                if m.phase == Phase::Driven {
+                if phase == Phase::Driven && !self.mode.inner_held {
                     y[WI] - self.sc.release_ratio * w_outer(y)
                 } else {
                     nan
                 }
             }
-            EV_SYNC_UP => {
-                if m.phase == Phase::Released || (engaged && m.cage == Cage::Stop) {
+            EV_SYNC => {
+                if phase == Phase::Released {
                     dw
                 } else {
                     nan
                 }
             }
-            EV_REVERSE => {
-                // A reversal changes the model only when the cage is frozen or a sprag is
-                // held (it then unrolls); otherwise the dragged cage simply follows ψ and the
-                // zero crossings of a locked Δω (numerical noise) must not become events.
-                let held = m.types.iter().any(|x| x.hold != Hold::Rolling);
-                if engaged && (m.cage == Cage::Frozen || (m.cage == Cage::Dragged && held)) {
+            EV_DW_UP => {
+                if engaged && self.any(Contact::Rubbing) {
                     dw
                 } else {
                     nan
                 }
             }
-            EV_STOP => {
-                if engaged && m.cage == Cage::Dragged {
-                    y[ALPHA] - self.alpha_stop
+            EV_DW_DOWN => {
+                if engaged && self.any(Contact::AtLimit) {
+                    dw
                 } else {
                     nan
                 }
             }
             EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
-                if engaged && m.contact_seen && m.window == Window::Outside {
+                if engaged && self.mode.contact_seen && self.mode.window == Window::Outside {
                     if i == EV_WIN_ENTER_HI {
                         dw - tol
                     } else {
@@ -507,7 +787,7 @@ impl OdeSystem for Engine<'_> {
                 }
             }
             EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO => {
-                if engaged && matches!(m.window, Window::Inside { .. }) {
+                if engaged && matches!(self.mode.window, Window::Inside { .. }) {
                     if i == EV_WIN_LEAVE_HI {
                         dw - tol
                     } else {
@@ -518,38 +798,15 @@ impl OdeSystem for Engine<'_> {
                 }
             }
             _ => {
-                let j = (i - EV_TYPE_BASE) / EV_PER_TYPE;
-                let tm = m.types[j];
-                match (i - EV_TYPE_BASE) % EV_PER_TYPE {
-                    EV_CONTACT | EV_LOSS => {
-                        let want = (i - EV_TYPE_BASE) % EV_PER_TYPE == EV_LOSS;
-                        if tm.in_contact == want {
-                            self.evaluate(t, y);
-                            self.kin[j].delta
-                        } else {
-                            nan
-                        }
+                let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
+                let m = self.mode.sprags[k];
+                match ((i - EV_SPRAG_BASE) % EV_PER_SPRAG, m.contact) {
+                    (EV_REBOND, Contact::Lifted) | (EV_DETACH, Contact::Rubbing) => {
+                        self.evaluate(t, y);
+                        self.kin[k].group_moment
                     }
-                    EV_LIMIT => {
-                        if engaged && m.cage == Cage::Dragged && tm.hold == Hold::Rolling {
-                            self.attitude(j, y[ALPHA]) - self.types[j].theta_lim
-                        } else {
-                            nan
-                        }
-                    }
-                    EV_SLIDE => {
-                        if engaged
-                            && m.cage == Cage::Dragged
-                            && tm.hold == Hold::Rolling
-                            && tm.in_contact
-                        {
-                            let th = self.attitude(j, y[ALPHA]);
-                            self.types[j].geom.wedge(th).inner_wedge_angle_rad.tan()
-                                - self.p.static_friction
-                        } else {
-                            nan
-                        }
-                    }
+                    (EV_UNLOAD, Contact::Wedged) => y[PSI] - m.psi_touch + UNLOAD_HYSTERESIS_RAD,
+                    (EV_LIMIT, Contact::Wedged) => y[PSI] - m.psi_touch - m.u_lim,
                     _ => nan,
                 }
             }

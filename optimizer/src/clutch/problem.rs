@@ -38,8 +38,8 @@ pub const PERTURBATION_NAMES: [&str; 6] = [
     "outer_inertia_kg_m2",
     "motor_torque_n_m",
     "load_torque_n_m",
-    "free_play_m",
-    "hunt_crossley_s_m",
+    "baseline_critical_speed_rad_s",
+    "restitution",
 ];
 
 /// The clutch problem of one study.
@@ -500,8 +500,8 @@ impl Problem for ClutchProblem {
         e.outer_inertia_kg_m2 *= factors[1];
         e.motor_torque_n_m *= factors[2];
         e.load_torque_n_m *= factors[3];
-        e.free_play_m *= factors[4];
-        e.hunt_crossley_s_m *= factors[5];
+        e.baseline_critical_speed_rad_s *= factors[4];
+        e.restitution = (e.restitution * factors[5]).min(1.0);
         let mut ctx: serde_json::Value = serde_json::from_str(&self.context).ok()?;
         ctx["engine"] = serde_json::to_value(e).ok()?;
         Some(Self {

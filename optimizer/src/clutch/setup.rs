@@ -58,7 +58,7 @@ impl ClutchSetup {
 }
 
 /// Model-parameter keys the study sets in `[clutch]` / `[constraints]`, which `[model]` must not repeat.
-const OWNED_BY_STUDY: [(&str, &str); 9] = [
+const OWNED_BY_STUDY: [(&str, &str); 10] = [
     ("clutch.sprag_count", "clutch.sprag_count"),
     ("clutch.sprag_width_m", "clutch.sprag_width_mm"),
     (
@@ -86,6 +86,7 @@ const OWNED_BY_STUDY: [(&str, &str); 9] = [
         "liftoff.rated_overrun_speed_rad_s",
         "constraints.rated_overrun_speed_rad_s",
     ),
+    ("liftoff.wear_scope", "constraints.wear_applies_to"),
 ];
 
 /// Builds the setup, listing every problem (with lines) when the study describes a clutch
@@ -114,7 +115,14 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
     params.clutch.sprag_count = c.sprag_count;
     params.clutch.sprag_width_m = c.sprag_width_m;
     params.load.design_inner_tangential_force_n = c.design_tangential_force_n;
-    params.load.required_engagement_torque_n_m = k.required_engagement_torque_n_m;
+    // The engine parameters give the run's speed scale (wear check) and, unless the study
+    // declares one, the required engagement torque (the ring equations' locked torque).
+    // Their problems are reported by the clutch problem, which reads the same section.
+    let engine: model::engine::EngineParams =
+        parameter_table(study, "engine", &mut Vec::new()).unwrap_or_default();
+    params.load.required_engagement_torque_n_m = k
+        .required_engagement_torque_n_m
+        .unwrap_or_else(|| model::engine::locked_clutch_torque_n_m(&engine));
     params.friction.static_coefficient = k.friction_coefficient;
     params.friction.grip_safety_factor = k.grip_safety_factor;
     params.strength.hertz_max_pa = k.hertz_limit_pa;
@@ -123,6 +131,7 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
     params.liftoff.rated_overrun_speed_rad_s = k.rated_overrun_speed_rad_s;
     // No rubbing at all in overrun: the whole gravity band must lie below the rated speed.
     params.liftoff.wear_basis = WearBasis::BandMax;
+    params.liftoff.wear_scope = k.wear_scope;
     if let Err(e) = params.validate() {
         for p in e.problems {
             problems.push(study.problem_at(&format!("model.{}", p.key), p.message));
@@ -242,7 +251,9 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
         .enumerate()
         .map(|(i, s)| (s.name.clone(), i))
         .collect();
-    let catalog = TypeCatalog::new(clutch, sprags).map_err(|e| {
+    let run_scale =
+        Some(engine.baseline_critical_speed_rad_s).filter(|w| w.is_finite() && *w > 0.0);
+    let catalog = TypeCatalog::new(clutch, sprags, run_scale).map_err(|e| {
         sorted(vec![
             study.problem_at("clutch", format!("statics failed: {e}")),
         ])

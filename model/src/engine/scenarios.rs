@@ -5,12 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::params::{EngineParams, Scenario};
-use crate::engine::{EngineError, SolverSettings};
+use super::params::{EngineError, EngineParams, Scenario, SolverSettings};
 use super::result::{Episode, EpisodeKind, RunResult};
 use super::run::{Start, run};
-use super::Clutch;
-use crate::engine::Layout;
+use super::{ClutchModel, Layout};
 
 /// The lift-off test: the inner ring held at rest, the outer ring (with cage and sprags)
 /// spun up along a ramp. Speeds on the run's scale (see [`EngineParams::baseline_critical_speed_rad_s`]).
@@ -72,7 +70,7 @@ pub struct LiftoffResult {
 
 /// Runs the lift-off test for a layout.
 pub fn liftoff_test(
-    clutch: &Clutch<'_>,
+    clutch: &ClutchModel<'_>,
     layout: &Layout,
     params: &EngineParams,
     test: &LiftoffTest,
@@ -184,7 +182,7 @@ pub fn liftoff_test(
 /// (under `params`' load torque). Used by the checks of the energy bound and of re-contact;
 /// the run ends at lock-up or at `scenario.max_engagement_s`.
 pub fn impact(
-    clutch: &Clutch<'_>,
+    clutch: &ClutchModel<'_>,
     layout: &Layout,
     params: &EngineParams,
     scenario: &Scenario,
