@@ -387,6 +387,9 @@ pub fn run_json(
             "peak_clutch_torque_n_m": r.metrics.peak_clutch_torque_n_m,
             "sync_time_s": r.metrics.sync_time_s,
             "sync_speed_rad_s": r.metrics.sync_speed_rad_s,
+            "rebond_speed_rad_s": r.metrics.rebond_speed_rad_s,
+            "lifted_at_sync": r.metrics.lifted_at_sync,
+            "first_stage_limit_margin": r.metrics.first_stage_limit_margin,
             "saturation_episodes": r.metrics.saturation_episodes,
             "saturation_time_s": r.metrics.saturation_time_s,
         })
@@ -408,9 +411,77 @@ pub fn run_json(
         "sprags": run.map(|r| serde_json::to_value(&r.sprags).unwrap_or_default()),
         "solver": run.map(|r| serde_json::to_value(r.solver).unwrap_or_default()),
         "energy": run.map(|r| serde_json::to_value(r.energy).unwrap_or_default()),
+        "episodes": run.map(|r| serde_json::to_value(&r.episodes).unwrap_or_default()),
+        "speed_scale": speed_scale_note(problem),
         "engine_version": model::engine::ENGINE_VERSION,
         "wall_time_ms": wall_ms,
     })
+}
+
+/// The speed scale the engine runs on, stated for every output that carries speeds.
+pub fn speed_scale_note(problem: &ClutchProblem) -> String {
+    format!(
+        "the engagement run's: the lift-off balance's spring moment is scaled so that a baseline sprag's critical speed at rest is {:.1} rad/s (calibrated on the baseline's 1900 rad/s re-bond); the study's lift-off table (1268–1341 rad/s) is on another scale and only shapes the balance; the wear check uses the run's scale",
+        problem.engine.baseline_critical_speed_rad_s
+    )
+}
+
+/// `optimize simulate STUDY --design SPEC --scenario liftoff`: the lift-off test on the
+/// engine's state machine (inner ring held, outer ring spun up), each slot's release speed.
+pub fn simulate_liftoff(path: &Path, spec: &str, json: bool) -> Result<u8> {
+    let problem = problem(path)?;
+    let design = parse_design(&problem, spec)?;
+    let layout = problem
+        .layout(&design)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let compliance = model::engine::ChainCompliance::new(problem.setup.clutch());
+    let clutch = model::engine::ClutchModel::from_installed(problem.setup.clutch(), &compliance);
+    let test = model::engine::LiftoffTest::default();
+    let r = model::engine::liftoff_test(&clutch, &layout, &problem.engine, &test, &problem.solver)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let v = serde_json::json!({
+        "design": short_spec(&problem, &design),
+        "explicit": design.explicit_spec(),
+        "scenario": "liftoff",
+        "ramp": test,
+        "unit_reading": problem.setup.study.unit_reading.tag(),
+        "speed_scale": speed_scale_note(&problem),
+        "releases": r.releases,
+        "stages": r.stages,
+    });
+    if json {
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "lift-off test of {} ({}): inner ring held, outer ring {:.0} → {:.0} rad/s at {:.0} rad/s²; speed scale: {}",
+            v["design"].as_str().unwrap_or(""),
+            v["explicit"].as_str().unwrap_or(""),
+            test.start_speed_rad_s,
+            test.end_speed_rad_s,
+            test.ramp_rad_s2,
+            speed_scale_note(&problem)
+        );
+        println!("  slot  type       release rad/s  first loss rad/s");
+        for s in &r.releases {
+            let f = |x: Option<f64>| x.map(|v| format!("{v:.1}")).unwrap_or("stays on".into());
+            println!(
+                "  {:>4}  {:<9} {:>14} {:>17}",
+                s.slot,
+                s.type_name,
+                f(s.speed_rad_s),
+                f(s.first_detach_rad_s)
+            );
+        }
+        println!(
+            "  staged release: {}",
+            r.stages
+                .iter()
+                .map(|s| format!("{} off above {:.1}", s.lifted, s.speed_rad_s))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(0)
 }
 
 /// Trace columns of a run (time, ring speeds and accelerations, per-sprag forces and states).

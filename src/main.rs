@@ -60,6 +60,10 @@ enum Command {
         /// Write the time history to FILE (.csv or .parquet).
         #[arg(long)]
         trace: Option<PathBuf>,
+        /// Scenario: `engagement` (the study's run, default) or `liftoff` (the study's
+        /// lift-off test: inner ring held, outer ring spun up; each slot's release speed).
+        #[arg(long, default_value = "engagement")]
+        scenario: String,
     },
     /// Evaluate designs read as JSON lines on stdin; write metrics as JSON lines.
     Evaluate {
@@ -101,7 +105,14 @@ fn main() -> ExitCode {
             design,
             json,
             trace,
-        }) => commands::simulate(&study, &design, json, trace.as_deref()),
+            scenario,
+        }) => match scenario.as_str() {
+            "engagement" => commands::simulate(&study, &design, json, trace.as_deref()),
+            "liftoff" => commands::simulate_liftoff(&study, &design, json),
+            other => Err(anyhow::anyhow!(
+                "--scenario: expected `engagement` or `liftoff`, got `{other}`"
+            )),
+        },
         Some(Command::Evaluate {
             study,
             cache_dir,

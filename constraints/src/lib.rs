@@ -19,8 +19,10 @@
 
 /// Version of the checks' physics; bump when a check gives a different result for the same
 /// inputs. It goes into evaluation-cache keys with the engine version, so a cache written by
-/// an older model is not reused. `checks-2`: ring bending coupled between the loaded sprags.
-pub const CHECKS_VERSION: &str = "checks-2";
+/// an older model is not reused. `checks-2`: ring bending coupled between the loaded sprags;
+/// `checks-3`: wear on the engagement run's speed scale with a declared scope, the dynamic
+/// first-stage margin in `min_long_count`, the required torque from the ring equations.
+pub const CHECKS_VERSION: &str = "checks-3";
 
 pub mod checks;
 pub mod design;

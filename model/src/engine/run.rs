@@ -903,7 +903,7 @@ fn handle_event(
                 .count() as u32;
             tr.first_stage_open = shortest.iter().any(|&b| !b);
             // Rubbing sprags start to wedge as the inner race overtakes (after the event, Δω ≥ 0).
-            for k in 0..eng.sprags.len() {
+            for (k, &is_short) in shortest.iter().enumerate() {
                 if eng.mode.sprags[k].contact == Contact::Rubbing {
                     let tt = &mut tr.sprags[k];
                     if let Some(a) = tt.rub_since.take() {
@@ -912,7 +912,7 @@ fn handle_event(
                     eng.start_wedge(k, 0.0, y[WI], w_outer(&y));
                     eng.mode.contact_seen = true;
                     tr.sprags[k].first_load = Some(0.0);
-                    if shortest[k] {
+                    if is_short {
                         tr.first_stage_open = false;
                     }
                 }

@@ -89,7 +89,9 @@ pub fn liftoff_test(
             test.ramp_rad_s2
         ));
     }
-    if !(test.end_speed_rad_s > test.start_speed_rad_s) {
+    if test.end_speed_rad_s.partial_cmp(&test.start_speed_rad_s)
+        != Some(std::cmp::Ordering::Greater)
+    {
         problems.push(format!(
             "liftoff.end_speed_rad_s: must exceed the start speed {}, got {}",
             test.start_speed_rad_s, test.end_speed_rad_s

@@ -422,7 +422,10 @@ impl<'a> Engine<'a> {
         loaded: &[usize],
     ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
         let m = loaded.len();
-        if loaded.iter().any(|&k| !(self.kin[k].n_el > 0.0)) {
+        if loaded
+            .iter()
+            .any(|&k| self.kin[k].n_el.is_nan() || self.kin[k].n_el <= 0.0)
+        {
             return None;
         }
         let scale = loaded

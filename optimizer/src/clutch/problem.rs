@@ -313,6 +313,26 @@ impl ClutchProblem {
         out
     }
 
+    /// The study's minimum-count question asked dynamically (§2.2.4: "certain wedges could
+    /// fully transmit torque near the limit angle"): the long sprags, carrying the torque alone
+    /// in first engagement, must stay below their limit attitude until a short sprag joins
+    /// (`Metrics::first_stage_limit_margin`). Folded into `min_long_count`, whose static screen
+    /// (the long-only capacity at the required torque) stays: the margin is the smaller.
+    fn add_first_stage_check(&self, checks: &mut [(ConstraintMargin, String)], run: &RunResult) {
+        let Some(dynamic) = run.metrics.first_stage_limit_margin else {
+            return;
+        };
+        if let Some((c, detail)) = checks.iter_mut().find(|(c, _)| c.name == "min_long_count") {
+            *detail = format!(
+                "{detail}; in the run the long sprags' smallest margin to their limit before a short sprag took load: {dynamic:.4}"
+            );
+            if dynamic < c.margin || !c.margin.is_finite() {
+                c.margin = dynamic;
+                c.ok = dynamic >= 0.0;
+            }
+        }
+    }
+
     /// Evaluates a design and returns the run too (with its time history when `trace`).
     pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
         let slots = match self.slot_indices(design) {
@@ -369,6 +389,7 @@ impl ClutchProblem {
             })
         };
         checks.extend(self.dynamic_checks(&run));
+        self.add_first_stage_check(&mut checks, &run);
         if run.failed {
             let mut o = Outcome::failed(
                 run.reason
