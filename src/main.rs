@@ -71,9 +71,13 @@ enum Command {
         /// Bypass the cache.
         #[arg(long)]
         no_cache: bool,
-        /// Parallel evaluations.
+        /// Parallel evaluations (within a batch).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
+        /// Answer every N designs together (default 1: each line is answered and flushed as
+        /// soon as it is evaluated); a blank line or the end of input answers a partial batch.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        batch: u64,
     },
     /// Fit the model's unknown parameters to the baseline reference data.
     Calibrate {
@@ -107,7 +111,8 @@ fn main() -> ExitCode {
             cache_dir,
             no_cache,
             jobs,
-        }) => commands::evaluate(&study, cache_dir, no_cache, jobs),
+            batch,
+        }) => commands::evaluate(&study, cache_dir, no_cache, jobs, batch as usize),
         Some(Command::Calibrate { calibration }) => commands::calibrate(&calibration),
         Some(Command::Bench { which, study }) => commands::bench(&which, study.as_deref()),
         None => match cli.study {
