@@ -8,6 +8,7 @@
 
 mod bench;
 mod commands;
+mod decision;
 mod run;
 
 use std::path::PathBuf;

@@ -12,7 +12,6 @@ use optimizer::clutch::space;
 use optimizer::evaluator::{Evaluator, Source};
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::{Outcome, Problem};
-use optimizer::robustness::{self, RobustnessSettings};
 use optimizer::rule::{Candidate, SelectionRule};
 use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy, SurrogateSettings};
 use optimizer::surrogate::Acquisition;
@@ -38,7 +37,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
 /// The main job stopped on SIGINT: what was completed is in the cache and running the same
 /// command again resumes. `main` exits with 130 (the shell's code for SIGINT) for this error.
 #[derive(Debug)]
-pub struct Interrupted(String);
+pub struct Interrupted(pub String);
 
 impl std::fmt::Display for Interrupted {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -107,7 +106,7 @@ pub fn near_front(objectives: &[Option<Vec<f64>>], front: &[usize], eps: f64) ->
         .collect()
 }
 
-fn rule_tolerance(rule: &SelectionRule) -> f64 {
+pub fn rule_tolerance(rule: &SelectionRule) -> f64 {
     match &rule.criterion {
         optimizer::rule::Criterion::Lexicographic { tolerance_rel, .. } => *tolerance_rel,
         _ => 0.0,
@@ -265,68 +264,131 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         .position(|r| r.record.design == baseline_design);
 
     // The recommendation: the declared rule over the designs within its tolerance of the front.
-    let pool = near_front(&objs, &outcome.front, rule_tolerance(&rule));
-    let cands: Vec<Candidate<'_>> = pool
-        .iter()
-        .map(|&i| Candidate {
-            id: i,
-            objectives: objs[i].as_deref().unwrap_or(&[]),
-            metrics: &outcome.records[i].record.outcome.metrics,
+    let eps = rule_tolerance(&rule);
+    let picked = crate::decision::pick(&outcome, &rule, &names, eps)?;
+    let pool: Vec<usize> = picked.as_ref().map(|p| p.1.clone()).unwrap_or_default();
+    let selection = picked.map(|p| p.0);
+    // The same rule on the strict Pareto front (ε = 0), shown beside the rule's pick.
+    let strict_pick = crate::decision::pick(&outcome, &rule, &names, 0.0)?.map(|p| p.0.chosen);
+    let chosen_idx = selection.as_ref().map(|s| s.chosen);
+    // Layout twins of the recommendation (same types and counts, identical objectives) and the
+    // runner-up: the rule's pick among the feasible designs of another type or count.
+    let equivalents: Vec<usize> = chosen_idx
+        .map(|ci| {
+            (0..objs.len())
+                .filter(|&i| {
+                    let (a, b) = (
+                        &outcome.records[i].record.design,
+                        &outcome.records[ci].record.design,
+                    );
+                    i != ci
+                        && objs[i].is_some()
+                        && objs[i] == objs[ci]
+                        && a.long_types() == b.long_types()
+                        && a.long_count() == b.long_count()
+                })
+                .collect()
         })
-        .collect();
-    let reference = outcome
-        .hypervolume
-        .as_ref()
-        .map(|h| h.reference_point.clone());
-    let selection = if cands.is_empty() {
-        None
-    } else {
-        Some(
-            rule.select(&names, &cands, reference.as_ref())
-                .map_err(|e| anyhow::anyhow!("rule: {e}"))?,
-        )
+        .unwrap_or_default();
+    let runner_idx = match chosen_idx {
+        Some(ci) => runner_up(&outcome, &objs, ci, &rule, &names, eps)?,
+        None => None,
     };
 
-    // Robustness: the pool re-evaluated under perturbed unknowns (and weights), same rule.
-    let robustness = match (&selection, study.search.robustness_samples) {
-        (Some(_), n) if n > 0 => {
-            let pool_designs: Vec<Design> = pool
-                .iter()
-                .map(|&i| outcome.records[i].record.design.clone())
-                .collect();
-            let settings = RobustnessSettings {
-                samples: n,
-                spread: study.search.robustness_spread,
-                seed: args.seed.unwrap_or(study.search.seed),
-                // The same ε-approximate front the recommendation was chosen from, so the
-                // nominal sample reproduces it and `same_share` is about the recommended design.
-                front_tolerance_rel: rule_tolerance(&rule),
-                ..RobustnessSettings::default()
-            };
+    // Calibration info from the sidecar of the included parameter file.
+    let calibration = study.includes.iter().find_map(|inc| {
+        let text = std::fs::read_to_string(inc.with_extension("json")).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        Some((v, inc.clone()))
+    });
+    let fitted: Vec<String> = calibration
+        .as_ref()
+        .and_then(|(v, _)| v["fitted"].as_array())
+        .into_iter()
+        .flatten()
+        .filter_map(|p| p["name"].as_str().map(str::to_string))
+        .collect();
+
+    // Robustness, sensitivity and manufacturing scatter: the whole search re-run under changed
+    // inputs (through the cache), see `crate::decision`.
+    let inputs = crate::decision::inputs(&problem, &fitted, study.search.robustness_spread)?;
+    let nominal_design = chosen_idx.map(|ci| outcome.records[ci].record.design.clone());
+    let searcher = crate::decision::Searcher {
+        problem: &problem,
+        rule: &rule,
+        eps,
+        strategy: &strategy,
+        candidates: &candidates,
+        cache: evaluator.cache().cloned(),
+        pool: evaluator.pool().clone(),
+        flag: flag.clone(),
+        reference: study
+            .search
+            .hypervolume_reference
+            .as_ref()
+            .and_then(|r| ReferencePoint::new(r.clone()).ok()),
+        nominal: nominal_design.clone(),
+        counts: Default::default(),
+        warnings: Default::default(),
+    };
+    let seed = args.seed.unwrap_or(study.search.seed);
+    let robustness = match (&nominal_design, study.search.robustness_samples) {
+        (Some(_), n) if n > 0 && !inputs.is_empty() => {
             log(&format!(
-                "robustness: {} samples of ±{:.0} % on the calibrated unknowns over {} designs",
-                n,
-                100.0 * settings.spread,
-                pool_designs.len()
+                "robustness: {n} samples, each a whole search with {} inputs drawn within their stated ranges",
+                inputs.len()
             ));
-            let nominal_rule = rule.clone();
-            match robustness::assess(
-                &evaluator,
-                &pool_designs,
-                &nominal_rule,
-                reference.as_ref(),
-                &settings,
-            ) {
-                Ok(r) => Some((r, pool_designs)),
-                Err(e) => {
-                    eprintln!("optimize: warning: robustness not assessed: {e}");
-                    None
-                }
-            }
+            Some(crate::decision::robustness(
+                &searcher, &inputs, n, seed, &log,
+            )?)
         }
         _ => None,
     };
-    // Warnings raised after the search (the robustness evaluations: corrupt cache entries,
+    let sensitivity = match &nominal_design {
+        Some(_) if !inputs.is_empty() => {
+            log(&format!(
+                "sensitivity: {} inputs, one at a time at both ends of their range",
+                inputs.len()
+            ));
+            crate::decision::sensitivity(
+                &searcher,
+                &inputs,
+                study.uncertainty.bisection_steps,
+                &log,
+            )?
+        }
+        _ => Vec::new(),
+    };
+    let builds = study.uncertainty.scatter_builds;
+    let mut scatter = Vec::new();
+    if builds > 0 {
+        for (k, idx) in [chosen_idx, runner_idx].into_iter().flatten().enumerate() {
+            let d = &outcome.records[idx].record.design;
+            log(&format!(
+                "manufacturing scatter: {builds} builds of {} (each long sprag's Δ uniform within ±{:.4} mm, seed {seed})",
+                commands::short_spec(&problem, d),
+                study.uncertainty.scatter_tolerance_m * 1e3
+            ));
+            scatter.push(crate::decision::scatter(
+                &problem,
+                evaluator.pool(),
+                d,
+                builds,
+                study.uncertainty.scatter_tolerance_m,
+                seed,
+                k as u64,
+            ));
+        }
+    }
+    let analysis_counts = *searcher.counts.lock().unwrap_or_else(|e| e.into_inner());
+    evaluator.extend_warnings(
+        searcher
+            .warnings
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone(),
+    );
+    // Warnings raised after the search (the analyses' evaluations: corrupt cache entries,
     // failed cache writes); the search's own were printed above.
     for w in evaluator.warnings().iter().skip(outcome.warnings.len()) {
         eprintln!("optimize: warning: {w}");
@@ -340,8 +402,6 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     }
 
     // Traces of the baseline and the recommendation (re-simulated with a time history).
-    let chosen_idx = selection.as_ref().map(|s| s.chosen);
-    let runner_idx = selection.as_ref().and_then(|s| s.runner_up);
     let mut traces = Vec::new();
     let (_, base_run) = problem.evaluate_run(&baseline_design, true);
     if let Some(r) = &base_run
@@ -441,12 +501,6 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         })
         .collect();
 
-    // Calibration info from the sidecar of the included parameter file.
-    let calibration = study.includes.iter().find_map(|inc| {
-        let text = std::fs::read_to_string(inc.with_extension("json")).ok()?;
-        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-        Some((v, inc.clone()))
-    });
     let calibration_info = calibration.as_ref().map(|(v, _)| ri::CalibrationInfo {
         objective: v["objective"].as_str().unwrap_or("").to_string(),
         optimiser: v["optimiser"].as_str().unwrap_or("").to_string(),
@@ -484,8 +538,34 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             .collect(),
     });
 
-    // Recommendation text.
+    // Recommendation text: every sentence from the results, the study file or the calibration.
     let base_o = baseline_idx.map(|i| &outcome.records[i].record.outcome);
+    let spec_of = |i: usize| commands::short_spec(&problem, &outcome.records[i].record.design);
+    let answer_spec = |a: &crate::decision::Answer| -> Option<String> {
+        match a {
+            crate::decision::Answer::Design(d) => Some(commands::short_spec(&problem, d)),
+            _ => None,
+        }
+    };
+    let answer_text = |a: &crate::decision::Answer| -> String {
+        match a {
+            crate::decision::Answer::Design(d) => commands::short_spec(&problem, d),
+            crate::decision::Answer::NoFeasible => "no feasible design".to_string(),
+            crate::decision::Answer::Invalid(r) => format!("no valid clutch ({r})"),
+        }
+    };
+    let residual_max = calibration.as_ref().and_then(|(v, _)| {
+        v["residuals"]
+            .as_array()?
+            .iter()
+            .filter_map(|r| {
+                Some((
+                    r["relative"].as_f64()?.abs(),
+                    r["name"].as_str()?.to_string(),
+                ))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    });
     let mut why = Vec::new();
     let mut rec_summary = None;
     let mut rec_json = serde_json::Value::Null;
@@ -495,72 +575,179 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         let o = &rec.outcome;
         let spec = commands::short_spec(&problem, &rec.design);
         why.push(format!(
-            "Rule (declared in {} before the run): {}. It chooses among the {} feasible designs within its tolerance of the Pareto front (ε-approximate front, ε = {:.1} %).",
+            "Rule (declared in {} before the run): {}. It chooses among the {} feasible designs within {:.1} % of the Pareto front in every objective (an ε-approximate front with the rule's own tolerance).",
             study.file.display(),
             rule_text(&rule),
             pool.len(),
-            100.0 * rule_tolerance(&rule)
+            100.0 * eps
         ));
         for st in &sel.explanation.stages {
             why.push(format!(
-                "Stage `{}`: best {:.6}, threshold {:.6}, {} design(s) kept.",
-                st.objective,
-                st.best,
-                st.threshold,
+                "{}: best {}, designs up to {} kept ({}).",
+                capitalise(&metric_label(&st.objective)),
+                value_text(&st.objective, st.best),
+                value_text(&st.objective, st.threshold),
                 st.survivors.len()
             ));
         }
-        why.push(format!("Decided by: {:?}.", sel.explanation.decided_by));
+        why.push(decision_sentence(
+            &sel.explanation.decided_by,
+            sel.runner_up.map(spec_of).as_deref(),
+        ));
+        if !equivalents.is_empty() {
+            why.push(format!(
+                "Equivalent layouts (same types and counts, identical results): {}.",
+                equivalents
+                    .iter()
+                    .map(|&i| spec_of(i))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
         if let Some(b) = base_o {
-            for n in ["peak_accel_rad_s2", "engagement_time_s", "response_time_s"] {
+            for n in &names {
                 if let (Some(x), Some(y)) = (o.metrics.get(n), b.metrics.get(n)) {
-                    why.push(format!("{n}: {x:.6} vs baseline {y:.6} ({}).", pct(*x, *y)));
+                    why.push(format!(
+                        "{}: {} against the baseline's {} ({}).",
+                        capitalise(&metric_label(n)),
+                        value_text(n, *x),
+                        value_text(n, *y),
+                        pct(*x, *y)
+                    ));
                 }
             }
         }
         if let Some(bc) = o.binding_constraint() {
             why.push(format!(
-                "Binding constraint: {} with margin {:.4} ({}).",
-                bc.name,
+                "Closest constraint: {} with margin {:.4} ({}).",
+                constraint_label(&bc.name),
                 bc.margin,
                 o.detail["reasons"][&bc.name].as_str().unwrap_or("")
             ));
+        }
+        // The strict-front pick beside the rule's pick, against the model's resolution.
+        let mut strict_json = serde_json::Value::Null;
+        if let Some(si) = strict_pick {
+            let so = &outcome.records[si].record.outcome;
+            let diffs: Vec<(String, f64)> = names
+                .iter()
+                .filter_map(|n| {
+                    let (x, y) = (o.metrics.get(n)?, so.metrics.get(n)?);
+                    Some((n.clone(), 100.0 * (x / y - 1.0)))
+                })
+                .collect();
+            if si == ci {
+                why.push(
+                    "The same rule applied to the strict Pareto front picks the same design."
+                        .to_string(),
+                );
+            } else {
+                let resolution = format!(
+                    "the engine's relative integration tolerance is {:.0e}{}",
+                    problem.solver.rtol,
+                    residual_max
+                        .as_ref()
+                        .map(|(r, n)| format!(
+                            " and the calibration residuals reach {:.1} % ({})",
+                            100.0 * r,
+                            metric_label(n)
+                        ))
+                        .unwrap_or_default()
+                );
+                why.push(format!(
+                    "The same rule applied to the strict Pareto front picks {} ({} long sprags); the recommendation differs from it by {} — {resolution}.",
+                    spec_of(si),
+                    outcome.records[si].record.design.long_count(),
+                    diffs
+                        .iter()
+                        .map(|(n, d)| format!("{d:+.2} % in {}", metric_label(n)))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ));
+            }
+            strict_json = serde_json::json!({
+                "design": spec_of(si),
+                "objectives": objectives_json(so),
+                "difference_percent": diffs.iter().map(|(n, d)| (n.clone(), serde_json::json!(d))).collect::<serde_json::Map<_, _>>(),
+                "engine_rtol": problem.solver.rtol,
+                "calibration_residual_max": residual_max.as_ref().map(|(r, n)| serde_json::json!({"relative": r, "quantity": n})),
+            });
         }
         if let Some(ri_) = runner_idx {
             let ru = &outcome.records[ri_].record;
             let rs = commands::short_spec(&problem, &ru.design);
             why.push(format!(
-                "Runner-up: {rs} (peak {:.1} rad/s², engagement {:.5} s, {} long sprags).",
-                ru.outcome
-                    .metrics
-                    .get("peak_accel_rad_s2")
-                    .copied()
-                    .unwrap_or(f64::NAN),
-                ru.outcome
-                    .metrics
-                    .get("engagement_time_s")
-                    .copied()
-                    .unwrap_or(f64::NAN),
-                ru.design.long_count()
+                "Runner-up (the rule's pick among the feasible designs of another sprag type or count): {rs}, {} long sprag(s) of type {}; {}.",
+                ru.design.long_count(),
+                ru.design.long_types().join("+"),
+                names
+                    .iter()
+                    .filter_map(|n| Some(format!("{} {}", metric_label(n), value_text(n, *ru.outcome.metrics.get(n)?))))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
             runner_up_spec = Some(rs);
         }
-        if let Some((r, designs)) = &robustness {
-            let valid = r.samples - r.no_feasible;
+        if let Some(r) = &robustness {
             why.push(format!(
-                "Robustness: with the {} calibrated unknowns perturbed by up to ±{:.0} % ({} seeded samples), the rule recommends {} again in {} of the {} samples that describe a working clutch{}; {} samples have no feasible design at all (their perturbed free play exceeds the sprag's geometric range).",
-                r.perturbation_names.len(),
-                100.0 * r.spread,
-                r.samples,
-                commands::short_spec(&problem, &designs[r.nominal]),
+                "Robustness: in {} of {} samples ({}) the whole search, static screening included, recommends {spec} again, with the {} inputs drawn within their stated ranges{}{}.",
                 r.same,
-                valid,
-                if r.alternatives.is_empty() { String::new() } else { format!(" (alternatives: {})", r.alternatives.iter().map(|a| format!("{} ×{}", commands::short_spec(&problem, &designs[a.front_index]), a.count)).collect::<Vec<_>>().join(", ")) },
-                r.no_feasible
+                r.samples,
+                share_text(r.same, r.samples),
+                r.inputs.len(),
+                if r.alternatives.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; otherwise {}",
+                        r.alternatives
+                            .iter()
+                            .map(|(d, n)| format!(
+                                "{} in {n}",
+                                d.as_ref().map(|d| commands::short_spec(&problem, d)).unwrap_or_else(|| "no feasible design".into())
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+                if r.resampled > 0 {
+                    format!(
+                        "; {} draws described no valid clutch and were drawn again ({})",
+                        r.resampled,
+                        r.resample_reasons.iter().map(|(k, n)| format!("{n}× {k}")).collect::<Vec<_>>().join("; ")
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
-        if !front_set.contains(&ci) {
-            why.push("The recommendation is within the rule's tolerance of the front but not on the strict front: a front design is better by less than the tolerance, which is below the model's resolution (calibration residuals up to 13 %).".to_string());
+        let flips: Vec<String> = sensitivity
+            .iter()
+            .filter_map(|row| {
+                let (v, to) = row.flips_at()?;
+                Some(format!(
+                    "{} at {} {} (to {})",
+                    row.input.key,
+                    fmt_value(v),
+                    row.input.unit,
+                    answer_text(to)
+                ))
+            })
+            .collect();
+        if !sensitivity.is_empty() {
+            why.push(if flips.is_empty() {
+                format!(
+                    "Sensitivity: none of the {} inputs changes the recommendation anywhere in its stated range.",
+                    sensitivity.len()
+                )
+            } else {
+                format!(
+                    "Sensitivity: the recommendation changes with {} of the {} inputs within their stated ranges: {}.",
+                    flips.len(),
+                    sensitivity.len(),
+                    flips.join("; ")
+                )
+            });
         }
         rec_summary = Some(run_summary(&problem, &rec.design, o));
         rec_json = serde_json::json!({
@@ -573,25 +760,83 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             "margins": o.constraints.iter().map(|c| (c.name.clone(), serde_json::json!(c.margin))).collect::<serde_json::Map<_, _>>(),
             "why": why,
             "runner_up": runner_up_spec,
+            "equivalents": equivalents.iter().map(|&i| spec_of(i)).collect::<Vec<_>>(),
             "on_strict_front": front_set.contains(&ci),
+            "strict_front_pick": strict_json,
         });
     }
-    let robustness_json = robustness.as_ref().map(|(r, designs)| {
+    let share = |n: usize, of: usize| {
+        if of > 0 {
+            n as f64 / of as f64
+        } else {
+            f64::NAN
+        }
+    };
+    let robustness_json = robustness.as_ref().map(|r| {
         serde_json::json!({
-            "nominal": commands::short_spec(&problem, &designs[r.nominal]),
             "samples": r.samples,
-            "spread": r.spread,
-            "perturbed": r.perturbation_names,
-            "same_share": r.same_share,
-            "no_feasible": r.no_feasible,
-            "valid_samples": r.samples - r.no_feasible,
-            "same_share_of_valid": if r.samples > r.no_feasible { r.same as f64 / (r.samples - r.no_feasible) as f64 } else { f64::NAN },
-            "note": "samples with no feasible design are those whose perturbed unknowns describe no working clutch (e.g. a free play beyond the baseline sprag's geometric range: the calibrated 175 µm is within 2 % of its 179 µm bound); they are counted, not resampled",
-            "alternatives": r.alternatives.iter().map(|a| serde_json::json!({
-                "design": commands::short_spec(&problem, &designs[a.front_index]),
-                "count": a.count,
+            "requested": r.requested,
+            "resampled": r.resampled,
+            "resample_reasons": r.resample_reasons,
+            "same_share": share(r.same, r.samples),
+            "inputs": r.inputs,
+            "alternatives": r.alternatives.iter().map(|(d, n)| serde_json::json!({
+                "design": d.as_ref().map(|d| commands::short_spec(&problem, d)),
+                "share": share(*n, r.samples),
+                "count": n,
             })).collect::<Vec<_>>(),
+            "method": "each sample re-runs the whole search (static screening included) with every input drawn uniformly within its stated range; draws describing no valid clutch are drawn again and counted",
         })
+    });
+    let sensitivity_json: Vec<serde_json::Value> = sensitivity
+        .iter()
+        .map(|row| {
+            let note = |a: &crate::decision::Answered| match &a.answer {
+                crate::decision::Answer::Design(_) => serde_json::Value::Null,
+                other => serde_json::json!(answer_text(other)),
+            };
+            serde_json::json!({
+                "parameter": row.input.key,
+                "unit": row.input.unit,
+                "nominal": row.input.nominal,
+                "low": row.input.low,
+                "high": row.input.high,
+                "source": row.input.source,
+                "calibrated": row.input.calibrated,
+                "recommended_at_low": answer_spec(&row.at_low.answer),
+                "recommended_at_high": answer_spec(&row.at_high.answer),
+                "note_at_low": note(&row.at_low),
+                "note_at_high": note(&row.at_high),
+                "flips_at": row.flips_at().map(|(v, _)| v),
+                "flips_to": row.flips_at().map(|(_, a)| answer_text(a)),
+                "objectives_at_low": row.at_low.nominal_objectives,
+                "objectives_at_high": row.at_high.nominal_objectives,
+            })
+        })
+        .collect();
+    let scatter_entry = |r: &crate::decision::ScatterResult| {
+        serde_json::json!({
+            "design": commands::short_spec(&problem, &r.design),
+            "builds": r.builds,
+            "pass_share": share(r.passed, r.builds),
+            "objectives": r.objectives.iter().map(|(n, v)| (n.clone(), serde_json::json!({
+                "p5": finite_json(crate::decision::percentile(v, 0.05)),
+                "p50": finite_json(crate::decision::percentile(v, 0.5)),
+                "p95": finite_json(crate::decision::percentile(v, 0.95)),
+                "values": v.len(),
+            }))).collect::<serde_json::Map<_, _>>(),
+            "failures": r.failures,
+        })
+    };
+    let scatter_json = scatter.first().map(|first| {
+        let mut v = scatter_entry(first);
+        v["tolerance_mm"] = serde_json::json!(study.uncertainty.scatter_tolerance_m * 1e3);
+        v["distribution"] = serde_json::json!(format!(
+            "each long sprag's Δ uniform within ±{:.4} mm of its nominal value, independently (baseline sprags nominal: the Δ are measured against them); seed {seed}",
+            study.uncertainty.scatter_tolerance_m * 1e3
+        ));
+        v["runner_up"] = scatter.get(1).map(scatter_entry).unwrap_or(serde_json::Value::Null);
+        v
     });
     let pareto_json: Vec<serde_json::Value> = outcome
         .front
@@ -630,9 +875,17 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         "termination": format!("{:?}", outcome.termination),
         "rule": study.rule,
         "robustness": robustness_json,
+        "sensitivity": sensitivity_json,
+        "scatter": scatter_json,
+        "analysis_searches": {
+            "searches": analysis_counts.0,
+            "simulated": analysis_counts.1,
+            "from_cache": analysis_counts.2,
+            "scatter_builds_simulated": scatter.iter().map(|r| r.builds - r.unbuildable.0).sum::<usize>(),
+        },
     });
 
-    let reference = reference_rows(base_o, &statics_v);
+    let reference = reference_rows(&study, base_o, &statics_v, calibration.as_ref());
     let input = ri::ReportInput {
         study: ri::StudyInfo {
             name: study.name.clone(),
@@ -658,17 +911,22 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 design: commands::short_spec(&problem, &outcome.records[ci].record.design),
                 why: why.clone(),
                 margins: margins(o),
-                robustness: robustness.as_ref().map(|(r, designs)| ri::Robustness {
+                robustness: robustness.as_ref().map(|r| ri::Robustness {
                     samples: r.samples as u32,
-                    same_share: r.same_share,
+                    same_share: share(r.same, r.samples),
                     alternatives: r
                         .alternatives
                         .iter()
-                        .map(|a| ri::Alternative {
-                            design: commands::short_spec(&problem, &designs[a.front_index]),
-                            count: a.count as u32,
+                        .map(|(d, n)| ri::Alternative {
+                            design: d
+                                .as_ref()
+                                .map(|d| commands::short_spec(&problem, d))
+                                .unwrap_or_else(|| "no feasible design".into()),
+                            count: *n as u32,
                         })
                         .collect(),
+                    resampled: r.resampled as u32,
+                    inputs: r.inputs.clone(),
                 }),
             }
         }),
@@ -684,6 +942,65 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             screened_by_surrogate: c.screened_by_surrogate as u64,
             infeasible: c.infeasible as u64,
         },
+        sensitivity: sensitivity
+            .iter()
+            .map(|row| {
+                let nominal_obj = chosen_idx
+                    .and_then(|ci| outcome.records[ci].record.outcome.objectives.as_ref())
+                    .and_then(|v| v.first().copied());
+                let change = |a: &crate::decision::Answered| match (
+                    a.nominal_objectives.as_ref().and_then(|v| v.first()),
+                    nominal_obj,
+                ) {
+                    (Some(x), Some(y)) => 100.0 * (x / y - 1.0),
+                    _ => f64::NAN,
+                };
+                let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
+                ri::SensitivityRow {
+                    parameter: row.input.key.clone(),
+                    unit: row.input.unit.clone(),
+                    source: row.input.source.clone(),
+                    nominal: row.input.nominal,
+                    low: row.input.low,
+                    high: row.input.high,
+                    recommended_at_low: answer_text(&row.at_low.answer),
+                    recommended_at_high: answer_text(&row.at_high.answer),
+                    flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
+                    flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
+                    flips_at: row.flips_at().map(|(v, _)| v),
+                    flips_to: row.flips_at().map(|(_, a)| answer_text(a)),
+                    objective_change_low_percent: change(&row.at_low),
+                    objective_change_high_percent: change(&row.at_high),
+                }
+            })
+            .collect(),
+        sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
+        scatter: scatter
+            .iter()
+            .map(|r| ri::ScatterSummary {
+                design: commands::short_spec(&problem, &r.design),
+                builds: r.builds as u32,
+                pass_share: share(r.passed, r.builds),
+                tolerance_mm: study.uncertainty.scatter_tolerance_m * 1e3,
+                objectives: r
+                    .objectives
+                    .iter()
+                    .map(|(n, v)| ri::ScatterObjective {
+                        name: metric_label(n),
+                        unit: crate::decision::unit_of_key(n),
+                        p5: crate::decision::percentile(v, 0.05),
+                        p50: crate::decision::percentile(v, 0.5),
+                        p95: crate::decision::percentile(v, 0.95),
+                        values: v.clone(),
+                    })
+                    .collect(),
+                failures: r
+                    .failures
+                    .iter()
+                    .map(|(k, n)| format!("{}: {n}", constraint_label(k)))
+                    .collect(),
+            })
+            .collect(),
         summary_json: summary,
     };
     let written = reports::write_all(&input, &out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -766,7 +1083,7 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
     vec![
         "Drag-phased cage: all sprags share one body tilt; the cage holds them off the inner race in overrun with the baseline sprag's free play c_0 (calibrated), so long sprags touch first (model::engine docs).".into(),
         "Sprags in contact are reduced quasi-statically (contact modes ~100 kHz vs ring mode ~40 Hz); rings are rigid bodies; explicit Dormand–Prince 5(4) with event location.".into(),
-        format!("Calibrated on the baseline engagement only (rad reading): I_o = {:.4e} kg·m², T_L = {:.3} N·m, c_0 = {:.1} µm, χ = {:.1} s/m; T_m tied to the study's re-bond speed; I_i = {:.2e} kg·m² assumed.", e.outer_inertia_kg_m2, e.load_torque_n_m, e.free_play_m * 1e6, e.hunt_crossley_s_m, e.inner_inertia_kg_m2),
+        format!("Calibrated on the baseline engagement only ({} reading): I_o = {:.4e} kg·m², T_L = {:.3} N·m, c_0 = {:.1} µm, χ = {:.1} s/m; T_m tied to the study's re-bond speed; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.free_play_m * 1e6, e.hunt_crossley_s_m, e.inner_inertia_kg_m2),
         "The calibrated Hunt–Crossley damping is heavy (nearly plastic impact): it lumps the drivetrain's dissipation; strength is checked on the elastic contact force.".into(),
         format!("Lift budget B = take-up of 15 baseline sprags at the design torque (the study's static table is the loaded limit state); installed attitude follows from it. Ring sizes assumed: outer ring outer radius {:.1} mm, inner ring bore {:.1} mm, width {:.2} mm.", p.rings.outer_ring_outer_radius_m * 1e3, p.rings.inner_ring_bore_radius_m * 1e3, p.rings.ring_width_m * 1e3),
         format!("Required engagement torque (long sprags alone) = {:.2} N·m, declared as the calibrated load torque.", p.load.required_engagement_torque_n_m),
@@ -775,98 +1092,250 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
     ]
 }
 
+/// The study's published figures against the model's: those the study file states (the
+/// baseline's limit wedge angles and design tangential force, `[clutch]`) and the calibration
+/// targets of the included parameter file (against the baseline run of this study). Nothing
+/// here is a constant of one study.
 fn reference_rows(
+    study: &optimizer::study::Study,
     base: Option<&Outcome>,
     statics: &serde_json::Value,
+    calibration: Option<&(serde_json::Value, PathBuf)>,
 ) -> Vec<ri::ReferenceComparison> {
     let b = |k: &str| base.and_then(|o| o.metrics.get(k).copied());
     let st = statics["types"].as_array().and_then(|a| a.first());
     let s = |k: &str| st.and_then(|t| t[k].as_f64());
-    let row =
-        |q: &str, study: f64, model: Option<f64>, unit: &str, note: &str| ri::ReferenceComparison {
+    let row = |q: &str, study: f64, model: Option<f64>, unit: &str, note: String| {
+        ri::ReferenceComparison {
             quantity: q.to_string(),
             study_value: study,
             model_value: model,
             unit: unit.to_string(),
-            note: note.to_string(),
-        };
-    vec![
+            note,
+        }
+    };
+    let file = study.file.display().to_string();
+    let c = &study.clutch;
+    let mut rows = vec![
         row(
-            "inner wedge angle V",
-            3.6308,
+            "inner wedge angle V (baseline, limit state)",
+            c.limit_inner_wedge_angle_rad.to_degrees(),
             s("inner_wedge_angle_deg"),
             "deg",
-            "Table 3, limit state (derived geometry reproduces it)",
+            format!("{file} [clutch]; the geometry is derived from it"),
         ),
         row(
-            "outer wedge angle W",
-            2.0745,
+            "outer wedge angle W (baseline, limit state)",
+            c.limit_outer_wedge_angle_rad.to_degrees(),
             s("outer_wedge_angle_deg"),
             "deg",
-            "Table 3",
+            format!("{file} [clutch]"),
         ),
         row(
-            "inner normal force N_i",
-            5900.70,
-            s("inner_normal_force_n"),
+            "design tangential force N_i tan V per sprag",
+            c.design_tangential_force_n,
+            s("inner_normal_force_n")
+                .zip(s("inner_wedge_angle_deg"))
+                .map(|(n, v)| n * v.to_radians().tan()),
             "N",
-            "Table 3, at the design torque",
+            format!("{file} [clutch], at the design torque"),
         ),
-        row(
-            "outer normal force N_o",
-            5908.69,
-            s("outer_normal_force_n"),
-            "N",
-            "Table 3",
+    ];
+    if let Some((v, path)) = calibration {
+        for r in v["residuals"].as_array().into_iter().flatten() {
+            let (Some(name), Some(target)) = (r["name"].as_str(), r["target"].as_f64()) else {
+                continue;
+            };
+            // The calibration names the engine's metric; the study's outcome its objective.
+            let metric = match name {
+                "peak_outer_accel_rad_s2" => "peak_accel_rad_s2",
+                other => other,
+            };
+            rows.push(row(
+                &format!("{} (baseline)", metric_label(metric)),
+                target,
+                b(metric),
+                &unit_of(name),
+                format!(
+                    "calibration target ({}), baseline run of this study",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    rows
+}
+
+/// The rule's pick among the feasible designs of another sprag type or count than `chosen`
+/// (its own ε-approximate front among them): the runner-up that is not a layout twin.
+fn runner_up(
+    outcome: &SearchOutcome<Design>,
+    objs: &[Option<Vec<f64>>],
+    chosen: usize,
+    rule: &SelectionRule,
+    names: &[String],
+    eps: f64,
+) -> Result<Option<usize>> {
+    let key = |d: &Design| -> Vec<(String, usize)> {
+        d.assignments()
+            .into_iter()
+            .map(|(t, s)| (t, s.len()))
+            .collect()
+    };
+    let ck = key(&outcome.records[chosen].record.design);
+    let others: Vec<Option<Vec<f64>>> = objs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            o.clone()
+                .filter(|_| key(&outcome.records[i].record.design) != ck)
+        })
+        .collect();
+    let idx: Vec<usize> = (0..others.len()).filter(|&i| others[i].is_some()).collect();
+    let front: Vec<usize> = idx
+        .iter()
+        .copied()
+        .filter(|&i| {
+            !idx.iter().any(|&j| {
+                optimizer::pareto::dominates(
+                    others[j].as_deref().unwrap_or(&[]),
+                    others[i].as_deref().unwrap_or(&[]),
+                )
+            })
+        })
+        .collect();
+    let pool = near_front(&others, &front, eps);
+    if pool.is_empty() {
+        return Ok(None);
+    }
+    let cands: Vec<Candidate<'_>> = pool
+        .iter()
+        .map(|&i| Candidate {
+            id: i,
+            objectives: others[i].as_deref().unwrap_or(&[]),
+            metrics: &outcome.records[i].record.outcome.metrics,
+        })
+        .collect();
+    let reference = outcome
+        .hypervolume
+        .as_ref()
+        .map(|h| h.reference_point.clone());
+    let sel = rule
+        .select(names, &cands, reference.as_ref())
+        .map_err(|e| anyhow::anyhow!("rule: {e}"))?;
+    Ok(Some(sel.chosen))
+}
+
+/// A metric or objective name in words.
+pub fn metric_label(name: &str) -> String {
+    match name {
+        "peak_accel_rad_s2" => "peak outer-ring acceleration",
+        "engagement_time_s" => "engagement time",
+        "response_time_s" => "response time",
+        "max_speed_difference_rad_s" => "maximum speed difference",
+        "long_count" => "number of long sprags",
+        "layout_gap_spread" => "spread of the gaps between long sprags (0: evenly spaced)",
+        "long_type_count" => "number of long sprag types",
+        "difference_mm" => "largest wedge difference",
+        other => return other.replace('_', " "),
+    }
+    .to_string()
+}
+
+/// A constraint name in words.
+fn constraint_label(name: &str) -> String {
+    match name {
+        "angle" => "gripping angle",
+        "lift" => "lift",
+        "pce" => "limit attitude (PCE)",
+        "strength_hertz" => "Hertz contact pressure",
+        "strength_ring" => "ring stress",
+        "wear" => "wear (lift-off below the rated overrun speed)",
+        "min_long_count" => "minimum long-sprag count",
+        "buildable" => "buildable geometry",
+        other => return other.replace('_', " "),
+    }
+    .to_string()
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
+
+/// A metric value with its unit.
+fn value_text(name: &str, v: f64) -> String {
+    if name.ends_with("_rad_s2") {
+        format!("{v:.1} rad/s²")
+    } else if name.ends_with("_rad_s") {
+        format!("{v:.2} rad/s")
+    } else if name.ends_with("_s") {
+        format!("{:.3} ms", v * 1e3)
+    } else {
+        fmt_value(v)
+    }
+}
+
+/// A number with 4 significant digits.
+fn fmt_value(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
+fn share_text(n: usize, of: usize) -> String {
+    if of == 0 {
+        "n/a".into()
+    } else {
+        format!("{:.0} %", 100.0 * n as f64 / of as f64)
+    }
+}
+
+fn finite_json(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// What settled the rule's choice, as a sentence.
+fn decision_sentence(d: &optimizer::rule::Decision, next: Option<&str>) -> String {
+    use optimizer::rule::{Decision, Prefer};
+    let next = next.unwrap_or("the next candidate");
+    match d {
+        Decision::OnlyCandidate => {
+            "It was the only candidate within the rule's tolerance of the front.".into()
+        }
+        Decision::Score => format!("It scores best under the rule's criterion; {next} is next."),
+        Decision::LexicographicStage { objective } => format!(
+            "{next}, the next candidate, drops out on {}.",
+            metric_label(objective)
         ),
-        row(
-            "lift-off band min",
-            1268.32,
-            s("liftoff_rad_s_min"),
-            "rad/s",
-            "Table 6/8 (printed rpm in Table 8, really rad/s); calibrated",
+        Decision::TieBreak {
+            metric,
+            prefer,
+            chosen_value,
+            runner_up_value,
+        } => format!(
+            "The candidates left are within the tolerance of each other; the tie-break on {} ({} preferred) decides: {} against {} for {next}.",
+            metric_label(metric),
+            match prefer {
+                Prefer::Min => "lower",
+                Prefer::Max => "higher",
+            },
+            chosen_value.map(fmt_value).unwrap_or_else(|| "n/a".into()),
+            runner_up_value
+                .map(fmt_value)
+                .unwrap_or_else(|| "n/a".into()),
         ),
-        row(
-            "lift-off band max",
-            1340.54,
-            s("liftoff_rad_s_max"),
-            "rad/s",
-            "Table 6/8; calibrated",
+        Decision::LowestId => format!(
+            "It and {next} are tied on every criterion and tie-break (identical results); the first in the candidate list is reported."
         ),
-        row(
-            "response time",
-            0.0188,
-            b("response_time_s"),
-            "s",
-            "Table 4 baseline; calibrated",
-        ),
-        row(
-            "engagement time",
-            0.0386,
-            b("engagement_time_s"),
-            "s",
-            "Table 4 baseline; calibrated",
-        ),
-        row(
-            "peak outer-ring acceleration",
-            7673.64,
-            b("peak_accel_rad_s2"),
-            "rad/s²",
-            "§3.2.1, rad reading; calibrated",
-        ),
-        row(
-            "maximum speed difference",
-            74.52,
-            b("max_speed_difference_rad_s"),
-            "rad/s",
-            "§3.2.1, rad reading; calibrated",
-        ),
-        row(
-            "re-bond outer speed",
-            1900.0,
-            b("sync_speed_rad_s"),
-            "rad/s",
-            "§3.2.1, rad reading; imposed through the motor-torque tie",
-        ),
-    ]
+    }
 }

@@ -1,7 +1,7 @@
 //! Interrupted runs resume from the cache with the same result.
 //!
 //! The run is a larger variant of the bundled study (both-long-type mixes enabled: several
-//! hundred simulations; robustness off so that every cache entry belongs to the search and the
+//! hundred simulations; robustness, sensitivity and scatter off so that every cache entry belongs to the search and the
 //! entry count is the number of finished simulations). It is killed once the cache holds about
 //! a quarter of the entries:
 //!
@@ -32,6 +32,11 @@ const JOBS: &str = "2";
 fn variant(dir: &Path) -> PathBuf {
     let text = replace_key(&study_text(), "two_long_types", "two_long_types = true");
     let text = replace_key(&text, "robustness_samples", "robustness_samples = 0");
+    // No sensitivity or scatter either: every cache entry belongs to the search.
+    let text = match text.find("\n[uncertainty]") {
+        Some(cut) => format!("{}\n", &text[..cut]),
+        None => text,
+    };
     write_study(dir, "interrupt.toml", &text)
 }
 

@@ -2,7 +2,8 @@
 //! `reports/tests/chromium.rs`, applied to the binary's output instead of the example input).
 //!
 //! * `--dump-dom`: the rendered DOM has the Pareto figure (`id="pareto-plot"`, an inline SVG
-//!   with markers), the recommendation section (`id="recommendation"`) naming the design that
+//!   with markers), the tornado chart (`id="tornado-plot"`) and the Monte Carlo histogram
+//!   (`id="scatter-plot"`), each an SVG with bars, the recommendation section (`id="recommendation"`) naming the design that
 //!   `summary.json` recommends, and one inline SVG per `plots/*.svg` file.
 //! * `--screenshot`: a PNG of the window size that is far larger than the screenshot of an
 //!   empty page of the same size (so something painted; this package has no PNG decoder: the
@@ -77,6 +78,18 @@ fn real_report_renders_in_headless_chromium() {
         rec.contains(&design),
         "the recommendation section names {design}"
     );
+    // The tornado chart and the Monte Carlo histogram: present, with an SVG that draws bars.
+    for id in ["tornado-plot", "scatter-plot"] {
+        let at = dom
+            .find(&format!("id=\"{id}\""))
+            .unwrap_or_else(|| panic!("rendered DOM has id=\"{id}\""));
+        let end = dom[at..].find("</figure>").expect("the figure closes");
+        let fig = &dom[at..at + end];
+        assert!(
+            fig.contains("<svg") && fig.matches("<rect").count() > 3,
+            "{id}: a non-blank SVG (bars drawn)"
+        );
+    }
     let plots = fs::read_dir(out.join("plots"))
         .unwrap()
         .flatten()

@@ -279,6 +279,53 @@ pub struct ConstraintSpec {
     pub rated_overrun_speed_rad_s: f64,
 }
 
+/// One assumed input with its stated range: the key it sets in the study (dotted, file units of
+/// the schema, e.g. `constraints.hertz_limit_mpa` or `scenario.lockup_tolerance_rad_s`), and the
+/// low and high ends of the range in those units.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AssumptionSpec {
+    /// Dotted study key (`constraints.*`, or a key of `[model]`, `[engine]`, `[scenario]`,
+    /// `[solver]`, sub-tables included).
+    pub key: String,
+    /// Low end of the stated range (file units of the key).
+    pub low: f64,
+    /// High end of the stated range (file units of the key).
+    pub high: f64,
+    /// Where the range comes from (shown in the report), may be empty.
+    pub source: String,
+}
+
+/// The `[uncertainty]` section: the stated ranges of the assumed inputs and calibrated
+/// unknowns that the robustness, sensitivity and manufacturing-scatter analyses use.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct UncertaintySpec {
+    /// Assumed inputs with their stated ranges.
+    pub assumptions: Vec<AssumptionSpec>,
+    /// Calibrated unknowns (dotted keys, e.g. `engine.free_play_m`), perturbed by the relative
+    /// spread `search.robustness_spread` about their value. Empty: the fitted parameters named
+    /// by the calibration sidecar of the included parameter file.
+    pub calibrated: Vec<String>,
+    /// Bisection steps when locating the value where the recommendation flips. Default 6.
+    pub bisection_steps: usize,
+    /// Manufacturing-scatter builds per design (0 disables). Default 0.
+    pub scatter_builds: usize,
+    /// Half-width of the uniform scatter of each long sprag's Δ (m). Default 0.0025 mm (half an
+    /// IT4 step of 0.005 mm).
+    pub scatter_tolerance_m: f64,
+}
+
+impl Default for UncertaintySpec {
+    fn default() -> Self {
+        Self {
+            assumptions: Vec::new(),
+            calibrated: Vec::new(),
+            bisection_steps: 6,
+            scatter_builds: 0,
+            scatter_tolerance_m: 0.0025e-3,
+        }
+    }
+}
+
 /// A validated study.
 #[derive(Debug, Clone)]
 pub struct Study {
@@ -306,6 +353,8 @@ pub struct Study {
     pub search: SearchSpec,
     /// The selection rule (raw table, deserialised by the search machinery).
     pub rule: toml::Table,
+    /// Stated ranges of the assumptions (robustness, sensitivity, manufacturing scatter).
+    pub uncertainty: UncertaintySpec,
     /// Raw parameter sections owned by the model (`model`, `engine`, `scenario`, `solver`).
     pub parameter_sections: BTreeMap<String, toml::Table>,
     /// Where every key came from: dotted path → (file, line).
@@ -852,6 +901,7 @@ mod schema {
         "objectives",
         "search",
         "rule",
+        "uncertainty",
         "model",
         "engine",
         "scenario",
@@ -909,6 +959,14 @@ mod schema {
         "robustness_samples",
         "robustness_spread",
     ];
+    pub const UNCERTAINTY: &[&str] = &[
+        "assumption",
+        "calibrated",
+        "bisection_steps",
+        "scatter_builds",
+        "scatter_tolerance_mm",
+    ];
+    pub const ASSUMPTION: &[&str] = &["key", "low", "high", "source"];
 }
 
 /// Whether a name can be written in a design SPEC (`6E`, `E@1,6`, `B@1+D@2`): a letter first,
@@ -1609,6 +1667,94 @@ impl Loader {
             r.raw_numbers("rule", &rule);
             r.check_rule(&rule, &objectives, objectives_ok);
         }
+        // [uncertainty]
+        let mut uncertainty = UncertaintySpec::default();
+        if let Some(u_t) = r.table(root, "", "uncertainty", false) {
+            r.check_keys("uncertainty", u_t, schema::UNCERTAINTY);
+            if let Some(n) = r.count(u_t, "uncertainty", "bisection_steps", 0, 60, false) {
+                uncertainty.bisection_steps = n;
+            }
+            if let Some(n) = r.count(u_t, "uncertainty", "scatter_builds", 0, 100_000, false) {
+                uncertainty.scatter_builds = n;
+            }
+            if let Some(v) = r.number(u_t, "uncertainty", "scatter_tolerance_mm", false) {
+                if v > 0.0 && v < 1.0 {
+                    uncertainty.scatter_tolerance_m = v * 1e-3;
+                } else {
+                    r.bad(
+                        "uncertainty.scatter_tolerance_mm",
+                        format!("must be in (0, 1) mm, got {}", nice(v)),
+                    );
+                }
+            }
+            if u_t.contains_key("calibrated")
+                && let Some(keys) = r.strings(u_t, "uncertainty", "calibrated", false)
+            {
+                for k in &keys {
+                    if !assumption_key_ok(k) {
+                        r.bad(
+                            "uncertainty.calibrated",
+                            format!(
+                                "`{k}` is not a key of [engine], [model], [scenario] or [solver]"
+                            ),
+                        );
+                    }
+                }
+                r.no_duplicates("uncertainty.calibrated", &keys);
+                uncertainty.calibrated = keys;
+            }
+            match u_t.get("assumption") {
+                None => {}
+                Some(toml::Value::Array(items)) => {
+                    for (i, item) in items.iter().enumerate() {
+                        let sec = format!("uncertainty.assumption[{i}]");
+                        let Some(at) = item.as_table() else {
+                            r.bad(&sec, "must be a table ([[uncertainty.assumption]])");
+                            continue;
+                        };
+                        r.check_keys(&sec, at, schema::ASSUMPTION);
+                        let key = r.string(at, &sec, "key", true);
+                        let low = r.number(at, &sec, "low", true);
+                        let high = r.number(at, &sec, "high", true);
+                        let source = r.string(at, &sec, "source", false).unwrap_or_default();
+                        if let Some(k) = &key
+                            && !(assumption_key_ok(k) || constraint_number_key(k))
+                        {
+                            r.bad(
+                                &format!("{sec}.key"),
+                                format!("`{k}` is not a numeric key of [constraints] nor a key of [engine], [model], [scenario] or [solver]"),
+                            );
+                        }
+                        if let (Some(l), Some(h)) = (low, high)
+                            && l >= h
+                        {
+                            r.bad(
+                                &format!("{sec}.high"),
+                                format!("must exceed low ({} ≥ {})", nice(l), nice(h)),
+                            );
+                        }
+                        if let (Some(key), Some(low), Some(high)) = (key, low, high) {
+                            uncertainty.assumptions.push(AssumptionSpec {
+                                key,
+                                low,
+                                high,
+                                source,
+                            });
+                        }
+                    }
+                    let keys: Vec<&str> = uncertainty
+                        .assumptions
+                        .iter()
+                        .map(|a| a.key.as_str())
+                        .collect();
+                    r.no_duplicates("uncertainty.assumption", &keys);
+                }
+                Some(_) => r.bad(
+                    "uncertainty.assumption",
+                    "must be an array of tables ([[uncertainty.assumption]])",
+                ),
+            }
+        }
         let mut parameter_sections = BTreeMap::new();
         for s in Study::PARAMETER_SECTIONS {
             if let Some(t) = r.table(root, "", s, false) {
@@ -1658,12 +1804,33 @@ impl Loader {
                 robustness_spread,
             },
             rule,
+            uncertainty,
             parameter_sections,
             key_lines: doc.lines.clone(),
             document: doc.table.clone(),
         };
         Some(study)
     }
+}
+
+/// Whether a dotted key names a value of a raw parameter section (`engine.free_play_m`,
+/// `model.liftoff.spring_preload_deflection_deg`): the section is checked here, the key itself
+/// when the parameters are read.
+fn assumption_key_ok(key: &str) -> bool {
+    match key.split_once('.') {
+        Some((section, rest)) => {
+            Study::PARAMETER_SECTIONS.contains(&section)
+                && !rest.is_empty()
+                && rest.split('.').all(|p| !p.is_empty())
+        }
+        None => false,
+    }
+}
+
+/// Whether a dotted key is a numeric key of `[constraints]`.
+fn constraint_number_key(key: &str) -> bool {
+    key.strip_prefix("constraints.")
+        .is_some_and(|k| k != "enabled" && schema::CONSTRAINTS.contains(&k))
 }
 
 /// " (did you mean `x`?)" when a known name is close, else "".
@@ -2416,6 +2583,41 @@ pub fn to_toml_table(study: &Study) -> toml::Table {
     root.insert("search".into(), V::Table(t));
 
     root.insert("rule".into(), V::Table(study.rule.clone()));
+    let u = &study.uncertainty;
+    if *u != UncertaintySpec::default() {
+        let mut t = toml::Table::new();
+        let d = UncertaintySpec::default();
+        if u.bisection_steps != d.bisection_steps {
+            t.insert("bisection_steps".into(), int(u.bisection_steps));
+        }
+        if u.scatter_builds != d.scatter_builds {
+            t.insert("scatter_builds".into(), int(u.scatter_builds));
+        }
+        if u.scatter_tolerance_m != d.scatter_tolerance_m {
+            t.insert("scatter_tolerance_mm".into(), to_mm(u.scatter_tolerance_m));
+        }
+        if !u.calibrated.is_empty() {
+            t.insert("calibrated".into(), strs(&u.calibrated));
+        }
+        if !u.assumptions.is_empty() {
+            let items = u
+                .assumptions
+                .iter()
+                .map(|a| {
+                    let mut at = toml::Table::new();
+                    at.insert("key".into(), V::String(a.key.clone()));
+                    at.insert("low".into(), V::Float(a.low));
+                    at.insert("high".into(), V::Float(a.high));
+                    if !a.source.is_empty() {
+                        at.insert("source".into(), V::String(a.source.clone()));
+                    }
+                    V::Table(at)
+                })
+                .collect();
+            t.insert("assumption".into(), V::Array(items));
+        }
+        root.insert("uncertainty".into(), V::Table(t));
+    }
     for (name, section) in &study.parameter_sections {
         root.insert(name.clone(), V::Table(section.clone()));
     }
@@ -2462,7 +2664,29 @@ mod tests {
         assert_eq!(a.objectives, b.objectives);
         assert_eq!(a.search, b.search);
         assert_eq!(a.rule, b.rule);
+        assert_eq!(a.uncertainty, b.uncertainty);
         assert_eq!(a.parameter_sections, b.parameter_sections);
+    }
+
+    #[test]
+    fn study_uncertainty_section_is_read_and_checked() {
+        let s = bundled();
+        assert!(!s.uncertainty.assumptions.is_empty());
+        let a = &s.uncertainty.assumptions[0];
+        assert!(a.low < a.high, "{a:?}");
+        let text = to_toml(&s).replace(
+            "[uncertainty]",
+            "[uncertainty]\nbogus = 1\nscatter_tolerance_mm = 2.0",
+        );
+        let text = text.replacen("key = \"constraints.", "key = \"nowhere.", 1);
+        let e = load_str(&text, &s.file).expect_err("bad uncertainty keys");
+        let keys: Vec<&str> = e.problems.iter().map(|p| p.key.as_str()).collect();
+        assert!(keys.contains(&"uncertainty.bogus"), "{keys:?}");
+        assert!(
+            keys.contains(&"uncertainty.scatter_tolerance_mm"),
+            "{keys:?}"
+        );
+        assert!(keys.contains(&"uncertainty.assumption[0].key"), "{keys:?}");
     }
 
     #[test]
@@ -2970,6 +3194,7 @@ mod tests {
             objectives,
             search,
             rule,
+            uncertainty: UncertaintySpec::default(),
             parameter_sections,
             key_lines: BTreeMap::new(),
             document: toml::Table::new(),

@@ -77,6 +77,8 @@ pub fn build(input: &ReportInput, plots: &[PlotOutcome], files: &[String]) -> Do
         forces_section(input, plots),
         liftoff_section(input, plots),
         recommendation_section(input),
+        sensitivity_section(input, plots),
+        scatter_section(input, plots),
         reference_section(input),
     ];
     blocks.push(section(
@@ -806,10 +808,20 @@ fn recommendation_section(input: &ReportInput) -> Block {
             blocks.push(Block::Para(vec![
                 strong("Robustness: "),
                 t(format!(
-                    "over {} perturbed re-runs of the rule, {} chose the same design ({}).",
-                    rb.samples,
+                    "in {} of {} samples — each a whole search, static screening included, with \
+                     {} inputs drawn within their stated ranges — the rule recommends {} again{}.",
                     fmt::pct(rb.same_share),
-                    rec.design
+                    rb.samples,
+                    rb.inputs.len(),
+                    rec.design,
+                    if rb.resampled > 0 {
+                        format!(
+                            "; {} draws described no valid clutch and were drawn again",
+                            rb.resampled
+                        )
+                    } else {
+                        String::new()
+                    }
                 )),
             ]));
             if !rb.alternatives.is_empty() {
@@ -840,6 +852,122 @@ fn recommendation_section(input: &ReportInput) -> Block {
         ])),
     }
     section("recommendation", "Recommendation", blocks)
+}
+
+fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
+    let mut blocks = Vec::new();
+    if input.sensitivity.is_empty() {
+        blocks.push(Block::Para(vec![t(
+            "Not run: the study states no ranges for its assumptions ([uncertainty]).",
+        )]));
+        return section("sensitivity", "Sensitivity to each assumption", blocks);
+    }
+    let flips = input
+        .sensitivity
+        .iter()
+        .filter(|r| r.flips_at.is_some() || r.flips_low || r.flips_high)
+        .count();
+    blocks.push(Block::Para(vec![t(format!(
+        "Each assumption alone at the low and the high end of its stated range, every other \
+         input nominal; the whole search and the declared rule are re-run at each end. {} of \
+         {} change the recommendation within their range; where one does, the value where it \
+         changes is located by bisection.",
+        flips,
+        input.sensitivity.len()
+    ))]));
+    if let Some(p) = find_plot(plots, "tornado.svg") {
+        blocks.push(figure(p));
+    }
+    let rows = input
+        .sensitivity
+        .iter()
+        .map(|r| {
+            vec![
+                r.parameter.clone().into(),
+                r.unit.clone().into(),
+                fmt::sig_trim(r.nominal, 5).into(),
+                format!("{} – {}", fmt::sig_trim(r.low, 5), fmt::sig_trim(r.high, 5)).into(),
+                Cell::check(r.recommended_at_low.clone(), !r.flips_low),
+                Cell::check(r.recommended_at_high.clone(), !r.flips_high),
+                match (r.flips_at, &r.flips_to) {
+                    (Some(v), Some(to)) => format!("{} (to {to})", fmt::sig_trim(v, 5)).into(),
+                    (Some(v), None) => fmt::sig_trim(v, 5).into(),
+                    _ => "—".to_owned().into(),
+                },
+                r.source.clone().into(),
+            ]
+        })
+        .collect();
+    blocks.push(table(
+        Some("Recommendation at the ends of each assumption's range"),
+        &[
+            "assumption",
+            "unit",
+            "nominal",
+            "range",
+            "at low",
+            "at high",
+            "flips at",
+            "range source",
+        ],
+        rows,
+    ));
+    section("sensitivity", "Sensitivity to each assumption", blocks)
+}
+
+fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
+    let mut blocks = Vec::new();
+    let Some(first) = input.scatter.first() else {
+        blocks.push(Block::Para(vec![t(
+            "Not run (uncertainty.scatter_builds = 0 or no recommendation).",
+        )]));
+        return section("scatter", "Manufacturing scatter", blocks);
+    };
+    blocks.push(Block::Para(vec![t(format!(
+        "Monte Carlo of the recommended design and the runner-up: in each build every long \
+         sprag's wedge difference Δ is drawn uniformly within ±{} mm of its nominal value \
+         (independently, seeded; the baseline sprags are the reference the Δ are measured \
+         against), and the build is checked and simulated like a design.",
+        fmt::sig(first.tolerance_mm)
+    ))]));
+    if let Some(p) = find_plot(plots, "scatter.svg") {
+        blocks.push(figure(p));
+    }
+    let mut rows = Vec::new();
+    for s in &input.scatter {
+        for o in &s.objectives {
+            rows.push(vec![
+                s.design.clone().into(),
+                s.builds.to_string().into(),
+                fmt::pct(s.pass_share).into(),
+                format!("{} [{}]", o.name, o.unit).into(),
+                fmt::sig_trim(o.p5, 5).into(),
+                fmt::sig_trim(o.p50, 5).into(),
+                fmt::sig_trim(o.p95, 5).into(),
+                if s.failures.is_empty() {
+                    "—".to_owned()
+                } else {
+                    s.failures.join(", ")
+                }
+                .into(),
+            ]);
+        }
+    }
+    blocks.push(table(
+        Some("Spread of each objective over the builds"),
+        &[
+            "design",
+            "builds",
+            "pass every constraint",
+            "objective",
+            "p5",
+            "p50",
+            "p95",
+            "failed constraints (builds)",
+        ],
+        rows,
+    ));
+    section("scatter", "Manufacturing scatter", blocks)
 }
 
 fn reference_section(input: &ReportInput) -> Block {

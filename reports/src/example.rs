@@ -514,6 +514,11 @@ impl ReportInput {
                             count: 5,
                         },
                     ],
+                    resampled: 3,
+                    inputs: vec![
+                        "constraints.friction_coefficient".into(),
+                        "constraints.hertz_limit_mpa".into(),
+                    ],
                 }),
             }),
             traces,
@@ -566,6 +571,65 @@ impl ReportInput {
                 reference_point: vec![8000.0, 0.045, 0.025],
             }),
             evaluation_counts: counts,
+            sensitivity: vec![
+                SensitivityRow {
+                    parameter: "constraints.hertz_limit_mpa".into(),
+                    unit: "MPa".into(),
+                    source: "4200 nominal, 4600 maximum".into(),
+                    nominal: 4600.0,
+                    low: 4200.0,
+                    high: 4600.0,
+                    recommended_at_low: "9E".into(),
+                    recommended_at_high: "6E".into(),
+                    flips_low: true,
+                    flips_high: false,
+                    flips_at: Some(4410.0),
+                    flips_to: Some("9E".into()),
+                    objective_change_low_percent: 0.0,
+                    objective_change_high_percent: 0.0,
+                },
+                SensitivityRow {
+                    parameter: "engine.load_torque_n_m".into(),
+                    unit: "N·m".into(),
+                    source: "calibrated; ±10 %".into(),
+                    nominal: 15.8,
+                    low: 14.2,
+                    high: 17.4,
+                    recommended_at_low: "6E".into(),
+                    recommended_at_high: "6E".into(),
+                    flips_low: false,
+                    flips_high: false,
+                    flips_at: None,
+                    flips_to: None,
+                    objective_change_low_percent: -3.1,
+                    objective_change_high_percent: 2.9,
+                },
+            ],
+            sensitivity_objective: "peak outer-ring acceleration".into(),
+            scatter: ["6E", "9E"]
+                .iter()
+                .enumerate()
+                .map(|(k, d)| {
+                    let values: Vec<f64> = (0..40)
+                        .map(|i| 6500.0 + 30.0 * k as f64 + ((i * 37) % 40) as f64)
+                        .collect();
+                    ScatterSummary {
+                        design: (*d).into(),
+                        builds: 40,
+                        pass_share: 0.95,
+                        tolerance_mm: 0.0025,
+                        objectives: vec![ScatterObjective {
+                            name: "peak outer-ring acceleration".into(),
+                            unit: "rad/s²".into(),
+                            p5: values[2],
+                            p50: values[20],
+                            p95: values[37],
+                            values,
+                        }],
+                        failures: vec!["limit attitude (PCE): 2".into()],
+                    }
+                })
+                .collect(),
             summary_json,
         }
     }

@@ -46,8 +46,85 @@ pub struct ReportInput {
     pub hypervolume: Option<Hypervolume>,
     /// How the evaluations were obtained.
     pub evaluation_counts: EvaluationCounts,
+    /// One-at-a-time sensitivity of the recommendation to each assumption (empty: not run).
+    #[serde(default)]
+    pub sensitivity: Vec<SensitivityRow>,
+    /// Name (in words) of the objective whose change the sensitivity rows report.
+    #[serde(default)]
+    pub sensitivity_objective: String,
+    /// Manufacturing scatter of the recommended design and the runner-up (empty: not run).
+    #[serde(default)]
+    pub scatter: Vec<ScatterSummary>,
     /// Written verbatim (pretty-printed) as `summary.json`.
     pub summary_json: serde_json::Value,
+}
+
+/// The recommendation with one assumption at the ends of its stated range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensitivityRow {
+    /// The assumption (dotted study key).
+    pub parameter: String,
+    /// Its unit ("" for dimensionless).
+    pub unit: String,
+    /// Where the range comes from.
+    pub source: String,
+    /// Nominal value, in `unit`.
+    pub nominal: f64,
+    /// Low end of the range, in `unit`.
+    pub low: f64,
+    /// High end of the range, in `unit`.
+    pub high: f64,
+    /// What the rule recommends at the low end (SPEC, or why nothing).
+    pub recommended_at_low: String,
+    /// What the rule recommends at the high end.
+    pub recommended_at_high: String,
+    /// The answer at the low end differs from the nominal recommendation.
+    pub flips_low: bool,
+    /// The answer at the high end differs from the nominal recommendation.
+    pub flips_high: bool,
+    /// Value where the recommendation changes (nearest the nominal), if it does.
+    pub flips_at: Option<f64>,
+    /// What it changes to there.
+    pub flips_to: Option<String>,
+    /// Change (%) of the nominal recommendation's first objective at the low end (NaN: not
+    /// simulated there).
+    pub objective_change_low_percent: f64,
+    /// Change (%) at the high end.
+    pub objective_change_high_percent: f64,
+}
+
+/// Monte Carlo of one design's manufacturing scatter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScatterSummary {
+    /// Design SPEC.
+    pub design: String,
+    /// Builds simulated.
+    pub builds: u32,
+    /// Share (0–1) of builds that pass every constraint.
+    pub pass_share: f64,
+    /// Half-width of the uniform scatter of each long sprag's Δ, mm.
+    pub tolerance_mm: f64,
+    /// Spread of each objective.
+    pub objectives: Vec<ScatterObjective>,
+    /// Constraints the failing builds violate, with counts, as text.
+    pub failures: Vec<String>,
+}
+
+/// The spread of one objective over the builds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScatterObjective {
+    /// Objective, in words.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// 5th percentile.
+    pub p5: f64,
+    /// Median.
+    pub p50: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// Every build's value, ascending.
+    pub values: Vec<f64>,
 }
 
 /// What was studied and how.
@@ -276,6 +353,12 @@ pub struct Robustness {
     pub same_share: f64,
     /// Other designs picked, with how often.
     pub alternatives: Vec<Alternative>,
+    /// Draws that described no valid clutch and were drawn again.
+    #[serde(default)]
+    pub resampled: u32,
+    /// The inputs drawn in each sample.
+    #[serde(default)]
+    pub inputs: Vec<String>,
 }
 
 /// A design the rule picked in some perturbed samples.

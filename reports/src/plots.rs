@@ -68,6 +68,8 @@ pub fn render_all(input: &ReportInput) -> Vec<PlotOutcome> {
         accel_plot(input),
         sprag_forces_plot(input),
         liftoff_plot(input),
+        tornado_plot(input),
+        scatter_plot(input),
     ]
 }
 
@@ -449,16 +451,50 @@ fn draw_pareto(input: &ReportInput, title: &str) -> Result<String, String> {
                 .draw_series(on_front.iter().map(|&(p, _)| Circle::new(p, 7, style)))?
                 .label(format!("Pareto front ({})", on_front.len()))
                 .legend(move |(x, y)| Circle::new((x + 10, y), 7, style));
+            // One label per point: designs with identical objectives (layout twins) are
+            // grouped ("9E (+3 layouts)"); labels are moved apart vertically so none overlaps
+            // another or the recommended design's.
+            let groups = label_groups(&on_front);
             let rec = rec_design.clone();
-            chart.draw_series(
-                on_front
-                    .iter()
-                    .filter(|(_, d)| Some(d) != rec.as_ref())
-                    .map(|(p, d)| {
-                        EmptyElement::at(*p)
-                            + Text::new(d.clone(), (9, 4), text_style(15).color(&VERMILLION))
-                    }),
-            )?;
+            let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
+            if let Some(p) = recommended {
+                let (px, py) = chart.backend_coord(&p);
+                let w = 9 * (14 + rec.as_deref().map_or(1, str::len)) as i32;
+                placed.push((px + 15, py + 10, px + 15 + w, py + 30));
+            }
+            if let Some(p) = baseline {
+                let (px, py) = chart.backend_coord(&p);
+                placed.push((px + 11, py - 24, px + 11 + 80, py - 4));
+            }
+            let mut labels = Vec::new();
+            for (p, label) in &groups {
+                if label_is_plain(label, rec.as_deref()) {
+                    continue;
+                }
+                let (px, py) = chart.backend_coord(p);
+                let w = 8 * label.chars().count() as i32 + 4;
+                let mut dy = 4;
+                for k in 0..40 {
+                    let off = if k % 2 == 0 {
+                        18 * (k / 2)
+                    } else {
+                        -18 * (k / 2 + 1)
+                    };
+                    let b = (px + 9, py + 4 + off - 12, px + 9 + w, py + 4 + off + 4);
+                    if !placed
+                        .iter()
+                        .any(|q| b.0 < q.2 && q.0 < b.2 && b.1 < q.3 && q.1 < b.3)
+                    {
+                        dy = 4 + off;
+                        placed.push(b);
+                        break;
+                    }
+                }
+                labels.push((*p, label.clone(), dy));
+            }
+            chart.draw_series(labels.into_iter().map(|(p, label, dy)| {
+                EmptyElement::at(p) + Text::new(label, (9, dy), text_style(15).color(&VERMILLION))
+            }))?;
         }
         if let Some(p) = baseline {
             let style = BLACK_.filled();
@@ -495,6 +531,35 @@ fn draw_pareto(input: &ReportInput, title: &str) -> Result<String, String> {
             .draw()?;
         Ok(())
     })
+}
+
+/// Front points grouped by identical objectives: (point, label). The label is the shortest
+/// SPEC of the group, with "(+k layouts)" for the others.
+fn label_groups(on_front: &[((f64, f64), String)]) -> Vec<((f64, f64), String)> {
+    let mut groups: Vec<((f64, f64), Vec<String>)> = Vec::new();
+    for (p, d) in on_front {
+        match groups.iter_mut().find(|(q, _)| q == p) {
+            Some((_, ds)) => ds.push(d.clone()),
+            None => groups.push((*p, vec![d.clone()])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(p, mut ds)| {
+            ds.sort_by(|a, b| a.len().cmp(&b.len()).then(a.cmp(b)));
+            let label = if ds.len() > 1 {
+                format!("{} (+{} layouts)", ds[0], ds.len() - 1)
+            } else {
+                ds[0].clone()
+            };
+            (p, label)
+        })
+        .collect()
+}
+
+/// Whether a group's label is just the recommended design (already labelled in green).
+fn label_is_plain(label: &str, rec: Option<&str>) -> bool {
+    rec.is_some_and(|r| r == label)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1025,6 +1090,278 @@ fn draw_liftoff(input: &ReportInput, title: &str) -> Result<String, String> {
     })
 }
 
+// ---------------------------------------------------------------------------------------
+// Sensitivity (tornado) and manufacturing scatter (histogram)
+// ---------------------------------------------------------------------------------------
+
+fn tornado_plot(input: &ReportInput) -> PlotOutcome {
+    let title = "Sensitivity of the recommendation to each assumption".to_owned();
+    let caption = format!(
+        "One assumption at a time at the low and high end of its stated range, the others \
+         nominal: change (%) of the recommended design's {} (sky blue: low end, orange: high \
+         end; an end where the rule recommends another design is drawn in vermillion and \
+         labelled with that design). Rows ordered by the largest change; a row without a bar \
+         is one where the recommended design was not simulated (screened out) at that end.",
+        if input.sensitivity_objective.is_empty() {
+            "first objective"
+        } else {
+            &input.sensitivity_objective
+        }
+    );
+    PlotOutcome {
+        file_name: "tornado.svg",
+        html_id: "tornado-plot",
+        title: title.clone(),
+        caption,
+        rendered: draw_tornado(input, &title),
+    }
+}
+
+fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
+    if input.sensitivity.is_empty() {
+        return Err("no sensitivity analysis was run".into());
+    }
+    let mut rows: Vec<&crate::input::SensitivityRow> = input.sensitivity.iter().collect();
+    let width = |r: &crate::input::SensitivityRow| {
+        [
+            r.objective_change_low_percent,
+            r.objective_change_high_percent,
+        ]
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+            + if r.flips_low || r.flips_high {
+                1e6
+            } else {
+                0.0
+            }
+    };
+    // Largest at the top (the highest y index).
+    rows.sort_by(|a, b| width(a).total_cmp(&width(b)));
+    let mut xb = Bounds::new();
+    xb.add(0.0);
+    for r in &rows {
+        for v in [
+            r.objective_change_low_percent,
+            r.objective_change_high_percent,
+        ] {
+            if v.is_finite() {
+                xb.add(v);
+            }
+        }
+    }
+    if xb.hi - xb.lo < 1e-9 {
+        xb.add(-1.0);
+        xb.add(1.0);
+    }
+    let span = xb.hi - xb.lo;
+    // Room for the flip labels on both sides.
+    let xr = (xb.lo - 0.35 * span)..(xb.hi + 0.35 * span);
+    let n = rows.len();
+    let yr = -0.5f64..n as f64 - 0.5;
+    let names: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let short = r.parameter.rsplit('.').next().unwrap_or(&r.parameter);
+            short.to_string()
+        })
+        .collect();
+    render(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, text_style(CAPTION_PX))
+            .margin(20)
+            .x_label_area_size(64)
+            .y_label_area_size(300)
+            .build_cartesian_2d(xr.clone(), yr.clone())?;
+        let xs = xr.end - xr.start;
+        let fx = |v: &f64| tick(*v, xs);
+        let fy = |v: &f64| {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                names[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .y_labels(n + 1)
+            .x_desc("change of the recommended design's objective [%]")
+            .y_desc("assumption")
+            .label_style(text_style(TICK_PX))
+            .axis_desc_style(text_style(AXIS_PX))
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .max_light_lines(2)
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, -0.5), (0.0, n as f64 - 0.5)],
+            BLACK_.stroke_width(1),
+        )))?;
+        for (i, r) in rows.iter().enumerate() {
+            let y = i as f64;
+            for (value, flips, answer, colour, dy) in [
+                (
+                    r.objective_change_low_percent,
+                    r.flips_low,
+                    &r.recommended_at_low,
+                    SKY,
+                    -0.17,
+                ),
+                (
+                    r.objective_change_high_percent,
+                    r.flips_high,
+                    &r.recommended_at_high,
+                    ORANGE,
+                    0.17,
+                ),
+            ] {
+                let fill = if flips { VERMILLION } else { colour };
+                let v = if value.is_finite() { value } else { 0.0 };
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, y + dy - 0.15), (v, y + dy + 0.15)],
+                    fill.mix(0.85).filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, y + dy - 0.15), (v, y + dy + 0.15)],
+                    BLACK_.stroke_width(1),
+                )))?;
+                if flips {
+                    let (dx, anchor_x) = if v < 0.0 { (-8, v) } else { (8, v) };
+                    let label = format!("→ {answer}");
+                    let px = if dx < 0 {
+                        -8 - 9 * label.chars().count() as i32
+                    } else {
+                        dx
+                    };
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((anchor_x, y + dy))
+                            + Text::new(label, (px, -8), text_style(15).color(&VERMILLION)),
+                    ))?;
+                }
+            }
+            if let Some(f) = r.flips_at {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((xr.end, y))
+                        + Text::new(
+                            format!("flips at {} {}", crate::fmt::sig(f), r.unit),
+                            (-190, -8),
+                            text_style(14).color(&BLACK_),
+                        ),
+                ))?;
+            }
+        }
+        Ok(())
+    })
+}
+
+fn scatter_plot(input: &ReportInput) -> PlotOutcome {
+    let title = "Manufacturing scatter: Monte Carlo builds".to_owned();
+    let (name, unit) = input
+        .scatter
+        .first()
+        .and_then(|s| s.objectives.first())
+        .map(|o| (o.name.clone(), o.unit.clone()))
+        .unwrap_or_default();
+    let caption = format!(
+        "Histogram of the {name} ({unit}) over the Monte Carlo builds of each design, every \
+         long sprag's wedge difference Δ drawn uniformly within ±{} mm of its nominal value. \
+         Legend: share of the builds that pass every constraint.",
+        input
+            .scatter
+            .first()
+            .map_or_else(|| "?".to_owned(), |s| crate::fmt::sig(s.tolerance_mm))
+    );
+    PlotOutcome {
+        file_name: "scatter.svg",
+        html_id: "scatter-plot",
+        title: title.clone(),
+        caption,
+        rendered: draw_scatter(input, &title),
+    }
+}
+
+fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
+    let sets: Vec<(String, Vec<f64>, f64)> = input
+        .scatter
+        .iter()
+        .filter_map(|s| {
+            let o = s.objectives.first()?;
+            let v: Vec<f64> = o.values.iter().copied().filter(|x| x.is_finite()).collect();
+            (!v.is_empty()).then(|| (s.design.clone(), v, s.pass_share))
+        })
+        .collect();
+    if sets.is_empty() {
+        return Err("no manufacturing-scatter build produced an objective value".into());
+    }
+    let unit = input
+        .scatter
+        .first()
+        .and_then(|s| s.objectives.first())
+        .map(|o| format!("{} [{}]", o.name, o.unit))
+        .unwrap_or_default();
+    let mut xb = Bounds::new();
+    for (_, v, _) in &sets {
+        for x in v {
+            xb.add(*x);
+        }
+    }
+    if xb.hi - xb.lo < 1e-12 * xb.hi.abs().max(1.0) {
+        let d = 1e-3 * xb.hi.abs().max(1.0);
+        xb.add(xb.lo - d);
+        xb.add(xb.hi + d);
+    }
+    const BINS: usize = 24;
+    let w = (xb.hi - xb.lo) / BINS as f64;
+    let counts: Vec<Vec<usize>> = sets
+        .iter()
+        .map(|(_, v, _)| {
+            let mut c = vec![0usize; BINS];
+            for x in v {
+                let b = (((x - xb.lo) / w).floor() as usize).min(BINS - 1);
+                c[b] += 1;
+            }
+            c
+        })
+        .collect();
+    let ymax = counts.iter().flatten().copied().max().unwrap_or(1) as f64;
+    let xr = xb.padded(0.05);
+    let yr = 0.0..ymax * 1.3 + 1.0;
+    render(|root| {
+        let mut chart = chart_frame(root, title, (&xr, &yr), (&unit, "builds"), XAxis::Numeric)?;
+        let colours = [BLUE_, ORANGE, GREEN_, PURPLE];
+        for (k, ((design, v, pass), c)) in sets.iter().zip(&counts).enumerate() {
+            let colour = colours[k % colours.len()];
+            let fill = colour.mix(0.45).filled();
+            chart
+                .draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
+                    let x0 = xb.lo + b as f64 * w;
+                    Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], fill)
+                }))?
+                .label(format!(
+                    "{design}: {} builds, {:.0} % pass",
+                    v.len(),
+                    100.0 * pass
+                ))
+                .legend(move |(x, y)| Rectangle::new([(x + 2, y - 7), (x + 20, y + 7)], fill));
+            chart.draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
+                let x0 = xb.lo + b as f64 * w;
+                Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], colour.stroke_width(1))
+            }))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(text_style(LEGEND_PX))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK_)
+            .draw()?;
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1075,6 +1412,8 @@ mod tests {
         input.recommended = None;
         input.traces.clear();
         input.statics.clear();
+        input.sensitivity.clear();
+        input.scatter.clear();
         for p in render_all(&input) {
             let reason = p.rendered.expect_err(p.file_name);
             assert!(!reason.is_empty());
@@ -1125,8 +1464,22 @@ mod tests {
         }
         input.baseline = None;
         input.recommended = None;
+        for s in &mut input.scatter {
+            for o in &mut s.objectives {
+                o.values.iter_mut().for_each(|v| *v = f64::NAN);
+            }
+        }
+        // Without a sensitivity analysis there is no tornado chart.
+        input.sensitivity.clear();
         for p in render_all(&input) {
             assert!(p.rendered.is_err(), "{} should be skipped", p.file_name);
         }
+        // With one whose changes are all NaN, the chart still shows the flips.
+        let mut input = ReportInput::example();
+        for r in &mut input.sensitivity {
+            r.objective_change_low_percent = f64::NAN;
+            r.objective_change_high_percent = f64::NAN;
+        }
+        assert!(tornado_plot(&input).rendered.is_ok());
     }
 }

@@ -120,9 +120,19 @@ fn report_renders_in_headless_chromium() {
     assert!(rec.contains("6E") && rec.contains("Selection rule"));
     assert_eq!(
         dom.matches("<svg").count(),
-        5,
-        "five inline plots in the DOM"
+        7,
+        "seven inline plots in the DOM"
     );
+    for id in ["tornado-plot", "scatter-plot"] {
+        let at = dom
+            .find(&format!("id=\"{id}\""))
+            .unwrap_or_else(|| panic!("rendered DOM has id=\"{id}\""));
+        let fig = &dom[at..at + dom[at..].find("</figure>").unwrap()];
+        assert!(
+            fig.contains("<svg") && fig.matches("<rect").count() > 3,
+            "{id}: an SVG with bars"
+        );
+    }
 
     // 3. The Pareto SVG paints: front (vermillion) and feasible (blue) markers are visible.
     let svg = fs::canonicalize(out.join("plots/pareto.svg")).unwrap();

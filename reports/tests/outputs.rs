@@ -183,7 +183,9 @@ fn html_is_self_contained_and_md_links_plots() {
     }
     assert!(html.contains("id=\"pareto-plot\""));
     assert!(html.contains("id=\"recommendation\""));
-    assert_eq!(html.matches("<svg").count(), 5, "five inline plots");
+    assert_eq!(html.matches("<svg").count(), 7, "seven inline plots");
+    assert!(html.contains("id=\"tornado-plot\""));
+    assert!(html.contains("id=\"scatter-plot\""));
     // The Pareto figure holds an SVG with plotted markers.
     let start = html.find("id=\"pareto-plot\"").unwrap();
     let fig = &html[start..start + html[start..].find("</figure>").unwrap()];
@@ -193,7 +195,15 @@ fn html_is_self_contained_and_md_links_plots() {
     assert!(rec.contains(&input.study.rule.replace('\'', "&#39;")));
 
     let md = fs::read_to_string(dir.join("report.md")).unwrap();
-    for plot in ["pareto", "speeds", "accel", "sprag_forces", "liftoff"] {
+    for plot in [
+        "pareto",
+        "speeds",
+        "accel",
+        "sprag_forces",
+        "liftoff",
+        "tornado",
+        "scatter",
+    ] {
         let rel = format!("plots/{plot}.svg");
         assert!(md.contains(&format!("]({rel})")), "report.md links {rel}");
         let svg = fs::read_to_string(dir.join(&rel)).unwrap();

@@ -270,9 +270,10 @@ pub fn summary(out: &Path) -> serde_json::Value {
     read_json(&out.join("summary.json"))
 }
 
-/// The summary without the two fields that say where this run's results came from
-/// (`evaluations.simulated`, `evaluations.from_cache`): they legitimately differ between a
-/// cold and a warm run of the same study; everything else must not.
+/// The summary without the fields that say where this run's results came from
+/// (`evaluations.simulated`, `evaluations.from_cache`, and the same counts of the analyses'
+/// searches under `analysis_searches`): they legitimately differ between a cold and a warm run
+/// of the same study; everything else must not.
 pub fn without_provenance(summary: &serde_json::Value) -> serde_json::Value {
     let mut s = summary.clone();
     let e = s["evaluations"]
@@ -280,6 +281,14 @@ pub fn without_provenance(summary: &serde_json::Value) -> serde_json::Value {
         .expect("summary.evaluations is an object");
     for k in ["simulated", "from_cache"] {
         assert!(e.remove(k).is_some(), "summary.evaluations.{k} missing");
+    }
+    // The same for the searches of the robustness and sensitivity analyses.
+    if let Some(a) = s
+        .get_mut("analysis_searches")
+        .and_then(|a| a.as_object_mut())
+    {
+        a.remove("simulated");
+        a.remove("from_cache");
     }
     s
 }

@@ -7,3 +7,4 @@ pub mod design;
 pub mod problem;
 pub mod setup;
 pub mod space;
+pub mod uncertainty;

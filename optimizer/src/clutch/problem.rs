@@ -42,6 +42,10 @@ pub const PERTURBATION_NAMES: [&str; 6] = [
     "hunt_crossley_s_m",
 ];
 
+/// Start of the failure reason of a design whose inputs the engine rejects before running (see
+/// [`ClutchProblem::rejected_inputs`]).
+pub const ENGINE_REJECTED: &str = "the engine rejected the design: ";
+
 /// The clutch problem of one study.
 pub struct ClutchProblem {
     /// Model objects from the study.
@@ -199,6 +203,14 @@ impl ClutchProblem {
         .map_err(|e| e.to_string())
     }
 
+    /// The engine's reason when it rejected a design's inputs before running (an outcome of
+    /// this problem's [`Problem::evaluate`]); `None` for any run that started. Applied to the
+    /// baseline clutch's outcome it says whether the engine accepts this clutch at all (e.g.
+    /// not a free play the baseline sprag cannot take up).
+    pub fn rejected_inputs(outcome: &Outcome) -> Option<&str> {
+        outcome.failure.as_deref()?.strip_prefix(ENGINE_REJECTED)
+    }
+
     /// Metrics every outcome carries, whatever happened.
     fn design_metrics(&self, design: &Design) -> BTreeMap<String, f64> {
         let mut m = BTreeMap::new();
@@ -328,7 +340,7 @@ impl ClutchProblem {
         let run = match self.simulate(design, trace) {
             Ok(r) => r,
             Err(e) => {
-                let mut o = Outcome::failed(format!("the engine rejected the design: {e}"));
+                let mut o = Outcome::failed(format!("{ENGINE_REJECTED}{e}"));
                 o.metrics = self.design_metrics(design);
                 return (o, None);
             }

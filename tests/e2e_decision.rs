@@ -1,0 +1,244 @@
+//! The recommendation an engineer can defend: global robustness, sensitivity and the decision
+//! shown honestly, on copies of the bundled study whose `[uncertainty]` section is replaced.
+//!
+//! * One assumption (the required engagement torque) with a range wide enough to change the
+//!   answer: the sensitivity table names it with the value where the recommendation flips, and
+//!   the main job run with the torque set just inside and just beyond that value recommends
+//!   what the table says (the nominal design, then the other answer); robustness counts the
+//!   samples that keep the recommendation and gives every alternative its share.
+//! * One assumption with a range too narrow to change anything: 100 % of the samples keep the
+//!   recommendation, with the sample count, and nothing flips.
+//! * Nothing here names an expected design: every check compares the tool with itself (the
+//!   declared rule re-run by the main job) or with the summary's own numbers.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::*;
+
+const SAMPLES: usize = 6;
+const STEPS: usize = 4;
+
+/// The bundled study with its own `[uncertainty]` section replaced by `uncertainty` (no
+/// manufacturing scatter), `samples` robustness samples and no perturbation of the calibrated
+/// unknowns (spread 0), so that the one assumption given is the only input that moves.
+fn study_with(dir: &Path, file: &str, samples: usize, uncertainty: &str, extra: &str) -> PathBuf {
+    let text = study_text();
+    let cut = text
+        .find("\n[uncertainty]")
+        .expect("the bundled study has an [uncertainty] section");
+    let mut text = text[..cut].to_string();
+    text = replace_key(
+        &text,
+        "robustness_samples",
+        &format!("robustness_samples = {samples}"),
+    );
+    text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
+    for (key, line) in extra
+        .lines()
+        .filter_map(|l| Some((l.split_once('=')?.0.trim(), l)))
+    {
+        text = replace_key(&text, key, line);
+    }
+    text.push_str(&format!(
+        "\n[uncertainty]\nbisection_steps = {STEPS}\n{uncertainty}\n"
+    ));
+    write_study(dir, file, &text)
+}
+
+fn treq_nominal() -> f64 {
+    let t: toml::Table = study_text().parse().unwrap();
+    t["constraints"]["required_engagement_torque_n_m"]
+        .as_float()
+        .expect("the bundled study declares a required torque")
+}
+
+fn run_ok(dir: &Path, study: &Path, tag: &str, cache: &Path) -> serde_json::Value {
+    let (run, out) = main_job(dir, study, tag, cache, &["--quiet"]);
+    assert!(
+        run.code == Some(0) || run.code == Some(1),
+        "main job on {tag}: {:?}\n{}",
+        run.code,
+        run.stderr
+    );
+    summary(&out)
+}
+
+/// The recommended SPEC, `None` when nothing feasible was found.
+fn recommended(s: &serde_json::Value) -> Option<String> {
+    s["recommended"]["design"].as_str().map(str::to_string)
+}
+
+#[test]
+fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
+    let dir = work_dir("decision_flip");
+    let cache = dir.join("cache");
+    let nominal = treq_nominal();
+    let high = 200.0;
+    let unc = format!(
+        "[[uncertainty.assumption]]\nkey = \"constraints.required_engagement_torque_n_m\"\nlow = {nominal:?}\nhigh = {high:?}\nsource = \"test range\"\n"
+    );
+    let study = study_with(&dir, "flip.toml", SAMPLES, &unc, "");
+    let s = run_ok(&dir, &study, "flip", &cache);
+    let rec = recommended(&s).expect("the bundled study has a recommendation");
+
+    let sens = s["sensitivity"].as_array().expect("summary.sensitivity");
+    assert_eq!(sens.len(), 1, "{sens:#?}");
+    let row = &sens[0];
+    assert_eq!(
+        row["parameter"].as_str(),
+        Some("constraints.required_engagement_torque_n_m")
+    );
+    assert_eq!(row["unit"].as_str(), Some("N·m"));
+    assert_eq!(row["nominal"].as_f64(), Some(nominal));
+    assert_eq!(row["recommended_at_low"].as_str(), Some(rec.as_str()));
+    assert_ne!(
+        row["recommended_at_high"].as_str(),
+        Some(rec.as_str()),
+        "no clutch carries {high} N·m the same way: {row:#}"
+    );
+    let flip = row["flips_at"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("a flip value: {row:#}"));
+    assert!(nominal < flip && flip < high, "{flip}");
+
+    // The main job with the torque just inside and just beyond the flip: the final bisection
+    // bracket is (high − nominal) / 2^steps wide, centred on flips_at.
+    let half = (high - nominal) / f64::from(1u32 << STEPS) / 2.0;
+    let at = |t: f64, tag: &str| {
+        let study = study_with(
+            &dir,
+            &format!("{tag}.toml"),
+            0,
+            "",
+            &format!("required_engagement_torque_n_m = {t:?}"),
+        );
+        recommended(&run_ok(&dir, &study, tag, &cache))
+    };
+    assert_eq!(at(flip - half, "inside").as_deref(), Some(rec.as_str()));
+    let beyond = at(flip + half, "beyond");
+    let flips_to = row["flips_to"].as_str().expect("flips_to");
+    match &beyond {
+        Some(d) => assert_eq!(flips_to, d),
+        None => assert_eq!(flips_to, "no feasible design"),
+    }
+
+    // Robustness: the torque drawn over the range; every sample accounted for.
+    let r = &s["robustness"];
+    assert_eq!(r["samples"].as_u64(), Some(SAMPLES as u64), "{r:#}");
+    assert_eq!(r["requested"].as_u64(), Some(SAMPLES as u64));
+    assert!(r["resampled"].is_u64());
+    let same = r["same_share"].as_f64().unwrap();
+    let alts = r["alternatives"].as_array().unwrap();
+    let alt_total: f64 = alts.iter().map(|a| a["share"].as_f64().unwrap()).sum();
+    assert!((same + alt_total - 1.0).abs() < 1e-9, "{r:#}");
+    // Uniform draws over [nominal, 200] N·m: the flip is at `flip`, so a sample beyond it is
+    // all but certain with these many samples unless the flip is near the top.
+    if (high - flip) / (high - nominal) > 0.5 {
+        assert!(same < 1.0 && !alts.is_empty(), "{r:#}");
+    }
+    for a in alts {
+        assert_ne!(a["design"].as_str(), Some(rec.as_str()));
+        assert!(a["share"].as_f64().unwrap() > 0.0);
+    }
+
+    // The decision shown honestly.
+    let d = &s["recommended"];
+    let strict = &d["strict_front_pick"];
+    let strict_design = strict["design"].as_str().expect("strict_front_pick.design");
+    let pareto: Vec<&str> = s["pareto"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["design"].as_str().unwrap())
+        .collect();
+    assert!(
+        pareto.contains(&strict_design),
+        "the strict pick is on the front"
+    );
+    for n in ["peak_accel_rad_s2", "engagement_time_s"] {
+        let x = d["objectives"][n].as_f64().unwrap();
+        let y = strict["objectives"][n].as_f64().unwrap();
+        let pct = strict["difference_percent"][n].as_f64().unwrap();
+        assert!((pct - 100.0 * (x / y - 1.0)).abs() < 1e-9, "{n}");
+    }
+    if let Some(runner) = d["runner_up"].as_str() {
+        let spec = |design: &str| -> (Vec<String>, u64) {
+            let v = simulate(&dir, &study, design);
+            let types = v["types"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| t.as_str().unwrap().to_string())
+                .collect();
+            (types, v["slots"].as_array().unwrap().len() as u64)
+        };
+        assert_ne!(
+            spec(runner),
+            spec(&rec),
+            "the runner-up differs in type or count"
+        );
+    }
+    let why = d["why"].as_array().unwrap();
+    for w in why {
+        let w = w.as_str().unwrap();
+        assert!(
+            !w.contains("LowestId") && !w.contains("Decided by") && !w.contains("TieBreak"),
+            "{w}"
+        );
+    }
+}
+
+fn simulate(dir: &Path, study: &Path, design: &str) -> serde_json::Value {
+    let run = optimize(
+        dir,
+        [
+            "simulate",
+            &study.display().to_string(),
+            "--design",
+            design,
+            "--json",
+        ],
+    );
+    run.expect_code(0);
+    serde_json::from_str(&run.stdout).unwrap()
+}
+
+#[test]
+fn an_assumption_that_changes_nothing_keeps_the_answer_in_every_sample() {
+    let dir = work_dir("decision_steady");
+    let cache = dir.join("cache");
+    let t: toml::Table = study_text().parse().unwrap();
+    let mu = t["constraints"]["friction_coefficient"].as_float().unwrap();
+    let unc = format!(
+        "[[uncertainty.assumption]]\nkey = \"constraints.friction_coefficient\"\nlow = {:?}\nhigh = {:?}\n",
+        mu * (1.0 - 1e-9),
+        mu * (1.0 + 1e-9)
+    );
+    let study = study_with(&dir, "steady.toml", SAMPLES, &unc, "");
+    let s = run_ok(&dir, &study, "steady", &cache);
+    let rec = recommended(&s).expect("a recommendation");
+    let r = &s["robustness"];
+    assert_eq!(r["samples"].as_u64(), Some(SAMPLES as u64), "{r:#}");
+    assert_eq!(r["same_share"].as_f64(), Some(1.0), "{r:#}");
+    assert_eq!(r["alternatives"].as_array().map(Vec::len), Some(0));
+    let row = &s["sensitivity"][0];
+    assert_eq!(row["recommended_at_low"].as_str(), Some(rec.as_str()));
+    assert_eq!(row["recommended_at_high"].as_str(), Some(rec.as_str()));
+    assert!(row["flips_at"].is_null(), "{row:#}");
+    let why: Vec<&str> = s["recommended"]["why"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    let line = why
+        .iter()
+        .find(|w| w.starts_with("Robustness:"))
+        .expect("a robustness sentence");
+    assert!(
+        line.contains(&format!("in {SAMPLES} of {SAMPLES} samples (100 %)")),
+        "{line}"
+    );
+}
