@@ -459,7 +459,7 @@ fn draw_pareto(input: &ReportInput, title: &str) -> Result<String, String> {
             let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
             if let Some(p) = recommended {
                 let (px, py) = chart.backend_coord(&p);
-                let w = 9 * (14 + rec.as_deref().map_or(1, str::len)) as i32;
+                let w = 9 * (28 + rec.as_deref().map_or(1, str::len)) as i32;
                 placed.push((px + 15, py + 10, px + 15 + w, py + 30));
             }
             if let Some(p) = baseline {
@@ -509,9 +509,21 @@ fn draw_pareto(input: &ReportInput, title: &str) -> Result<String, String> {
         }
         if let Some(p) = recommended {
             let style = GREEN_.stroke_width(3);
+            // Layout twins of the recommendation (the same point) are counted, not drawn.
+            let twins = input
+                .evaluations
+                .iter()
+                .filter(|r| objectives_point(r.objectives) == Some(p))
+                .count()
+                .saturating_sub(1);
             let label = format!(
-                "recommended: {}",
-                rec_design.clone().unwrap_or_else(|| "?".into())
+                "recommended: {}{}",
+                rec_design.clone().unwrap_or_else(|| "?".into()),
+                if twins > 0 {
+                    format!(" (+{twins} layouts)")
+                } else {
+                    String::new()
+                }
             );
             chart
                 .draw_series(std::iter::once(
@@ -1417,6 +1429,68 @@ mod tests {
         for p in render_all(&input) {
             let reason = p.rendered.expect_err(p.file_name);
             assert!(!reason.is_empty());
+        }
+    }
+
+    /// Vermillion (front) labels of a Pareto SVG: (x, y, text).
+    fn front_labels(svg: &str) -> Vec<(i32, i32, String)> {
+        let mut out = Vec::new();
+        for chunk in svg.split("<text").skip(1) {
+            if !chunk.contains("fill=\"#D55E00\"") {
+                continue;
+            }
+            let attr = |name: &str| -> i32 {
+                let at = chunk.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+                chunk[at..at + chunk[at..].find('"').unwrap()]
+                    .parse()
+                    .unwrap()
+            };
+            let text = chunk[chunk.find('>').unwrap() + 1..chunk.find("</text>").unwrap()]
+                .trim()
+                .to_string();
+            out.push((attr("x"), attr("y"), text));
+        }
+        out
+    }
+
+    #[test]
+    fn pareto_labels_group_twins_and_do_not_overlap() {
+        let mut input = ReportInput::example();
+        // Three layout twins of the first front design at its point, and a design a hair away.
+        let first = input.pareto[0];
+        let base = input.evaluations[first].clone();
+        for k in 0..3 {
+            let mut twin = base.clone();
+            twin.design = format!("{}@{k}", base.design);
+            input.pareto.push(input.evaluations.len());
+            input.evaluations.push(twin);
+        }
+        let mut near = base.clone();
+        near.design = "NEAR".into();
+        if let Some(o) = near.objectives.as_mut() {
+            o.peak_accel_rad_s2 *= 1.0005;
+        }
+        input.pareto.push(input.evaluations.len());
+        input.evaluations.push(near);
+        let svg = draw_pareto(&input, "t").unwrap();
+        let labels = front_labels(&svg);
+        assert!(
+            labels
+                .iter()
+                .any(|l| l.2 == format!("{} (+3 layouts)", base.design)),
+            "{labels:?}"
+        );
+        assert!(!labels.iter().any(|l| l.2.contains('@')), "{labels:?}");
+        for (i, a) in labels.iter().enumerate() {
+            for b in &labels[i + 1..] {
+                let (wa, wb) = (
+                    8 * a.2.chars().count() as i32,
+                    8 * b.2.chars().count() as i32,
+                );
+                let overlap_x = a.0 < b.0 + wb && b.0 < a.0 + wa;
+                let overlap_y = (a.1 - b.1).abs() < 14;
+                assert!(!(overlap_x && overlap_y), "{a:?} overlaps {b:?}");
+            }
         }
     }
 
