@@ -554,6 +554,13 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             crate::decision::Answer::Invalid(r) => format!("no valid clutch ({r})"),
         }
     };
+    // The same without the reason, for table cells and plot labels.
+    let answer_short = |a: &crate::decision::Answer| -> String {
+        match a {
+            crate::decision::Answer::Invalid(_) => "no valid clutch".to_string(),
+            other => answer_text(other),
+        }
+    };
     let residual_max = calibration.as_ref().and_then(|(v, _)| {
         v["residuals"]
             .as_array()?
@@ -730,7 +737,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                     row.input.key,
                     fmt_value(v),
                     row.input.unit,
-                    answer_text(to)
+                    answer_short(to)
                 ))
             })
             .collect();
@@ -774,6 +781,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     };
     let robustness_json = robustness.as_ref().map(|r| {
         serde_json::json!({
+            "nominal": nominal_design.as_ref().map(|d| commands::short_spec(&problem, d)),
             "samples": r.samples,
             "requested": r.requested,
             "resampled": r.resampled,
@@ -963,12 +971,12 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                     nominal: row.input.nominal,
                     low: row.input.low,
                     high: row.input.high,
-                    recommended_at_low: answer_text(&row.at_low.answer),
-                    recommended_at_high: answer_text(&row.at_high.answer),
+                    recommended_at_low: answer_short(&row.at_low.answer),
+                    recommended_at_high: answer_short(&row.at_high.answer),
                     flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
                     flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
                     flips_at: row.flips_at().map(|(v, _)| v),
-                    flips_to: row.flips_at().map(|(_, a)| answer_text(a)),
+                    flips_to: row.flips_at().map(|(_, a)| answer_short(a)),
                     objective_change_low_percent: change(&row.at_low),
                     objective_change_high_percent: change(&row.at_high),
                 }
@@ -982,9 +990,10 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 builds: r.builds as u32,
                 pass_share: share(r.passed, r.builds),
                 tolerance_mm: study.uncertainty.scatter_tolerance_m * 1e3,
-                objectives: r
-                    .objectives
+                // In the study's objective order (the histogram shows the first).
+                objectives: names
                     .iter()
+                    .filter_map(|n| Some((n, r.objectives.get(n)?)))
                     .map(|(n, v)| ri::ScatterObjective {
                         name: metric_label(n),
                         unit: crate::decision::unit_of_key(n),

@@ -1171,11 +1171,16 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
     let xr = (xb.lo - 0.35 * span)..(xb.hi + 0.35 * span);
     let n = rows.len();
     let yr = -0.5f64..n as f64 - 0.5;
+    // The key's last part, with the flip value when there is one (kept out of the plot area so
+    // that it never collides with the bars' labels).
     let names: Vec<String> = rows
         .iter()
         .map(|r| {
             let short = r.parameter.rsplit('.').next().unwrap_or(&r.parameter);
-            short.to_string()
+            match r.flips_at {
+                Some(f) => format!("{short} (flips at {} {})", crate::fmt::sig(f), r.unit),
+                None => short.to_string(),
+            }
         })
         .collect();
     render(|root| {
@@ -1183,7 +1188,7 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
             .caption(title, text_style(CAPTION_PX))
             .margin(20)
             .x_label_area_size(64)
-            .y_label_area_size(300)
+            .y_label_area_size(420)
             .build_cartesian_2d(xr.clone(), yr.clone())?;
         let xs = xr.end - xr.start;
         let fx = |v: &f64| tick(*v, xs);
@@ -1253,16 +1258,6 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
                             + Text::new(label, (px, -8), text_style(15).color(&VERMILLION)),
                     ))?;
                 }
-            }
-            if let Some(f) = r.flips_at {
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at((xr.end, y))
-                        + Text::new(
-                            format!("flips at {} {}", crate::fmt::sig(f), r.unit),
-                            (-190, -8),
-                            text_style(14).color(&BLACK_),
-                        ),
-                ))?;
             }
         }
         Ok(())
