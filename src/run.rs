@@ -792,6 +792,8 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 "design": d.as_ref().map(|d| commands::short_spec(&problem, d)),
                 "share": share(*n, r.samples),
                 "count": n,
+                // Another layout of the recommendation's sprag types and counts.
+                "same_types_and_count": d.as_ref().zip(nominal_design.as_ref()).map(|(a, b)| a.long_types() == b.long_types() && a.long_count() == b.long_count()),
             })).collect::<Vec<_>>(),
             "method": "each sample re-runs the whole search (static screening included) with every input drawn uniformly within its stated range; draws describing no valid clutch are drawn again and counted",
         })
@@ -1063,26 +1065,52 @@ fn unit_of(name: &str) -> String {
 
 /// The rule in words.
 pub fn rule_text(rule: &SelectionRule) -> String {
+    use optimizer::rule::{Criterion, Prefer};
     let ties: Vec<String> = rule
         .tie_break
         .iter()
-        .map(|t| format!("{} ({:?})", t.metric, t.prefer).to_lowercase())
+        .map(|t| {
+            format!(
+                "{} {}",
+                match t.prefer {
+                    Prefer::Min => "lowest",
+                    Prefer::Max => "highest",
+                },
+                metric_label(&t.metric)
+            )
+        })
         .collect();
     let crit = match &rule.criterion {
-        optimizer::rule::Criterion::Lexicographic {
+        Criterion::Lexicographic {
             order,
             tolerance_rel,
         } => format!(
-            "lexicographic over [{}] with tolerance {:.1} %",
-            order.join(", "),
+            "lexicographic: {}, each within {:.1} % of the best before the next decides",
+            order
+                .iter()
+                .map(|o| metric_label(o))
+                .collect::<Vec<_>>()
+                .join(", then "),
             100.0 * tolerance_rel
         ),
-        other => format!("{other:?}"),
+        Criterion::WeightedSum { weights, normalise } => format!(
+            "weighted sum of the normalised objectives ({}; normalised {})",
+            weights
+                .iter()
+                .map(|(k, w)| format!("{} × {w}", metric_label(k)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            format!("{normalise:?}").to_lowercase()
+        ),
+        Criterion::Knee => "the knee of the Pareto front".to_string(),
+        Criterion::MinObjective { objective } => {
+            format!("the lowest {}", metric_label(objective))
+        }
     };
     if ties.is_empty() {
         crit
     } else {
-        format!("{crit}; ties broken by {}", ties.join(", then "))
+        format!("{crit}; ties go to the {}", ties.join(", then the "))
     }
 }
 
