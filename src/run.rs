@@ -710,8 +710,13 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                         r.alternatives
                             .iter()
                             .map(|(d, n)| format!(
-                                "{} in {n}",
-                                d.as_ref().map(|d| commands::short_spec(&problem, d)).unwrap_or_else(|| "no feasible design".into())
+                                "{}{} in {n}",
+                                d.as_ref().map(|d| commands::short_spec(&problem, d)).unwrap_or_else(|| "no feasible design".into()),
+                                if d.as_ref().is_some_and(|d| d.long_types() == rec.design.long_types() && d.long_count() == rec.design.long_count()) {
+                                    " (another layout of the same types and count)"
+                                } else {
+                                    ""
+                                }
                             ))
                             .collect::<Vec<_>>()
                             .join(", ")
@@ -728,17 +733,27 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 }
             ));
         }
+        // Every input whose range holds another answer at one end or both: with the value
+        // where it changes when bisection located it (the other end a valid clutch).
+        let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
         let flips: Vec<String> = sensitivity
             .iter()
             .filter_map(|row| {
-                let (v, to) = row.flips_at()?;
-                Some(format!(
-                    "{} at {} {} (to {})",
-                    row.input.key,
-                    fmt_value(v),
-                    row.input.unit,
-                    answer_short(to)
-                ))
+                if let Some((v, to)) = row.flips_at() {
+                    return Some(format!(
+                        "{} at {} {} (to {})",
+                        row.input.key,
+                        fmt_value(v),
+                        row.input.unit,
+                        answer_short(to)
+                    ));
+                }
+                let ends: Vec<String> = [("low", &row.at_low), ("high", &row.at_high)]
+                    .into_iter()
+                    .filter(|(_, a)| Some(&a.answer) != nominal_answer.as_ref())
+                    .map(|(end, a)| format!("{} at its {end} end", answer_short(&a.answer)))
+                    .collect();
+                (!ends.is_empty()).then(|| format!("{}: {}", row.input.key, ends.join(", ")))
             })
             .collect();
         if !sensitivity.is_empty() {
@@ -749,7 +764,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 )
             } else {
                 format!(
-                    "Sensitivity: the recommendation changes with {} of the {} inputs within their stated ranges: {}.",
+                    "Sensitivity: {} of the {} inputs give another answer within their stated ranges: {}.",
                     flips.len(),
                     sensitivity.len(),
                     flips.join("; ")

@@ -862,17 +862,22 @@ fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
         )]));
         return section("sensitivity", "Sensitivity to each assumption", blocks);
     }
-    let flips = input
+    let changes = input
         .sensitivity
         .iter()
         .filter(|r| r.flips_at.is_some() || r.flips_low || r.flips_high)
         .count();
+    let located = input
+        .sensitivity
+        .iter()
+        .filter(|r| r.flips_at.is_some())
+        .count();
     blocks.push(Block::Para(vec![t(format!(
         "Each assumption alone at the low and the high end of its stated range, every other \
-         input nominal; the whole search and the declared rule are re-run at each end. {} of \
-         {} change the recommendation within their range; where one does, the value where it \
-         changes is located by bisection.",
-        flips,
+         input nominal; the whole search and the declared rule are re-run at each end. {changes} \
+         of {} give another answer at one end or both (another design, no feasible design, or \
+         no valid clutch: inputs the model cannot build); for {located} the value where the \
+         answer changes was located by bisection (where the other end is a valid clutch).",
         input.sensitivity.len()
     ))]));
     if let Some(p) = find_plot(plots, "tornado.svg") {
