@@ -63,9 +63,15 @@ pub struct TypeEntry {
 pub struct TypeCatalog {
     clutch: InstalledClutch,
     types: Vec<TypeEntry>,
+    run_critical_speed_rad_s: Option<f64>,
 }
 
 impl TypeCatalog {
+    /// The engagement run's speed scale the lift-off bands are on, if any (see [`Self::new`]).
+    pub fn run_critical_speed_rad_s(&self) -> Option<f64> {
+        self.run_critical_speed_rad_s
+    }
+
     /// Computes the per-type data (including the minimum long counts: a few load-sharing
     /// solves per long type). `run_critical_speed_rad_s`: the engagement run's speed scale
     /// (the baseline's critical speed at rest there); the lift-off bands, and so the wear
@@ -110,6 +116,7 @@ impl TypeCatalog {
         Ok(Self {
             clutch,
             types: entries,
+            run_critical_speed_rad_s,
         })
     }
 
