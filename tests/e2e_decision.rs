@@ -28,7 +28,9 @@ fn study_with(dir: &Path, file: &str, samples: usize, uncertainty: &str, extra: 
     let cut = text
         .find("\n[uncertainty]")
         .expect("the bundled study has an [uncertainty] section");
-    let mut text = text[..cut].to_string();
+    // The required torque declared at the value in effect (the bundled study leaves it to the
+    // ring equations), so it can be an assumption with a range and be set by `extra`.
+    let mut text = with_required_torque(&text[..cut], required_torque(dir, &study()));
     text = replace_key(
         &text,
         "robustness_samples",
@@ -47,11 +49,9 @@ fn study_with(dir: &Path, file: &str, samples: usize, uncertainty: &str, extra: 
     write_study(dir, file, &text)
 }
 
-fn treq_nominal() -> f64 {
-    let t: toml::Table = study_text().parse().unwrap();
-    t["constraints"]["required_engagement_torque_n_m"]
-        .as_float()
-        .expect("the bundled study declares a required torque")
+/// The required engagement torque in effect for the bundled study (N·m).
+fn treq_nominal(dir: &Path) -> f64 {
+    required_torque(dir, &study())
 }
 
 fn run_ok(dir: &Path, study: &Path, tag: &str, cache: &Path) -> serde_json::Value {
@@ -74,7 +74,7 @@ fn recommended(s: &serde_json::Value) -> Option<String> {
 fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     let dir = work_dir("decision_flip");
     let cache = dir.join("cache");
-    let nominal = treq_nominal();
+    let nominal = treq_nominal(&dir);
     let high = 200.0;
     let unc = format!(
         "[[uncertainty.assumption]]\nkey = \"constraints.required_engagement_torque_n_m\"\nlow = {nominal:?}\nhigh = {high:?}\nsource = \"test range\"\n"

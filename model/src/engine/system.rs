@@ -365,12 +365,7 @@ impl<'a> Engine<'a> {
                 break;
             }
             self.load_iters += 1;
-            for a in 0..m {
-                for b in 0..m {
-                    jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] * kd[b]
-                        + if a == b { 1.0 } else { 0.0 };
-                }
-            }
+            self.approach_jacobian(loaded, |c, b| c * kd[b], &mut jac);
             let dx = match jac.clone().lu().solve(&r) {
                 Some(v) => v,
                 None => break,
@@ -404,13 +399,24 @@ impl<'a> Engine<'a> {
             kj.k = kd[a];
         }
         // The LU of the final Jacobian (stiffnesses at the solution).
-        for a in 0..m {
-            for b in 0..m {
-                jac[(a, b)] =
-                    self.coupling[(loaded[a], loaded[b])] * kd[b] + if a == b { 1.0 } else { 0.0 };
+        self.approach_jacobian(loaded, |c, b| c * kd[b], &mut jac);
+        Some(jac.lu())
+    }
+
+    /// `J = I + C diag(k)` over the loaded sprags: the Jacobian of the load solve in the
+    /// approaches (and of its rate system); `scaled(c, b)` is the coupling entry `c` times the
+    /// local stiffness of the b-th loaded sprag.
+    fn approach_jacobian(
+        &self,
+        loaded: &[usize],
+        scaled: impl Fn(f64, usize) -> f64,
+        jac: &mut DMatrix<f64>,
+    ) {
+        for (a, &ka) in loaded.iter().enumerate() {
+            for (b, &kb) in loaded.iter().enumerate() {
+                jac[(a, b)] = scaled(self.coupling[(ka, kb)], b) + if a == b { 1.0 } else { 0.0 };
             }
         }
-        Some(jac.lu())
     }
 
     /// The fast path of the load solve: Newton on the forces, `δ(N) + C N = d`, from the last
@@ -461,12 +467,7 @@ impl<'a> Engine<'a> {
                     kj.k = 1.0 / comp[a];
                 }
                 // The rate system in the x form, J = I + C diag(k).
-                for a in 0..m {
-                    for b in 0..m {
-                        jac[(a, b)] = self.coupling[(loaded[a], loaded[b])] / comp[b]
-                            + if a == b { 1.0 } else { 0.0 };
-                    }
-                }
+                self.approach_jacobian(loaded, |c, b| c / comp[b], &mut jac);
                 return Some(jac.lu());
             }
             for a in 0..m {
