@@ -135,6 +135,8 @@ pub fn statics_json(setup: &ClutchSetup) -> Result<serde_json::Value> {
             "liftoff_rad_s_max": st.liftoff_band.max_rad_s,
             "liftoff_rpm_min": st.liftoff_band.min_rpm,
             "liftoff_rpm_max": st.liftoff_band.max_rpm,
+            "run_liftoff_rad_s_min": entry.liftoff_band.min_rad_s,
+            "run_liftoff_rad_s_max": entry.liftoff_band.max_rad_s,
             "constraints": constraints,
         }));
     }
@@ -216,7 +218,7 @@ pub fn statics(path: &Path, json: bool) -> Result<u8> {
         v["installed_attitude_deg"].as_f64().unwrap_or(f64::NAN)
     );
     println!(
-        "{:<9} {:>7} {:>7} {:>7} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>15}  failing checks",
+        "{:<9} {:>7} {:>7} {:>7} {:>9} {:>9} {:>8} {:>8} {:>7} {:>7} {:>7} {:>7} {:>5} {:>15} {:>15}  failing checks",
         "type",
         "Δ mm",
         "V °",
@@ -230,7 +232,8 @@ pub fn statics(path: &Path, json: bool) -> Result<u8> {
         "p0o MPa",
         "ring MPa",
         "min n",
-        "lift-off rad/s"
+        "lift-off rad/s",
+        "run-scale rad/s"
     );
     let f = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
     for t in v["types"].as_array().into_iter().flatten() {
@@ -242,7 +245,7 @@ pub fn statics(path: &Path, json: bool) -> Result<u8> {
             .map(|(k, c)| format!("{k} ({:.4})", f(&c["margin"])))
             .collect();
         println!(
-            "{:<9} {:>7.3} {:>7.4} {:>7.4} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>7.4} {:>7.0} {:>7.0} {:>7.0} {:>5} {:>7.1}-{:<7.1}  {}",
+            "{:<9} {:>7.3} {:>7.4} {:>7.4} {:>9.2} {:>9.2} {:>8.4} {:>8.4} {:>7.4} {:>7.0} {:>7.0} {:>7.0} {:>5} {:>7.1}-{:<7.1} {:>7.1}-{:<7.1}  {}",
             t["name"].as_str().unwrap_or(""),
             f(&t["difference_mm"]),
             f(&t["inner_wedge_angle_deg"]),
@@ -261,6 +264,8 @@ pub fn statics(path: &Path, json: bool) -> Result<u8> {
                 .unwrap_or_else(|| "-".into()),
             f(&t["liftoff_rad_s_min"]),
             f(&t["liftoff_rad_s_max"]),
+            f(&t["run_liftoff_rad_s_min"]),
+            f(&t["run_liftoff_rad_s_max"]),
             if failing.is_empty() {
                 "none".to_string()
             } else {
@@ -268,6 +273,9 @@ pub fn statics(path: &Path, json: bool) -> Result<u8> {
             }
         );
     }
+    println!(
+        "(lift-off: the moment balance on the study's lift-off-table scale, and on the engagement run's scale that the engine and the wear check use — README \"Speed scale\")"
+    );
     println!(
         "(checks of a single-type clutch of each type at the design torque, the study's limit state: a long type reaches its limit just before T_d because its V_lim is smaller; designs are checked at the required engagement torque and the engagement run's loads)"
     );

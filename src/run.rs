@@ -485,8 +485,9 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 lift_available_mm: f("lift_available_mm"),
                 pce_margin: f("pce_margin"),
                 min_long_count: t["min_long_count"].as_u64().map(|n| n as u32),
-                liftoff_rad_s_min: f("liftoff_rad_s_min"),
-                liftoff_rad_s_max: f("liftoff_rad_s_max"),
+                // The run's speed scale, which the engine and the wear check use.
+                liftoff_rad_s_min: f("run_liftoff_rad_s_min"),
+                liftoff_rad_s_max: f("run_liftoff_rad_s_max"),
                 constraints: t["constraints"]
                     .as_object()
                     .into_iter()

@@ -261,6 +261,14 @@ fn the_calibrated_baseline_shows_the_documented_episode() {
     assert_eq!(r.metrics.lifted_at_sync, 15);
     let rb = r.metrics.rebond_speed_rad_s.unwrap();
     assert!((rb - 1900.0).abs() < 5.0, "re-bond at {rb}");
+    // The energy balance closes through the slip at the limit and the pop-over's flip.
+    let e = &r.energy;
+    assert!(
+        e.slip_dissipation_j > 0.0 && e.damping_dissipation_j >= 0.0,
+        "{e:?}"
+    );
+    let dissipated = e.slip_dissipation_j + e.damping_dissipation_j;
+    assert!(e.residual_j.abs() < 1e-4 * dissipated, "{e:?}");
 }
 
 #[test]

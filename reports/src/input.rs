@@ -220,7 +220,8 @@ pub struct StaticsRow {
     /// Computed minimum number of long sprags of this type that carry the torque alone
     /// (`None` for the baseline type or when not computed).
     pub min_long_count: Option<u32>,
-    /// Lower end of the lift-off speed band (gravity helping), rad/s.
+    /// Lower end of the lift-off speed band (gravity helping), rad/s, on the speed scale the
+    /// engagement run and the wear check use.
     pub liftoff_rad_s_min: f64,
     /// Upper end of the lift-off speed band (gravity opposing), rad/s.
     pub liftoff_rad_s_max: f64,
