@@ -188,6 +188,7 @@ fn pop_over_onset_without_damping_matches_the_energy_bound() {
             &SolverSettings::default(),
             f * dw_bound,
             0.0,
+            false,
         )
         .unwrap();
         r.solver.events.limit_reached

@@ -182,7 +182,9 @@ pub fn liftoff_test(
 /// An impact: every sprag of `layout` touching the inner race at zero wind-up at t = 0, the
 /// inner ring overtaking by `dw0_rad_s`, both rings near `speed_rad_s`, the outer ring free
 /// (under `params`' load torque). Used by the checks of the energy bound and of re-contact;
-/// the run ends at lock-up or at `scenario.max_engagement_s`.
+/// the run ends at lock-up or at `scenario.max_engagement_s`. With `record_trace` the run
+/// keeps its time history.
+#[allow(clippy::too_many_arguments)]
 pub fn impact(
     clutch: &ClutchModel<'_>,
     layout: &Layout,
@@ -191,6 +193,7 @@ pub fn impact(
     settings: &SolverSettings,
     dw0_rad_s: f64,
     speed_rad_s: f64,
+    record_trace: bool,
 ) -> Result<RunResult, EngineError> {
     if !(dw0_rad_s.is_finite() && dw0_rad_s > 0.0 && speed_rad_s.is_finite()) {
         return Err(EngineError::Invalid(vec![format!(
@@ -203,7 +206,7 @@ pub fn impact(
         params,
         scenario,
         settings,
-        false,
+        record_trace,
         Start::Impact {
             dw0: dw0_rad_s,
             omega: speed_rad_s,
