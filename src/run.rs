@@ -1028,6 +1028,8 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                     .collect(),
             })
             .collect(),
+        liftoff_tests: liftoff_tests(&problem, &baseline_design, nominal_design.as_ref()),
+        study_designs: study_designs(&problem),
         summary_json: summary,
     };
     let written = reports::write_all(&input, &out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -1128,6 +1130,78 @@ pub fn rule_text(rule: &SelectionRule) -> String {
     } else {
         format!("{crit}; ties go to the {}", ties.join(", then the "))
     }
+}
+
+/// The engine's lift-off test of the baseline and the recommended design (for the report).
+fn liftoff_tests(
+    problem: &ClutchProblem,
+    baseline: &Design,
+    recommended: Option<&Design>,
+) -> Vec<ri::LiftoffTestRow> {
+    let compliance = model::engine::ChainCompliance::new(problem.setup.clutch());
+    let clutch = model::engine::ClutchModel::from_installed(problem.setup.clutch(), &compliance);
+    [Some(baseline), recommended]
+        .into_iter()
+        .flatten()
+        .filter_map(|d| {
+            let layout = problem.layout(d).ok()?;
+            let r = model::engine::liftoff_test(
+                &clutch,
+                &layout,
+                &problem.engine,
+                &model::engine::LiftoffTest::default(),
+                &problem.solver,
+            )
+            .ok()?;
+            Some(ri::LiftoffTestRow {
+                design: commands::short_spec(problem, d),
+                releases: r
+                    .releases
+                    .into_iter()
+                    .map(|s| (s.slot, s.type_name, s.speed_rad_s))
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// The source study's own designs (every count of every named long type in the tool's
+/// default layout, and the study's mixes), simulated for the report's prediction table.
+fn study_designs(problem: &ClutchProblem) -> Vec<ri::StudyDesignRow> {
+    let study = &problem.setup.study;
+    let sectors = study.clutch.sectors.max(1);
+    let mut specs = Vec::new();
+    for t in &study.types {
+        for per in &study.space.long_per_sector {
+            specs.push(format!("{}{}", per * sectors, t.name));
+        }
+    }
+    specs.extend(study.space.mixed.iter().map(|m| m.name.clone()));
+    specs
+        .into_iter()
+        .filter_map(|spec| {
+            let design = commands::parse_design(problem, &spec).ok()?;
+            let (o, _) = problem.evaluate_run(&design, false);
+            let obj = |k: &str| o.metrics.get(k).copied();
+            let note = o.failure.clone().unwrap_or_else(|| {
+                o.constraints
+                    .iter()
+                    .filter(|c| !c.ok)
+                    .map(|c| c.name.clone())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            });
+            Some(ri::StudyDesignRow {
+                design: spec,
+                explicit: design.explicit_spec(),
+                response_time_s: obj("response_time_s"),
+                engagement_time_s: obj("engagement_time_s"),
+                peak_accel_rad_s2: obj("peak_accel_rad_s2"),
+                feasible: o.is_feasible(),
+                note,
+            })
+        })
+        .collect()
 }
 
 fn assumptions(problem: &ClutchProblem) -> Vec<String> {

@@ -76,6 +76,7 @@ pub fn build(input: &ReportInput, plots: &[PlotOutcome], files: &[String]) -> Do
         engagement_section(input, plots),
         forces_section(input, plots),
         liftoff_section(input, plots),
+        study_designs_section(input),
         recommendation_section(input),
         sensitivity_section(input, plots),
         scatter_section(input, plots),
@@ -726,7 +727,115 @@ fn liftoff_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
                 .collect(),
         ));
     }
+    for test in &input.liftoff_tests {
+        // Group slots that release at the same speed (a type's set lifts together).
+        let mut groups: Vec<(String, Option<f64>, Vec<usize>)> = Vec::new();
+        for (slot, ty, speed) in &test.releases {
+            let key = speed.map(|v| (v * 10.0).round() / 10.0);
+            match groups.iter_mut().find(|g| g.0 == *ty && g.1 == key) {
+                Some(g) => g.2.push(*slot),
+                None => groups.push((ty.clone(), key, vec![*slot])),
+            }
+        }
+        blocks.push(table(
+            Some(&format!(
+                "Lift-off test of {} on the engine (inner ring held, outer ring spun up; the run's speed scale): release speed per slot",
+                test.design
+            )),
+            &["type", "slots", "release [rad/s]"],
+            groups
+                .into_iter()
+                .map(|(ty, speed, slots)| {
+                    vec![
+                        ty.into(),
+                        slots
+                            .iter()
+                            .map(|s| s.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                            .into(),
+                        speed
+                            .map(|v| fmt::num(v, 1))
+                            .unwrap_or_else(|| "stays on".to_owned())
+                            .into(),
+                    ]
+                })
+                .collect(),
+        ));
+    }
     section("liftoff", "Lift-off speed bands", blocks)
+}
+
+fn study_designs_section(input: &ReportInput) -> Block {
+    let mut blocks = Vec::new();
+    if input.study_designs.is_empty() {
+        blocks.push(Block::Para(vec![t("Not run.")]));
+        return section(
+            "study-designs",
+            "The source study's designs, predicted",
+            blocks,
+        );
+    }
+    let base = input.baseline.as_ref().and_then(|b| b.objectives.as_ref());
+    let change = |v: Option<f64>, b: Option<f64>| match (v, b) {
+        (Some(v), Some(b)) if b != 0.0 => format!("{:+.1} %", 100.0 * (v / b - 1.0)),
+        _ => NA.to_owned(),
+    };
+    blocks.push(Block::Para(vec![t(
+        "Each of the source study's designs simulated with the calibrated engine (long sprags in the tool's default layout for a count, the study's slots for its mixes), with its change against the baseline clutch. These are predictions: no long-sprag result entered the calibration.",
+    )]));
+    blocks.push(table(
+        None,
+        &[
+            "design",
+            "slots",
+            "response time [ms]",
+            "Δ",
+            "engagement time [ms]",
+            "Δ",
+            "peak accel [rad/s²]",
+            "Δ",
+            "feasible",
+        ],
+        input
+            .study_designs
+            .iter()
+            .map(|d| {
+                vec![
+                    d.design.clone().into(),
+                    d.explicit.clone().into(),
+                    d.response_time_s
+                        .map(ms)
+                        .unwrap_or_else(|| NA.to_owned())
+                        .into(),
+                    change(d.response_time_s, base.map(|b| b.response_time_s)).into(),
+                    d.engagement_time_s
+                        .map(ms)
+                        .unwrap_or_else(|| NA.to_owned())
+                        .into(),
+                    change(d.engagement_time_s, base.map(|b| b.engagement_time_s)).into(),
+                    d.peak_accel_rad_s2
+                        .map(|v| fmt::num(v, 1))
+                        .unwrap_or_else(|| NA.to_owned())
+                        .into(),
+                    change(d.peak_accel_rad_s2, base.map(|b| b.peak_accel_rad_s2)).into(),
+                    Cell::check(
+                        if d.feasible {
+                            "yes".to_owned()
+                        } else {
+                            format!("no: {}", d.note)
+                        },
+                        d.feasible,
+                    ),
+                ]
+            })
+            .collect(),
+    ));
+    section(
+        "study-designs",
+        "The source study's designs, predicted",
+        blocks,
+    )
 }
 
 fn recommendation_section(input: &ReportInput) -> Block {

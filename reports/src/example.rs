@@ -417,6 +417,8 @@ impl ReportInput {
         });
 
         ReportInput {
+            liftoff_tests: Vec::new(),
+            study_designs: Vec::new(),
             study: StudyInfo {
                 name: "slow_connect".into(),
                 description: "Unequal-length (slow-connect) sprag clutch, 15 sprags in 3 \

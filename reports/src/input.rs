@@ -55,8 +55,43 @@ pub struct ReportInput {
     /// Manufacturing scatter of the recommended design and the runner-up (empty: not run).
     #[serde(default)]
     pub scatter: Vec<ScatterSummary>,
+    /// The engine's lift-off test of some designs (typically the baseline and the recommended
+    /// one): each slot's release speed on the engagement run's speed scale (empty: not run).
+    #[serde(default)]
+    pub liftoff_tests: Vec<LiftoffTestRow>,
+    /// The source study's own designs as the model predicts them (empty: not run).
+    #[serde(default)]
+    pub study_designs: Vec<StudyDesignRow>,
     /// Written verbatim (pretty-printed) as `summary.json`.
     pub summary_json: serde_json::Value,
+}
+
+/// The lift-off test of one design: the release speed of each slot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LiftoffTestRow {
+    /// Design SPEC.
+    pub design: String,
+    /// Per slot: (slot, type name, release speed in rad/s or `None` if it never lifted).
+    pub releases: Vec<(usize, String, Option<f64>)>,
+}
+
+/// One of the source study's designs, simulated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyDesignRow {
+    /// Design SPEC (the study's name: `6E`, `G`, …).
+    pub design: String,
+    /// Explicit slots.
+    pub explicit: String,
+    /// Response time (s).
+    pub response_time_s: Option<f64>,
+    /// Engagement time (s).
+    pub engagement_time_s: Option<f64>,
+    /// Peak outer-ring acceleration (rad/s²).
+    pub peak_accel_rad_s2: Option<f64>,
+    /// Feasible under the study's constraints.
+    pub feasible: bool,
+    /// Why not, or other remarks.
+    pub note: String,
 }
 
 /// The recommendation with one assumption at the ends of its stated range.
