@@ -513,7 +513,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                 let name = p["name"].as_str().unwrap_or("").to_string();
                 let unit = name
                     .rsplit_once('_')
-                    .map(|_| unit_of(&name))
+                    .map(|_| crate::decision::unit_of_key(&name))
                     .unwrap_or_default();
                 ri::CalibrationParameter {
                     value: p["value"].as_f64().unwrap_or(f64::NAN),
@@ -529,7 +529,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             .map(|r| {
                 let name = r["name"].as_str().unwrap_or("").to_string();
                 ri::Residual {
-                    unit: unit_of(&name),
+                    unit: crate::decision::unit_of_key(&name),
                     name,
                     target: r["target"].as_f64().unwrap_or(f64::NAN),
                     model: r["model"].as_f64().unwrap_or(f64::NAN),
@@ -1064,23 +1064,6 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     }
 }
 
-fn unit_of(name: &str) -> String {
-    for (suffix, unit) in [
-        ("_kg_m2", "kg·m²"),
-        ("_n_m", "N·m"),
-        ("_s_m", "s/m"),
-        ("_rad_s2", "rad/s²"),
-        ("_rad_s", "rad/s"),
-        ("_m", "m"),
-        ("_s", "s"),
-    ] {
-        if name.ends_with(suffix) {
-            return unit.to_string();
-        }
-    }
-    String::new()
-}
-
 /// The rule in words.
 pub fn rule_text(rule: &SelectionRule) -> String {
     use optimizer::rule::{Criterion, Prefer};
@@ -1296,7 +1279,7 @@ fn reference_rows(
                 &format!("{} (baseline)", metric_label(metric)),
                 target,
                 b(metric),
-                &unit_of(name),
+                &crate::decision::unit_of_key(name),
                 format!(
                     "calibration target ({}), baseline run of this study",
                     path.display()

@@ -348,15 +348,7 @@ impl<'a> Engine<'a> {
                 f[a] = fa;
                 kd[a] = ka;
             }
-            let mut r = x.clone();
-            for a in 0..m {
-                let mut s = 0.0;
-                for b in 0..m {
-                    s += self.coupling[(loaded[a], loaded[b])] * f[b];
-                }
-                r[a] += s - self.kin[loaded[a]].d;
-            }
-            r
+            load_residual(&self.coupling, &self.kin, loaded, x, f)
         };
         let mut r = residual(&x, &mut f, &mut kd);
         for _ in 0..60 {
@@ -451,14 +443,7 @@ impl<'a> Engine<'a> {
                 delta[a] = d;
                 comp[a] = c;
             }
-            let mut r = delta.clone();
-            for a in 0..m {
-                let mut s = 0.0;
-                for b in 0..m {
-                    s += self.coupling[(loaded[a], loaded[b])] * n[b];
-                }
-                r[a] += s - self.kin[loaded[a]].d;
-            }
+            let r = load_residual(&self.coupling, &self.kin, loaded, &delta, &n);
             if r.amax() <= tol {
                 for (a, &k) in loaded.iter().enumerate() {
                     let kj = &mut self.kin[k];
@@ -698,6 +683,26 @@ impl<'a> Engine<'a> {
     fn any(&self, c: Contact) -> bool {
         self.mode.sprags.iter().any(|m| m.contact == c)
     }
+}
+
+/// The load solve's residual `x + C N − d` over the loaded sprags, for local approaches `x`
+/// and forces `n` (in loaded order).
+fn load_residual(
+    coupling: &DMatrix<f64>,
+    kin: &[Kin],
+    loaded: &[usize],
+    x: &DVector<f64>,
+    n: &DVector<f64>,
+) -> DVector<f64> {
+    let mut r = x.clone();
+    for (a, &ka) in loaded.iter().enumerate() {
+        let mut s = 0.0;
+        for (b, &kb) in loaded.iter().enumerate() {
+            s += coupling[(ka, kb)] * n[b];
+        }
+        r[a] += s - kin[ka].d;
+    }
+    r
 }
 
 impl OdeSystem for Engine<'_> {
