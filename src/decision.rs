@@ -30,7 +30,7 @@ use optimizer::evaluator::Evaluator;
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::{Outcome, Problem};
 use optimizer::rng::SplitMix64;
-use optimizer::rule::{Candidate, Selection, SelectionRule};
+use optimizer::rule::{Selection, SelectionRule};
 use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
 use rayon::prelude::*;
 
@@ -50,21 +50,7 @@ pub fn pick(
     if pool.is_empty() {
         return Ok(None);
     }
-    let reference = outcome
-        .hypervolume
-        .as_ref()
-        .map(|h| h.reference_point.clone());
-    let cands: Vec<Candidate<'_>> = pool
-        .iter()
-        .map(|&i| Candidate {
-            id: i,
-            objectives: objs[i].as_deref().unwrap_or(&[]),
-            metrics: &outcome.records[i].record.outcome.metrics,
-        })
-        .collect();
-    let sel = rule
-        .select(names, &cands, reference.as_ref())
-        .map_err(|e| anyhow::anyhow!("rule: {e}"))?;
+    let sel = crate::run::select_in_pool(outcome, rule, names, &objs, &pool)?;
     Ok(Some((sel, pool)))
 }
 

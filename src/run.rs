@@ -1332,11 +1332,25 @@ fn runner_up(
     if pool.is_empty() {
         return Ok(None);
     }
+    Ok(Some(
+        select_in_pool(outcome, rule, names, &others, &pool)?.chosen,
+    ))
+}
+
+/// The declared rule applied to `pool` (indices into `outcome.records`, with their objectives
+/// in `objectives`), against the search's hypervolume reference point.
+pub fn select_in_pool(
+    outcome: &SearchOutcome<Design>,
+    rule: &SelectionRule,
+    names: &[String],
+    objectives: &[Option<Vec<f64>>],
+    pool: &[usize],
+) -> Result<optimizer::rule::Selection> {
     let cands: Vec<Candidate<'_>> = pool
         .iter()
         .map(|&i| Candidate {
             id: i,
-            objectives: others[i].as_deref().unwrap_or(&[]),
+            objectives: objectives[i].as_deref().unwrap_or(&[]),
             metrics: &outcome.records[i].record.outcome.metrics,
         })
         .collect();
@@ -1344,10 +1358,8 @@ fn runner_up(
         .hypervolume
         .as_ref()
         .map(|h| h.reference_point.clone());
-    let sel = rule
-        .select(names, &cands, reference.as_ref())
-        .map_err(|e| anyhow::anyhow!("rule: {e}"))?;
-    Ok(Some(sel.chosen))
+    rule.select(names, &cands, reference.as_ref())
+        .map_err(|e| anyhow::anyhow!("rule: {e}"))
 }
 
 /// A metric or objective name in words.

@@ -321,12 +321,7 @@ impl<'a> Engine<'a> {
         if let Some(lu) = self.solve_load_in_forces(loaded) {
             return Some(lu);
         }
-        let scale = loaded
-            .iter()
-            .map(|&k| self.kin[k].d.abs())
-            .fold(0.0, f64::max)
-            .max(1e-12);
-        let tol = self.load_rtol * scale;
+        let tol = self.load_tolerance(loaded);
         let mut x = DVector::from_fn(m, |a, _| {
             let kj = &self.kin[loaded[a]];
             if kj.x > 0.0 && kj.x <= kj.d {
@@ -395,6 +390,16 @@ impl<'a> Engine<'a> {
         Some(jac.lu())
     }
 
+    /// Convergence tolerance of the load solve (m): `load_rtol` of the largest interference.
+    fn load_tolerance(&self, loaded: &[usize]) -> f64 {
+        let scale = loaded
+            .iter()
+            .map(|&k| self.kin[k].d.abs())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        self.load_rtol * scale
+    }
+
     /// `J = I + C diag(k)` over the loaded sprags: the Jacobian of the load solve in the
     /// approaches (and of its rate system); `scaled(c, b)` is the coupling entry `c` times the
     /// local stiffness of the b-th loaded sprag.
@@ -426,12 +431,7 @@ impl<'a> Engine<'a> {
         {
             return None;
         }
-        let scale = loaded
-            .iter()
-            .map(|&k| self.kin[k].d.abs())
-            .fold(0.0, f64::max)
-            .max(1e-12);
-        let tol = self.load_rtol * scale;
+        let tol = self.load_tolerance(loaded);
         let mut n = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
         let mut delta = DVector::zeros(m);
         let mut comp = DVector::zeros(m);
