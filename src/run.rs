@@ -1029,7 +1029,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             })
             .collect(),
         liftoff_tests: liftoff_tests(&problem, &baseline_design, nominal_design.as_ref()),
-        study_designs: study_designs(&problem),
+        study_designs: study_designs(&problem, &outcome),
         summary_json: summary,
     };
     let written = reports::write_all(&input, &out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -1149,8 +1149,13 @@ fn liftoff_tests(
 }
 
 /// The source study's own designs (every count of every named long type in the tool's
-/// default layout, and the study's mixes), simulated for the report's prediction table.
-fn study_designs(problem: &ClutchProblem) -> Vec<ri::StudyDesignRow> {
+/// default layout, and the study's mixes) for the report's prediction table: the search's
+/// evaluation where it simulated the design, else one run here (a screened design, or one
+/// outside the space).
+fn study_designs(
+    problem: &ClutchProblem,
+    outcome: &SearchOutcome<Design>,
+) -> Vec<ri::StudyDesignRow> {
     let study = &problem.setup.study;
     let sectors = study.clutch.sectors.max(1);
     let mut specs = Vec::new();
@@ -1164,7 +1169,13 @@ fn study_designs(problem: &ClutchProblem) -> Vec<ri::StudyDesignRow> {
         .into_iter()
         .filter_map(|spec| {
             let design = commands::parse_design(problem, &spec).ok()?;
-            let (o, _) = problem.evaluate_run(&design, false);
+            let searched = outcome
+                .records
+                .iter()
+                .map(|r| &r.record)
+                .find(|r| r.design == design && r.outcome.objectives.is_some())
+                .map(|r| r.outcome.clone());
+            let o = searched.unwrap_or_else(|| problem.evaluate_run(&design, false).0);
             let obj = |k: &str| o.metrics.get(k).copied();
             let note = o.failure.clone().unwrap_or_else(|| {
                 o.constraints
