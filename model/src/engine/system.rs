@@ -488,6 +488,9 @@ impl<'a> Engine<'a> {
         let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
         let n = self.sprags.len();
         let mut loaded = Vec::with_capacity(n);
+        // Rubbing sprags of one geometry share their touch attitude and wedge angle at this
+        // evaluation (same gap, same growth): solved once per geometry, reused bit for bit.
+        let mut rub_solved: Vec<(usize, f64, f64)> = Vec::new();
         for k in 0..n {
             let m = self.mode.sprags[k];
             let g = &self.sprags[k].geom;
@@ -524,8 +527,18 @@ impl<'a> Engine<'a> {
                 Contact::Rubbing => {
                     kin.n_el = 0.0;
                     kin.x = 0.0;
-                    kin.theta = self.touch_attitude(k, growth);
-                    kin.tan_v = g.wedge(kin.theta).inner_wedge_angle_rad.tan();
+                    let same = rub_solved
+                        .iter()
+                        .find(|(j, _, _)| self.sprags[*j].geom == *g);
+                    (kin.theta, kin.tan_v) = match same {
+                        Some(&(_, theta, tan_v)) => (theta, tan_v),
+                        None => {
+                            let theta = self.touch_attitude(k, growth);
+                            let tan_v = g.wedge(theta).inner_wedge_angle_rad.tan();
+                            rub_solved.push((k, theta, tan_v));
+                            (theta, tan_v)
+                        }
+                    };
                 }
                 Contact::Lifted => {
                     kin.n_el = 0.0;
