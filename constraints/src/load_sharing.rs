@@ -44,6 +44,14 @@
 //! The solver's status is returned in [`LoadSharing::status`] (Clarabel style: a solution
 //! that did not converge is still returned, flagged), separate from real errors
 //! ([`LoadSharingError`]).
+//!
+//! **Memo.** [`solve`] is a deterministic function of its inputs, and the same solves recur:
+//! the robustness and sensitivity searches of one run re-screen the same designs under inputs
+//! that leave the statics unchanged (engine parameters, limits). Solutions are therefore kept
+//! in a process-wide memo keyed by the exact inputs (the set, the torque's bits and the chain,
+//! serialised; floats in shortest round-trip form, so equal keys mean bit-equal inputs); a hit
+//! returns a bit-identical copy of what the solve would return. Errors are not kept. The memo
+//! holds at most [`MEMO_CAPACITY`] solutions and is emptied when full (a few MB).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -53,6 +61,15 @@ use model::compliance::ComplianceChain;
 use model::geometry::SpragGeometry;
 use model::statics::InstalledClutch;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::{LazyLock, Mutex};
+
+/// Most solutions the memo of [`solve`] holds before it is emptied.
+pub const MEMO_CAPACITY: usize = 8192;
+
+/// Solutions by their inputs (module docs, "Memo").
+static MEMO: LazyLock<Mutex<HashMap<String, LoadSharing>>> =
+    LazyLock::new(|| Mutex::new(HashMap::new()));
 
 /// One sprag in a set to be loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -363,8 +380,33 @@ fn finish(
     }
 }
 
-/// Solves the load sharing of `set` carrying `torque_n_m` with clarabel (module docs).
+/// Solves the load sharing of `set` carrying `torque_n_m` with clarabel (module docs), or
+/// returns the memo's bit-identical copy of an earlier solve of the same inputs.
 pub fn solve(
+    set: &[SpragInSet],
+    torque_n_m: f64,
+    chain: &ComplianceChain,
+) -> Result<LoadSharing, LoadSharingError> {
+    check_inputs(set, torque_n_m)?;
+    // A key that cannot be built (never for validated inputs) only skips the memo.
+    let key = serde_json::to_string(&(set, torque_n_m.to_bits(), chain)).ok();
+    let memo = || MEMO.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(hit) = key.as_ref().and_then(|k| memo().get(k).cloned()) {
+        return Ok(hit);
+    }
+    let solved = solve_uncached(set, torque_n_m, chain)?;
+    if let Some(k) = key {
+        let mut m = memo();
+        if m.len() >= MEMO_CAPACITY {
+            m.clear();
+        }
+        m.insert(k, solved.clone());
+    }
+    Ok(solved)
+}
+
+/// The clarabel solve behind [`solve`], without the memo.
+pub fn solve_uncached(
     set: &[SpragInSet],
     torque_n_m: f64,
     chain: &ComplianceChain,
@@ -540,6 +582,30 @@ mod tests {
             .map(|i| if long_slots.contains(&i) { long } else { &base })
             .collect();
         set_for_sprags(c, &sprags)
+    }
+
+    #[test]
+    fn memo_returns_what_the_solve_returns_and_tells_inputs_apart() {
+        let c = clutch(ApproachModel::Johnson);
+        let e = c.sprag("E", 0.025e-3).unwrap();
+        let set = mixed_set(&c, &e, &[0, 2, 5, 7, 10, 12]);
+        let t = c.design_torque_n_m();
+        let first = solve(&set, t, c.chain()).unwrap();
+        let again = solve(&set, t, c.chain()).unwrap();
+        let fresh = solve_uncached(&set, t, c.chain()).unwrap();
+        assert_eq!(again, fresh);
+        assert_eq!(first, fresh);
+        // A torque one ulp away and a changed clearance are different inputs.
+        let nudged = f64::from_bits(t.to_bits() + 1);
+        assert_eq!(
+            solve(&set, nudged, c.chain()).unwrap(),
+            solve_uncached(&set, nudged, c.chain()).unwrap()
+        );
+        let mut other = set.clone();
+        other[1].clearance_m += 1e-6;
+        let o = solve(&other, t, c.chain()).unwrap();
+        assert_eq!(o, solve_uncached(&other, t, c.chain()).unwrap());
+        assert_ne!(o.forces_n, fresh.forces_n);
     }
 
     #[test]

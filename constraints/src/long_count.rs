@@ -174,12 +174,16 @@ pub fn long_only_capacity_n_m(
     Ok(model::roots::illinois(f, |v| v >= 0.0, (a, fa), (b, fb), tol, 100)?.mid())
 }
 
-/// Capacities `[capacity(1), …, capacity(sprag count)]` (N·m) of one type.
+/// Capacities `[capacity(1), …, capacity(sprag count)]` (N·m) of one type. The counts are
+/// independent root searches (tens of solves each), run in parallel on rayon's pool; each is
+/// deterministic, so the table is the same whatever the pool.
 pub fn capacity_table(
     clutch: &InstalledClutch,
     sprag: &SpragGeometry,
 ) -> Result<Vec<f64>, LongCountError> {
+    use rayon::prelude::*;
     (1..=clutch.sprag_count())
+        .into_par_iter()
         .map(|n| long_only_capacity_n_m(clutch, sprag, n))
         .collect()
 }
