@@ -159,6 +159,11 @@ fn interrupted_runs_resume_with_the_same_result() {
         total,
         "one cache entry per simulated design (robustness is off)"
     );
+    assert_eq!(
+        cache_verdicts(&dir.join("cache-ref")).len(),
+        count(&sref, "screened_by_constraints") as usize,
+        "one kept verdict per design the screen rejected"
+    );
     // A quarter of the way: the progress log (every ~10 %) has reported done counts by then.
     let threshold = (total / 4).max(4);
     eprintln!(

@@ -6,14 +6,19 @@
 //! or on serde_json's `preserve_order` feature. Because the context key carries the model
 //! parameters, scenario and engine version, a changed model never reuses stale results.
 //!
-//! **Layout.** One file per entry, `<dir>/<first 2 hex>/<key>.json`, holding
+//! **Layout.** One file per entry, `<dir>/<first 2 hex>/<key>.json` (a design's outcome) or
+//! `<key>.verdict.json` (the static screen's rejection of the design, kept so that a later run
+//! need not screen it again), holding
 //! `{format_version, key, checksum, payload}` where `payload` is the outcome's JSON text and
 //! `checksum` is the blake3 of that text. A `CACHEDIR.TAG` marks the directory for backup tools.
 //!
-//! **Writes** go to a unique temporary file in the shard directory, are fsynced and renamed over
-//! the entry (atomic on POSIX), under an exclusive [`File::lock`] on the shard's `.lock` file so
-//! two processes sharing a cache never interleave writes. Readers need no lock: they see either
-//! the old or the new complete file.
+//! **Writes** go to a unique temporary file in the shard directory and are renamed over the
+//! entry (atomic on POSIX), under an exclusive [`File::lock`] on the shard's `.lock` file so two
+//! processes sharing a cache never interleave writes. Readers need no lock: they see either the
+//! old or the new complete file. Entries are not fsynced: an interrupted or killed run loses no
+//! completed entry (the kernel holds it), and an entry torn by a power loss or an OS crash fails
+//! its checksum on the next read and is recomputed — at the price of one simulation, where two
+//! fsyncs per entry cost as much as the static screen of the design on a busy disk.
 //!
 //! **Reads** verify the format version, the key and the checksum. A corrupt, truncated or
 //! mismatched entry is reported as [`Lookup::Corrupt`] with a warning, counted, and treated as a
@@ -28,6 +33,15 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::{Outcome, Problem};
+
+/// What an entry file holds.
+#[derive(Clone, Copy)]
+enum EntryKind {
+    /// A design's evaluation outcome.
+    Result,
+    /// The static screen's rejection of a design (not a result: no objectives).
+    ScreenVerdict,
+}
 
 /// Version of the entry format and of the key derivation; bump it to invalidate every entry.
 pub const CACHE_FORMAT_VERSION: u32 = 1;
@@ -242,10 +256,23 @@ impl Cache {
 
     /// Where the entry for `key` lives.
     pub fn entry_path(&self, key: &CacheKey) -> PathBuf {
+        self.path_of(key, EntryKind::Result)
+    }
+
+    /// Where the screen verdict for `key` lives (beside the result entry, `<key>.verdict.json`).
+    pub fn verdict_path(&self, key: &CacheKey) -> PathBuf {
+        self.path_of(key, EntryKind::ScreenVerdict)
+    }
+
+    fn path_of(&self, key: &CacheKey, kind: EntryKind) -> PathBuf {
         let k = key.as_str();
+        let suffix = match kind {
+            EntryKind::Result => "json",
+            EntryKind::ScreenVerdict => "verdict.json",
+        };
         self.dir
             .join(&k[..2.min(k.len())])
-            .join(format!("{k}.json"))
+            .join(format!("{k}.{suffix}"))
     }
 
     /// Counters since the cache was opened (shared by clones).
@@ -258,10 +285,33 @@ impl Cache {
         }
     }
 
+    /// Whether an entry for `key` exists, without reading or verifying it (and without
+    /// counting a lookup): a cheap test for "this design was simulated before".
+    pub fn has_entry(&self, key: &CacheKey) -> bool {
+        self.entry_path(key).is_file()
+    }
+
     /// Looks `key` up, verifying the entry.
     pub fn get(&self, key: &CacheKey) -> Lookup {
-        let path = self.entry_path(key);
-        let result = match fs::read(&path) {
+        let result = self.read(key, EntryKind::Result);
+        let counter = match result {
+            Lookup::Hit(_) => &self.stats.hits,
+            Lookup::Miss => &self.stats.misses,
+            Lookup::Corrupt { .. } => &self.stats.corrupt,
+        };
+        counter.fetch_add(1, Ordering::Relaxed);
+        result
+    }
+
+    /// Looks up the screen's verdict (a rejection) on `key`'s design, verifying the entry; not
+    /// counted in [`Cache::stats`], which count results.
+    pub fn get_verdict(&self, key: &CacheKey) -> Lookup {
+        self.read(key, EntryKind::ScreenVerdict)
+    }
+
+    fn read(&self, key: &CacheKey, kind: EntryKind) -> Lookup {
+        let path = self.path_of(key, kind);
+        match fs::read(&path) {
             Err(e) if e.kind() == io::ErrorKind::NotFound => Lookup::Miss,
             Err(e) => Lookup::Corrupt {
                 warning: format!("cache entry {} unreadable: {e}", path.display()),
@@ -275,18 +325,24 @@ impl Cache {
                     ),
                 },
             },
-        };
-        let counter = match result {
-            Lookup::Hit(_) => &self.stats.hits,
-            Lookup::Miss => &self.stats.misses,
-            Lookup::Corrupt { .. } => &self.stats.corrupt,
-        };
-        counter.fetch_add(1, Ordering::Relaxed);
-        result
+        }
     }
 
-    /// Stores `outcome` under `key` atomically (temp file, fsync, rename) under the shard lock.
+    /// Stores `outcome` under `key` atomically (temp file, rename; module docs) under the shard
+    /// lock.
     pub fn put(&self, key: &CacheKey, outcome: &Outcome) -> Result<(), CacheError> {
+        self.write(key, outcome, EntryKind::Result)?;
+        self.stats.writes.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Stores the screen's rejection of `key`'s design (as [`Cache::put`]; not counted in
+    /// [`Cache::stats`]).
+    pub fn put_verdict(&self, key: &CacheKey, outcome: &Outcome) -> Result<(), CacheError> {
+        self.write(key, outcome, EntryKind::ScreenVerdict)
+    }
+
+    fn write(&self, key: &CacheKey, outcome: &Outcome, kind: EntryKind) -> Result<(), CacheError> {
         let payload = serde_json::to_string(outcome).map_err(|e| CacheError::Serialise {
             what: "outcome",
             message: e.to_string(),
@@ -302,7 +358,7 @@ impl Cache {
             message: e.to_string(),
         })?;
 
-        let path = self.entry_path(key);
+        let path = self.path_of(key, kind);
         let shard = path.parent().unwrap_or(&self.dir).to_path_buf();
         fs::create_dir_all(&shard).map_err(io_err(&shard))?;
         let lock_path = shard.join(".lock");
@@ -321,15 +377,11 @@ impl Cache {
             TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
         ));
         let written = (|| -> io::Result<()> {
+            // No fsync (module docs, "Writes"): the checksum catches what a power loss tears.
             let mut f = File::create(&tmp)?;
             f.write_all(text.as_bytes())?;
-            f.sync_all()?;
             drop(f);
             fs::rename(&tmp, &path)?;
-            // Persist the rename itself; not every platform can open a directory, so best effort.
-            if let Ok(d) = File::open(&shard) {
-                let _ = d.sync_all();
-            }
             Ok(())
         })();
         if written.is_err() {
@@ -337,9 +389,7 @@ impl Cache {
         }
         // Unlocking also happens when `lock` is dropped; an explicit unlock error is harmless.
         let _ = lock.unlock();
-        written.map_err(io_err(&path))?;
-        self.stats.writes.fetch_add(1, Ordering::Relaxed);
-        Ok(())
+        written.map_err(io_err(&path))
     }
 }
 

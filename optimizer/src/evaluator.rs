@@ -4,11 +4,13 @@
 //! input order:
 //!
 //! 1. identical designs (same cache key) are evaluated once;
-//! 2. each distinct design is screened ([`Problem::screen`], in parallel on the pool; a design
-//!    that already passed [`Evaluator::screen`] is not screened again); a screened design gets
-//!    the screen's outcome with its objectives removed (screening never produces results);
-//! 3. the cache is consulted; a corrupt entry is reported (see [`Evaluator::warnings`]) and
-//!    recomputed;
+//! 2. the cache is consulted; a corrupt entry is reported (see [`Evaluator::warnings`]) and
+//!    recomputed; a hit is a design simulated before under the same key, so it is not screened
+//!    again (the static screen can cost as much as a simulation);
+//! 3. each remaining design is screened ([`Problem::screen`], in parallel on the pool; a design
+//!    that already passed [`Evaluator::screen`] is not screened again, and a rejection found by
+//!    an earlier run is read from the cache); a screened design gets the screen's outcome with
+//!    its objectives removed (screening never produces results);
 //! 4. the rest are simulated in parallel on a local rayon pool of `jobs` threads, each result
 //!    written to the cache as soon as it is ready, so an interrupted run loses at most the work
 //!    in flight.
@@ -288,6 +290,38 @@ impl<'p, P: Problem> Evaluator<'p, P> {
         }
     }
 
+    /// Screens one design, through the cache's record of earlier rejections: the screen is
+    /// deterministic under one key and can cost as much as a simulation, so a rejection by the
+    /// constraints is kept as the key's verdict ([`Cache::put_verdict`]) and read back by later
+    /// runs (the
+    /// robustness samples and sensitivity ends of every run re-screen the same designs). A pass
+    /// is not kept (the design is simulated next and its result cached), nor a failure (a
+    /// panic or a design the problem cannot read: cheap, and worth reporting afresh).
+    fn screen_through_cache(&self, key: &CacheKey, design: &P::Design) -> Option<Outcome> {
+        if let Some(cache) = &self.cache {
+            match cache.get_verdict(key) {
+                Lookup::Hit(mut o) => {
+                    o.objectives = None;
+                    o.sanitise(self.objective_count);
+                    return Some(o);
+                }
+                Lookup::Miss => {}
+                Lookup::Corrupt { warning } => self.warn(warning),
+            }
+        }
+        let outcome = self.screen_one(design);
+        if let (Some(o), Some(cache)) = (&outcome, &self.cache)
+            && o.failure.is_none()
+            && let Err(e) = cache.put_verdict(key, o)
+        {
+            self.counters
+                .cache_write_errors
+                .fetch_add(1, Ordering::Relaxed);
+            self.warn(e.to_string());
+        }
+        outcome
+    }
+
     fn screen_one(&self, design: &P::Design) -> Option<Outcome> {
         let screened = catch_unwind(AssertUnwindSafe(|| self.problem.screen(design)))
             .unwrap_or_else(|p| {
@@ -308,7 +342,8 @@ impl<'p, P: Problem> Evaluator<'p, P> {
     /// each rejected design, `None` for the others. Rejected designs are counted here, so pass
     /// only the survivors to [`evaluate`](Self::evaluate) afterwards.
     ///
-    /// Runs in parallel on the pool (order kept); the keys of the designs that pass are
+    /// A design with a cache entry is not screened: it was simulated under the same key, so it
+    /// passed. Runs in parallel on the pool (order kept); the keys of the designs that pass are
     /// remembered so that a later [`evaluate_stage`](Self::evaluate_stage) does not screen
     /// them again.
     pub fn screen(&self, designs: &[P::Design]) -> Vec<Option<Record<P::Design>>> {
@@ -318,23 +353,32 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             self.progress.start("screening", designs.len());
         }
         let (seen, passing) = (AtomicUsize::new(0), AtomicUsize::new(0));
-        let screened: Vec<(CacheKey, Option<Outcome>)> = self.pool.install(|| {
+        // Per design: `None` passed through the cache (not screened), `Some(None)` passed the
+        // screen, `Some(Some(outcome))` rejected.
+        let screened: Vec<(CacheKey, Option<Option<Outcome>>)> = self.pool.install(|| {
             designs
                 .par_iter()
                 .map(|d| {
                     let r = match self.key(d) {
+                        // A cached design was simulated under this key, so it passed the
+                        // screen; it is not remembered as passed, so that a corrupt entry is
+                        // screened again by `evaluate_stage`.
+                        Ok(k) if self.cache.as_ref().is_some_and(|c| c.has_entry(&k)) => (k, None),
                         Ok(k) => {
-                            let o = self.screen_one(d);
-                            (k, o)
+                            let o = self.screen_through_cache(&k, d);
+                            (k, Some(o))
                         }
                         Err((k, why)) => (
                             k,
-                            Some(Outcome::failed(format!(
+                            Some(Some(Outcome::failed(format!(
                                 "design cannot be serialised: {why}"
-                            ))),
+                            )))),
                         ),
                     };
-                    let pass = passing.fetch_add(usize::from(r.1.is_none()), Ordering::Relaxed);
+                    let pass = passing.fetch_add(
+                        usize::from(!matches!(r.1, Some(Some(_)))),
+                        Ordering::Relaxed,
+                    );
                     let done = seen.fetch_add(1, Ordering::Relaxed) + 1;
                     if report && done % 1000 == 0 {
                         self.progress.tick(done, 0, pass);
@@ -353,7 +397,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             passed.extend(
                 screened
                     .iter()
-                    .filter(|(_, o)| o.is_none())
+                    .filter(|(_, o)| matches!(o, Some(None)))
                     .map(|(k, _)| k.clone()),
             );
         }
@@ -361,7 +405,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             .iter()
             .zip(screened)
             .map(|(d, (key, outcome))| {
-                let outcome = outcome?;
+                let outcome = outcome.flatten()?;
                 self.counters.screened.fetch_add(1, Ordering::Relaxed);
                 self.counters.classify(&outcome);
                 Some(Record {
@@ -403,42 +447,22 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             slot_of_input.push(slot);
         }
 
-        // 2. Screening, in parallel, except for designs that already passed `screen`.
-        let prescreened: Vec<Option<Outcome>> = {
-            let passed = self.passed_screen.lock().unwrap_or_else(|e| e.into_inner());
-            self.pool.install(|| {
-                unique
-                    .par_iter()
-                    .map(|(i, key, unserialisable)| match unserialisable {
-                        Some(_) => None,
-                        None if passed.contains(key) => None,
-                        None => self.screen_one(&designs[*i]),
-                    })
-                    .collect()
-            })
-        };
-
-        // 3. Cache, sequentially (cheap).
+        // 2. Cache first, sequentially (cheap): a cached outcome is a real result of a design
+        //    that passed the screen under the same key, so hits are not screened again (the
+        //    static screen can cost as much as a simulation).
         self.progress.start(stage, unique.len());
         let mut results: Vec<Option<(Outcome, Source)>> = vec![None; unique.len()];
-        let mut to_simulate: Vec<(usize, bool)> = Vec::new(); // (slot, replaces a corrupt entry)
+        let mut misses: Vec<(usize, bool)> = Vec::new(); // (slot, replaces a corrupt entry)
         let mut done = 0usize;
         let mut hits = 0usize;
         let mut feasible = 0usize;
-        for (slot, ((i, key, unserialisable), screened)) in
-            unique.iter().zip(prescreened).enumerate()
-        {
-            let design = &designs[*i];
-            let screened = match unserialisable {
-                Some(why) => {
-                    self.warn(format!("design {design:?} cannot be serialised: {why}"));
-                    Some(Outcome::failed(format!(
-                        "design cannot be serialised: {why}"
-                    )))
-                }
-                None => screened,
-            };
-            if let Some(o) = screened {
+        for (slot, (i, key, unserialisable)) in unique.iter().enumerate() {
+            if let Some(why) = unserialisable {
+                self.warn(format!(
+                    "design {:?} cannot be serialised: {why}",
+                    designs[*i]
+                ));
+                let o = Outcome::failed(format!("design cannot be serialised: {why}"));
                 self.counters.screened.fetch_add(1, Ordering::Relaxed);
                 self.counters.classify(&o);
                 results[slot] = Some((o, Source::Screened));
@@ -465,7 +489,38 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                     }
                 }
             }
-            to_simulate.push((slot, corrupt));
+            misses.push((slot, corrupt));
+        }
+
+        // 3. Screening of the misses, in parallel, except for designs that already passed
+        //    `screen`.
+        let prescreened: Vec<Option<Outcome>> = {
+            let passed = self.passed_screen.lock().unwrap_or_else(|e| e.into_inner());
+            self.pool.install(|| {
+                misses
+                    .par_iter()
+                    .map(|&(slot, _)| {
+                        let (i, key, _) = &unique[slot];
+                        if passed.contains(key) {
+                            None
+                        } else {
+                            self.screen_through_cache(key, &designs[*i])
+                        }
+                    })
+                    .collect()
+            })
+        };
+        let mut to_simulate: Vec<(usize, bool)> = Vec::new();
+        for (&(slot, corrupt), screened) in misses.iter().zip(prescreened) {
+            match screened {
+                Some(o) => {
+                    self.counters.screened.fetch_add(1, Ordering::Relaxed);
+                    self.counters.classify(&o);
+                    results[slot] = Some((o, Source::Screened));
+                    done += 1;
+                }
+                None => to_simulate.push((slot, corrupt)),
+            }
         }
         self.progress.tick(done, hits, feasible);
 
@@ -656,6 +711,58 @@ mod tests {
             first.iter().map(|r| &r.outcome).collect::<Vec<_>>()
         );
         assert!(matches!(cache.get(&victim.key), Lookup::Hit(_)));
+    }
+
+    #[test]
+    fn rejections_are_kept_and_cached_designs_not_screened_again() {
+        let dir = temp_dir("eval-verdicts");
+        let toy = Toy::new(9);
+        let designs = grid(9);
+        let cache = Cache::open(&dir).unwrap();
+        let ev = Evaluator::new(&toy, Some(cache.clone()), 2).unwrap();
+        let first = ev.evaluate(&designs).unwrap();
+        let rejected: Vec<_> = first
+            .iter()
+            .filter(|r| r.source == Source::Screened)
+            .collect();
+        assert!(!rejected.is_empty());
+        assert_eq!(
+            toy.screens(),
+            designs.len(),
+            "a cold run screens every design"
+        );
+        for r in &rejected {
+            assert!(matches!(cache.get_verdict(&r.key), Lookup::Hit(_)));
+            assert!(
+                matches!(cache.get(&r.key), Lookup::Miss),
+                "a verdict is not a result"
+            );
+        }
+
+        // Warm: results from the cache, rejections from their verdicts; nothing screened.
+        let ev = Evaluator::new(&toy, Some(cache.clone()), 2).unwrap();
+        let second = ev.evaluate(&designs).unwrap();
+        assert_eq!(toy.screens(), designs.len());
+        assert_eq!(ev.counts().screened as usize, rejected.len());
+        for (a, b) in first.iter().zip(&second) {
+            assert_eq!(a.outcome, b.outcome);
+            let expected = match a.source {
+                Source::Simulated => Source::Cache,
+                s => s,
+            };
+            assert_eq!(b.source, expected);
+        }
+
+        // A corrupt verdict is reported and the design screened again, to the same verdict.
+        std::fs::write(cache.verdict_path(&rejected[0].key), b"{").unwrap();
+        let ev = Evaluator::new(&toy, Some(cache.clone()), 2).unwrap();
+        let third = ev.evaluate(&designs).unwrap();
+        assert_eq!(toy.screens(), designs.len() + 1);
+        assert!(ev.warnings().iter().any(|w| w.contains("corrupt")));
+        assert_eq!(
+            third.iter().map(|r| &r.outcome).collect::<Vec<_>>(),
+            first.iter().map(|r| &r.outcome).collect::<Vec<_>>()
+        );
     }
 
     #[test]

@@ -34,6 +34,7 @@ pub struct Toy {
     n: u32,
     unknowns: [f64; 2],
     calls: AtomicUsize,
+    screens: AtomicUsize,
     interrupt: Option<(usize, Arc<AtomicBool>)>,
 }
 
@@ -43,6 +44,7 @@ impl Toy {
             n,
             unknowns: [1.0, 1.0],
             calls: AtomicUsize::new(0),
+            screens: AtomicUsize::new(0),
             interrupt: None,
         }
     }
@@ -55,6 +57,11 @@ impl Toy {
 
     pub fn calls(&self) -> usize {
         self.calls.load(Ordering::SeqCst)
+    }
+
+    /// Number of `screen` calls so far.
+    pub fn screens(&self) -> usize {
+        self.screens.load(Ordering::SeqCst)
     }
 
     fn x(&self, d: &ToyDesign) -> [f64; 2] {
@@ -92,6 +99,7 @@ impl Problem for Toy {
     }
 
     fn screen(&self, d: &ToyDesign) -> Option<Outcome> {
+        self.screens.fetch_add(1, Ordering::SeqCst);
         let [x1, x2] = self.x(d);
         (x1 + x2 > 1.7).then(|| {
             Outcome::rejected(vec![ConstraintMargin::new(
@@ -136,6 +144,7 @@ impl Problem for Toy {
             n: self.n,
             unknowns: [self.unknowns[0] * a, self.unknowns[1] * b],
             calls: AtomicUsize::new(0),
+            screens: AtomicUsize::new(0),
             interrupt: None,
         })
     }

@@ -384,11 +384,18 @@ pub fn assert_same_bytes(a: &Path, b: &Path) {
     }
 }
 
-/// The cache entries (`<dir>/<shard>/<key>.json`) of a cache folder, sorted.
+/// The result entries (`<dir>/<shard>/<key>.json`, screen verdicts excluded) of a cache folder,
+/// sorted.
 pub fn cache_entries(dir: &Path) -> Vec<PathBuf> {
     cache_files(dir, |name| {
-        !name.starts_with('.') && name.ends_with(".json")
+        !name.starts_with('.') && name.ends_with(".json") && !name.ends_with(".verdict.json")
     })
+}
+
+/// Screen-verdict files (`<key>.verdict.json`: designs rejected without simulation) in a cache
+/// folder.
+pub fn cache_verdicts(dir: &Path) -> Vec<PathBuf> {
+    cache_files(dir, |name| name.ends_with(".verdict.json"))
 }
 
 /// Leftover temporary files of interrupted writes in a cache folder.
