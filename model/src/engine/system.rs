@@ -169,7 +169,8 @@ pub(crate) struct Kin {
     pub n_rub: f64,
     /// Torque contribution (N·m).
     pub torque: f64,
-    /// Lift-off moment balance of this slot: > 0 energising, < 0 lifting (N·m).
+    /// Lift-off moment balance of this slot: > 0 energising, < 0 lifting (N·m); computed for
+    /// unloaded (lifted or rubbing) sprags only, 0 for loaded ones.
     pub moment: f64,
     /// Mean balance of the unloaded sprags of this sprag's type in the same contact state
     /// (lifted, or rubbing): the cage moves them as a set, so this decides their state.
@@ -584,6 +585,13 @@ impl<'a> Engine<'a> {
         let eps_o = self.outer_accel(t_main);
         let mut t_rub = 0.0;
         for k in 0..n {
+            // The balance matters only to unloaded sprags (the gate of their return).
+            if !matches!(
+                self.mode.sprags[k].contact,
+                Contact::Lifted | Contact::Rubbing
+            ) {
+                continue;
+            }
             let m = self.moment(k, w_o, phi, eps_o);
             self.kin[k].moment = m;
             if self.mode.sprags[k].contact == Contact::Rubbing {
