@@ -30,44 +30,11 @@ use optimizer::evaluator::Evaluator;
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::{Outcome, Problem};
 use optimizer::rng::SplitMix64;
-use optimizer::rule::{Selection, SelectionRule};
-use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
+use optimizer::rule::SelectionRule;
+use optimizer::search::{Executor, SearchError, Strategy};
 use rayon::prelude::*;
 
-use crate::run::Interrupted;
-
-/// The rule's pick from a search: the selection (ids are indices into `outcome.records`) and
-/// the candidate pool it chose from (the feasible designs within `eps` of the front in every
-/// objective). `None` without a feasible design.
-pub fn pick(
-    outcome: &SearchOutcome<Design>,
-    rule: &SelectionRule,
-    names: &[String],
-    eps: f64,
-) -> Result<Option<(Selection, Vec<usize>)>> {
-    let objs = feasible_objectives(outcome);
-    let pool = crate::run::near_front(&objs, &outcome.front, eps);
-    if pool.is_empty() {
-        return Ok(None);
-    }
-    let sel = crate::run::select_in_pool(outcome, rule, names, &objs, &pool)?;
-    Ok(Some((sel, pool)))
-}
-
-/// Objectives of the feasible records (`None` for the others).
-pub fn feasible_objectives(outcome: &SearchOutcome<Design>) -> Vec<Option<Vec<f64>>> {
-    outcome
-        .records
-        .iter()
-        .map(|r| {
-            r.record
-                .outcome
-                .is_feasible()
-                .then(|| r.record.outcome.objectives.clone())
-                .flatten()
-        })
-        .collect()
-}
+use crate::selection::{Interrupted, pick};
 
 /// What the rule recommends under one set of inputs.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,15 +1,18 @@
 //! `optimize`: the slow-connect sprag clutch optimiser's command line.
 //!
-//! Thin by design: argument parsing and exit codes live here; every command is implemented in
-//! [`commands`] on top of the library crates. Exit codes: 0 done; 1 done but no feasible
+//! Thin by design: argument parsing and exit codes live here; every subcommand is one module of
+//! [`cmd`] on top of the library crates; the main job's steps are [`job`], the analyses behind
+//! its recommendation [`decision`]. The modules form no import circle: `cmd` → `job` →
+//! `decision` → `selection` → `shared`. Exit codes: 0 done; 1 done but no feasible
 //! design; 2 bad input or error (the message names the file, key and line and lists every
 //! problem found); 130 the main job was interrupted (SIGINT; run the same command again to
 //! resume from the cache).
 
-mod bench;
-mod commands;
+mod cmd;
 mod decision;
-mod run;
+mod job;
+mod selection;
+mod shared;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,7 +31,7 @@ struct Cli {
     /// Study file to run (the main job): statics, design search, Pareto report.
     study: Option<PathBuf>,
     #[command(flatten)]
-    run: commands::RunArgs,
+    run: cmd::main_job::RunArgs,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -89,22 +92,13 @@ enum Command {
         /// Calibration file (e.g. studies/calibration/baseline.toml).
         calibration: PathBuf,
     },
-    /// Benchmarks that print a table (engine run, study cold/warm, surrogate vs exhaustive).
-    Bench {
-        /// Which bench: engine, study, surrogate, sweep, all.
-        #[arg(default_value = "all")]
-        which: String,
-        /// Study file (default depends on the bench).
-        #[arg(long)]
-        study: Option<PathBuf>,
-    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Check { study }) => commands::check(&study),
-        Some(Command::Statics { study, json }) => commands::statics(&study, json),
+        Some(Command::Check { study }) => cmd::check::check(&study),
+        Some(Command::Statics { study, json }) => cmd::statics::statics(&study, json),
         Some(Command::Simulate {
             study,
             design,
@@ -112,8 +106,8 @@ fn main() -> ExitCode {
             trace,
             scenario,
         }) => match scenario.as_str() {
-            "engagement" => commands::simulate(&study, &design, json, trace.as_deref()),
-            "liftoff" => commands::simulate_liftoff(&study, &design, json),
+            "engagement" => cmd::simulate::simulate(&study, &design, json, trace.as_deref()),
+            "liftoff" => cmd::simulate::simulate_liftoff(&study, &design, json),
             other => Err(anyhow::anyhow!(
                 "--scenario: expected `engagement` or `liftoff`, got `{other}`"
             )),
@@ -124,11 +118,10 @@ fn main() -> ExitCode {
             no_cache,
             jobs,
             batch,
-        }) => commands::evaluate(&study, cache_dir, no_cache, jobs, batch as usize),
-        Some(Command::Calibrate { calibration }) => commands::calibrate(&calibration),
-        Some(Command::Bench { which, study }) => commands::bench(&which, study.as_deref()),
+        }) => cmd::evaluate::evaluate(&study, cache_dir, no_cache, jobs, batch as usize),
+        Some(Command::Calibrate { calibration }) => cmd::calibrate::calibrate(&calibration),
         None => match cli.study {
-            Some(study) => commands::run(&study, &cli.run),
+            Some(study) => cmd::main_job::run(&study, &cli.run),
             None => {
                 eprintln!(
                     "optimize: give a study file (optimize studies/slow_connect.toml) or a command; see --help"
@@ -141,7 +134,7 @@ fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("optimize: {e:#}");
-            if e.is::<run::Interrupted>() {
+            if e.is::<selection::Interrupted>() {
                 ExitCode::from(130)
             } else {
                 ExitCode::from(2)

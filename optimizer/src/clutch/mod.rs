@@ -4,6 +4,8 @@
 //! clutches; it plugs into the generic search through [`crate::problem::Problem`].
 
 pub mod design;
+pub mod naming;
+pub mod plan;
 pub mod problem;
 pub mod setup;
 pub mod space;

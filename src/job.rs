@@ -1,8 +1,7 @@
 //! The main job: statics, design search, recommendation, robustness and the report.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use anyhow::{Context, Result};
 use optimizer::cache::Cache;
@@ -12,106 +11,14 @@ use optimizer::clutch::space;
 use optimizer::evaluator::{Evaluator, Source};
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::{Outcome, Problem};
-use optimizer::rule::{Candidate, SelectionRule};
-use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy, SurrogateSettings};
-use optimizer::surrogate::Acquisition;
+use optimizer::rule::SelectionRule;
+use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
 use reports::input as ri;
 
-use crate::commands::{self, RunArgs};
-
-/// Set by the SIGINT handler; the evaluator stops starting new work when it is set.
-fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    // A second Ctrl-C while finishing in-flight work ends the process at once (the cache is
-    // still consistent: every entry is written atomically).
-    let _ = ctrlc::set_handler(move || {
-        if f.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("optimize: interrupted — finishing in-flight evaluations and flushing the cache");
-    });
-    flag
-}
-
-/// The main job stopped on SIGINT: what was completed is in the cache and running the same
-/// command again resumes. `main` exits with 130 (the shell's code for SIGINT) for this error.
-#[derive(Debug)]
-pub struct Interrupted(pub String);
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Interrupted {}
-
-/// The search strategy the study declares, with the command line's overrides.
-pub fn strategy(problem: &ClutchProblem, args: &RunArgs) -> Result<Strategy> {
-    let s = &problem.setup.study.search;
-    let name = args.strategy.clone().unwrap_or_else(|| s.strategy.clone());
-    Ok(match name.as_str() {
-        "exhaustive" => Strategy::Exhaustive,
-        _ => Strategy::Surrogate(SurrogateSettings {
-            budget: s.budget,
-            initial: s.initial,
-            batch: s.batch,
-            seed: args.seed.unwrap_or(s.seed),
-            acquisition: if s.acquisition == "ehvi" {
-                Acquisition::Ehvi
-            } else {
-                Acquisition::Parego
-            },
-            ..SurrogateSettings::default()
-        }),
-    })
-}
-
-/// The study's declared rule.
-pub fn rule(problem: &ClutchProblem) -> Result<SelectionRule> {
-    let study = &problem.setup.study;
-    let rule: SelectionRule = toml::Value::Table(study.rule.clone())
-        .try_into()
-        .map_err(|e| {
-            anyhow::anyhow!(
-                "{}",
-                study.problem_at(
-                    "rule",
-                    format!("invalid selection rule: {}", e.message().trim())
-                )
-            )
-        })?;
-    rule.validate(&problem.objective_names())
-        .map_err(|e| anyhow::anyhow!("{}", study.problem_at("rule", e.to_string())))?;
-    Ok(rule)
-}
-
-/// Designs within `eps` (relative) of the front in every objective: the pool the declared rule
-/// chooses from. Differences below the rule's own tolerance are treated as indistinguishable
-/// (an ε-approximate Pareto set), so a design marginally dominated by a front member stays a
-/// candidate; with `eps = 0` this is the front itself.
-pub fn near_front(objectives: &[Option<Vec<f64>>], front: &[usize], eps: f64) -> Vec<usize> {
-    (0..objectives.len())
-        .filter(|&i| {
-            let Some(x) = &objectives[i] else {
-                return false;
-            };
-            front.iter().any(|&f| {
-                objectives[f]
-                    .as_ref()
-                    .is_some_and(|fv| x.iter().zip(fv).all(|(xj, fj)| *xj <= fj + eps * fj.abs()))
-            })
-        })
-        .collect()
-}
-
-pub fn rule_tolerance(rule: &SelectionRule) -> f64 {
-    match &rule.criterion {
-        optimizer::rule::Criterion::Lexicographic { tolerance_rel, .. } => *tolerance_rel,
-        _ => 0.0,
-    }
-}
+use crate::cmd::main_job::RunArgs;
+use crate::selection::{
+    Interrupted, interrupt_flag, near_front, rule, rule_tolerance, select_in_pool, strategy,
+};
 
 fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objectives> {
     let get = |n: &str| o.metrics.get(n).copied();
@@ -143,7 +50,7 @@ fn slots_text(d: &Design) -> String {
 
 fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> ri::RunSummary {
     ri::RunSummary {
-        design: commands::short_spec(problem, d),
+        design: problem.short_spec(d),
         types: d.long_types().join("+"),
         slots: slots_text(d),
         objectives: objectives_of(o, &problem.objective_names()),
@@ -188,11 +95,11 @@ fn pct(new: f64, old: f64) -> String {
 /// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
 /// returns the error [`Interrupted`].
 pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
-    let (_study, setup) = commands::setup(path)?;
+    let (_study, setup) = crate::shared::setup(path)?;
     let problem = ClutchProblem::new(setup).map_err(|e| anyhow::anyhow!("{e}"))?;
     let study = problem.setup.study.clone();
     let rule = rule(&problem)?;
-    let strategy = strategy(&problem, args)?;
+    let strategy = strategy(&problem, args);
     let out_dir = args
         .out
         .clone()
@@ -265,11 +172,11 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
 
     // The recommendation: the declared rule over the designs within its tolerance of the front.
     let eps = rule_tolerance(&rule);
-    let picked = crate::decision::pick(&outcome, &rule, &names, eps)?;
+    let picked = crate::selection::pick(&outcome, &rule, &names, eps)?;
     let pool: Vec<usize> = picked.as_ref().map(|p| p.1.clone()).unwrap_or_default();
     let selection = picked.map(|p| p.0);
     // The same rule on the strict Pareto front (ε = 0), shown beside the rule's pick.
-    let strict_pick = crate::decision::pick(&outcome, &rule, &names, 0.0)?.map(|p| p.0.chosen);
+    let strict_pick = crate::selection::pick(&outcome, &rule, &names, 0.0)?.map(|p| p.0.chosen);
     let chosen_idx = selection.as_ref().map(|s| s.chosen);
     // Layout twins of the recommendation (same types and counts, identical objectives) and the
     // runner-up: the rule's pick among the feasible designs of another type or count.
@@ -366,7 +273,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             let d = &outcome.records[idx].record.design;
             log(&format!(
                 "manufacturing scatter: {builds} builds of {} (each long sprag's Δ uniform within ±{:.4} mm, seed {seed})",
-                commands::short_spec(&problem, d),
+                problem.short_spec(d),
                 study.uncertainty.scatter_tolerance_m * 1e3
             ));
             scatter.push(crate::decision::scatter(
@@ -413,7 +320,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         let d = &outcome.records[ci].record.design;
         let (_, rec_run) = problem.evaluate_run(d, true);
         if let Some(r) = &rec_run
-            && let Some(t) = trace_of(&commands::short_spec(&problem, d), d, r)
+            && let Some(t) = trace_of(&problem.short_spec(d), d, r)
         {
             traces.push(t);
         }
@@ -429,7 +336,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             let o = &r.record.outcome;
             let d = &r.record.design;
             ri::EvaluationRow {
-                design: commands::short_spec(&problem, d),
+                design: problem.short_spec(d),
                 types: d.long_types().join("+"),
                 slots: slots_text(d),
                 long_count: d.long_count() as u32,
@@ -464,7 +371,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         .collect();
 
     // Statics.
-    let statics_v = commands::statics_json(&problem.setup)?;
+    let statics_v = crate::cmd::statics::statics_json(&problem.setup)?;
     let statics: Vec<ri::StaticsRow> = statics_v["types"]
         .as_array()
         .into_iter()
@@ -541,16 +448,16 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
 
     // Recommendation text: every sentence from the results, the study file or the calibration.
     let base_o = baseline_idx.map(|i| &outcome.records[i].record.outcome);
-    let spec_of = |i: usize| commands::short_spec(&problem, &outcome.records[i].record.design);
+    let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
     let answer_spec = |a: &crate::decision::Answer| -> Option<String> {
         match a {
-            crate::decision::Answer::Design(d) => Some(commands::short_spec(&problem, d)),
+            crate::decision::Answer::Design(d) => Some(problem.short_spec(d)),
             _ => None,
         }
     };
     let answer_text = |a: &crate::decision::Answer| -> String {
         match a {
-            crate::decision::Answer::Design(d) => commands::short_spec(&problem, d),
+            crate::decision::Answer::Design(d) => problem.short_spec(d),
             crate::decision::Answer::NoFeasible => "no feasible design".to_string(),
             crate::decision::Answer::Invalid(r) => format!("no valid clutch ({r})"),
         }
@@ -581,7 +488,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     if let (Some(sel), Some(ci)) = (&selection, chosen_idx) {
         let rec = &outcome.records[ci].record;
         let o = &rec.outcome;
-        let spec = commands::short_spec(&problem, &rec.design);
+        let spec = problem.short_spec(&rec.design);
         why.push(format!(
             "Rule (declared in {} before the run): {}. It chooses among the {} feasible designs within {:.1} % of the Pareto front in every objective (an ε-approximate front with the rule's own tolerance).",
             study.file.display(),
@@ -683,7 +590,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         }
         if let Some(ri_) = runner_idx {
             let ru = &outcome.records[ri_].record;
-            let rs = commands::short_spec(&problem, &ru.design);
+            let rs = problem.short_spec(&ru.design);
             why.push(format!(
                 "Runner-up (the rule's pick among the feasible designs of another sprag type or count): {rs}, {} long sprag(s) of type {}; {}.",
                 ru.design.long_count(),
@@ -712,7 +619,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                             .iter()
                             .map(|(d, n)| format!(
                                 "{}{} in {n}",
-                                d.as_ref().map(|d| commands::short_spec(&problem, d)).unwrap_or_else(|| "no feasible design".into()),
+                                d.as_ref().map(|d| problem.short_spec(d)).unwrap_or_else(|| "no feasible design".into()),
                                 if d.as_ref().is_some_and(|d| d.long_types() == rec.design.long_types() && d.long_count() == rec.design.long_count()) {
                                     " (another layout of the same types and count)"
                                 } else {
@@ -797,7 +704,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     };
     let robustness_json = robustness.as_ref().map(|r| {
         serde_json::json!({
-            "nominal": nominal_design.as_ref().map(|d| commands::short_spec(&problem, d)),
+            "nominal": nominal_design.as_ref().map(|d| problem.short_spec(d)),
             "samples": r.samples,
             "requested": r.requested,
             "resampled": r.resampled,
@@ -805,7 +712,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             "same_share": share(r.same, r.samples),
             "inputs": r.inputs,
             "alternatives": r.alternatives.iter().map(|(d, n)| serde_json::json!({
-                "design": d.as_ref().map(|d| commands::short_spec(&problem, d)),
+                "design": d.as_ref().map(|d| problem.short_spec(d)),
                 "share": share(*n, r.samples),
                 "count": n,
                 // Another layout of the recommendation's sprag types and counts.
@@ -842,7 +749,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         .collect();
     let scatter_entry = |r: &crate::decision::ScatterResult| {
         serde_json::json!({
-            "design": commands::short_spec(&problem, &r.design),
+            "design": problem.short_spec(&r.design),
             "builds": r.builds,
             "pass_share": share(r.passed, r.builds),
             "objectives": r.objectives.iter().map(|(n, v)| (n.clone(), serde_json::json!({
@@ -870,7 +777,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         .map(|&i| {
             let r = &outcome.records[i].record;
             serde_json::json!({
-                "design": commands::short_spec(&problem, &r.design),
+                "design": problem.short_spec(&r.design),
                 "types": r.design.long_types(),
                 "slots": r.design.long_slots(),
                 "objectives": objectives_json(&r.outcome),
@@ -881,7 +788,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
     let summary = serde_json::json!({
         "study": study.name,
         "study_file": study.file.display().to_string(),
-        "units": commands::units_note(study.unit_reading),
+        "units": crate::shared::units_note(study.unit_reading),
         "unit_reading": study.unit_reading.tag(),
         "engine_version": model::engine::ENGINE_VERSION,
         "strategy": match &strategy { Strategy::Exhaustive => serde_json::json!({"kind": "exhaustive"}), Strategy::Surrogate(s) => serde_json::json!({"kind": "surrogate", "budget": s.budget, "initial": s.initial, "batch": s.batch, "seed": s.seed}) },
@@ -917,7 +824,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
             name: study.name.clone(),
             description: study.description.clone(),
             file: study.file.display().to_string(),
-            unit_reading: commands::units_note(study.unit_reading),
+            unit_reading: crate::shared::units_note(study.unit_reading),
             strategy: summary["strategy"].to_string(),
             seed: args.seed.unwrap_or(study.search.seed),
             rule: rule_text(&rule),
@@ -934,7 +841,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         recommendation: chosen_idx.map(|ci| {
             let o = &outcome.records[ci].record.outcome;
             ri::Recommendation {
-                design: commands::short_spec(&problem, &outcome.records[ci].record.design),
+                design: problem.short_spec(&outcome.records[ci].record.design),
                 why: why.clone(),
                 margins: margins(o),
                 robustness: robustness.as_ref().map(|r| ri::Robustness {
@@ -946,7 +853,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
                         .map(|(d, n)| ri::Alternative {
                             design: d
                                 .as_ref()
-                                .map(|d| commands::short_spec(&problem, d))
+                                .map(|d| problem.short_spec(d))
                                 .unwrap_or_else(|| "no feasible design".into()),
                             count: *n as u32,
                         })
@@ -1004,7 +911,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         scatter: scatter
             .iter()
             .map(|r| ri::ScatterSummary {
-                design: commands::short_spec(&problem, &r.design),
+                design: problem.short_spec(&r.design),
                 builds: r.builds as u32,
                 pass_share: share(r.passed, r.builds),
                 tolerance_mm: study.uncertainty.scatter_tolerance_m * 1e3,
@@ -1137,7 +1044,7 @@ fn liftoff_tests(
             )
             .ok()?;
             Some(ri::LiftoffTestRow {
-                design: commands::short_spec(problem, d),
+                design: problem.short_spec(d),
                 releases: r
                     .releases
                     .into_iter()
@@ -1168,7 +1075,7 @@ fn study_designs(
     specs
         .into_iter()
         .filter_map(|spec| {
-            let design = commands::parse_design(problem, &spec).ok()?;
+            let design = problem.parse_design(&spec).ok()?;
             let searched = outcome
                 .records
                 .iter()
@@ -1209,7 +1116,7 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
         .is_some();
     vec![
         "Contact is gated by speed (engine v3): each sprag is lifted, rubbing, wedged, at its limit or popped over by the centrifugal lift-off moment balance (spring, gravity at its slot's phase, centrifugal at the outer ring's speed, Euler term); the cage moves each type's unloaded sprags as a set (their balance is the set's mean).".into(),
-        format!("Speed scale: {}.", crate::commands::speed_scale_note(problem)),
+        format!("Speed scale: {}.", crate::shared::speed_scale_note(problem)),
         "Sprags in contact are reduced quasi-statically (contact modes ~100 kHz vs ring mode tens of Hz); ring bending is coupled between the loaded sprags at their slot angles; rings are rigid bodies; explicit Dormand–Prince 5(4) with event location.".into(),
         format!("Calibrated on the baseline engagement only ({} reading, the run's speed scale; five unknowns against five targets, so the residuals are ≈ 0 and say nothing of the model's adequacy): I_o = {:.4e} kg·m², T_L = {:.3} N·m, T_m = {:.3} N·m, baseline critical speed ω_c0 = {:.1} rad/s, restitution e = {:.3}; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.motor_torque_n_m, e.baseline_critical_speed_rad_s, e.restitution, e.inner_inertia_kg_m2),
         "Contact damping is Hunt–Crossley per contact episode, χ = (1 − e)/v⁻ with v⁻ the approach rate when the contact was made (floored at the lock-up tolerance): a hard impact is lightly damped, a gentle one heavily. A set that popped over drops back to its touch attitude when the slip ends (its elastic energy is lost in the flip).".into(),
@@ -1346,31 +1253,6 @@ fn runner_up(
     Ok(Some(
         select_in_pool(outcome, rule, names, &others, &pool)?.chosen,
     ))
-}
-
-/// The declared rule applied to `pool` (indices into `outcome.records`, with their objectives
-/// in `objectives`), against the search's hypervolume reference point.
-pub fn select_in_pool(
-    outcome: &SearchOutcome<Design>,
-    rule: &SelectionRule,
-    names: &[String],
-    objectives: &[Option<Vec<f64>>],
-    pool: &[usize],
-) -> Result<optimizer::rule::Selection> {
-    let cands: Vec<Candidate<'_>> = pool
-        .iter()
-        .map(|&i| Candidate {
-            id: i,
-            objectives: objectives[i].as_deref().unwrap_or(&[]),
-            metrics: &outcome.records[i].record.outcome.metrics,
-        })
-        .collect();
-    let reference = outcome
-        .hypervolume
-        .as_ref()
-        .map(|h| h.reference_point.clone());
-    rule.select(names, &cands, reference.as_ref())
-        .map_err(|e| anyhow::anyhow!("rule: {e}"))
 }
 
 /// A metric or objective name in words.

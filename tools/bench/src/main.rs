@@ -1,5 +1,7 @@
-//! `optimize bench [engine|study|surrogate|sweep|all] [--study FILE]`: benchmarks that print a
-//! table (DESIGN.md, "Quality bar"). Timings are wall-clock on the machine at hand; the targets
+//! `optimize-bench [engine|study|surrogate|sweep|all] [--study FILE]`: benchmarks that print a
+//! table (DESIGN.md, "Quality bar"). A development tool of the source tree, not part of the
+//! shipped `optimize` binary: it finds the bundled studies and keeps its cache through the
+//! checkout's path, and times the main job by running the `optimize` binary built beside it. Timings are wall-clock on the machine at hand; the targets
 //! quoted in the tables are for a release build on 2 cores.
 //!
 //! * `engine`: one engagement run of slow_connect (baseline and 6E), median / min / max over
@@ -43,8 +45,6 @@ use optimizer::rng::SplitMix64;
 use optimizer::search::{Executor, Strategy, Termination};
 use optimizer::surrogate::Acquisition;
 
-use crate::commands::{self, RunArgs};
-
 /// One timed row of the engine bench: its label and the work to time.
 type BenchRow<'a> = (String, Box<dyn Fn() -> Result<()> + 'a>);
 
@@ -66,8 +66,52 @@ const WARM_TARGET_S: f64 = 2.0;
 const HV_TARGET: f64 = 0.99;
 const SIM_SHARE_TARGET: f64 = 0.20;
 
+/// Benchmarks of the sprag-clutch optimiser that print a table.
+#[derive(Debug, clap::Parser)]
+#[command(name = "optimize-bench", version, about)]
+struct Cli {
+    /// Which bench: engine, study, surrogate, sweep, all.
+    #[arg(default_value = "all")]
+    which: String,
+    /// Study file (default depends on the bench).
+    #[arg(long)]
+    study: Option<PathBuf>,
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = <Cli as clap::Parser>::parse();
+    match run(&cli.which, cli.study.as_deref()) {
+        Ok(code) => std::process::ExitCode::from(code),
+        Err(e) => {
+            eprintln!("optimize-bench: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+/// The source tree this tool was built from (the workspace root).
+fn source_tree() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The `optimize` binary the study bench times: `$OPTIMIZE_BIN`, else the one built beside this
+/// tool (`cargo build --release` builds both into `target/release/`).
+fn optimize_binary() -> Result<PathBuf> {
+    if let Some(p) = std::env::var_os("OPTIMIZE_BIN").filter(|v| !v.is_empty()) {
+        return Ok(PathBuf::from(p));
+    }
+    let me = std::env::current_exe().context("locating optimize-bench")?;
+    let exe = me.with_file_name(format!("optimize{}", std::env::consts::EXE_SUFFIX));
+    anyhow::ensure!(
+        exe.exists(),
+        "no optimize binary beside {} (build it: cargo build --release --bin optimize), or set OPTIMIZE_BIN",
+        me.display()
+    );
+    Ok(exe)
+}
+
 /// Runs the named bench.
-pub fn run(which: &str, study: Option<&Path>) -> Result<u8> {
+fn run(which: &str, study: Option<&Path>) -> Result<u8> {
     match which {
         "engine" => engine_bench(&study_or(study, "slow_connect.toml")),
         "study" => study_bench(&study_or(study, "slow_connect.toml")),
@@ -108,14 +152,13 @@ fn study_or(study: Option<&Path>, name: &str) -> PathBuf {
     if local.exists() {
         return local;
     }
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(name)
+    source_tree().join("studies").join(name)
 }
 
 /// The clutch problem of a study.
 fn problem(path: &Path) -> Result<ClutchProblem> {
-    let (_s, setup) = commands::setup(path)?;
+    let study = optimizer::study::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let setup = optimizer::clutch::setup::setup(&study).map_err(|e| anyhow::anyhow!("{e}"))?;
     ClutchProblem::new(setup).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
@@ -225,8 +268,8 @@ fn engine_bench(path: &Path) -> Result<u8> {
     let compliance = ChainCompliance::new(problem.setup.clutch());
     let clutch = ClutchModel::from_installed(problem.setup.clutch(), &compliance);
     let designs = [
-        ("baseline", commands::parse_design(&problem, "baseline")?),
-        ("6E", commands::parse_design(&problem, "6E")?),
+        ("baseline", problem.parse_design("baseline")?),
+        ("6E", problem.parse_design("6E")?),
     ];
     println!(
         "bench engine: one engagement run of `{}` ({}), single thread, {ENGINE_RUNS} runs after 3 warm-up runs",
@@ -365,7 +408,7 @@ impl Drop for TempDir {
 /// Runs the main job in a child process (the real binary, as a user runs it); returns the wall
 /// time and the printed recommendation.
 fn main_job(path: &Path, out: &Path, cache: &Path) -> Result<(f64, String)> {
-    let exe = std::env::current_exe().context("locating the optimize binary")?;
+    let exe = optimize_binary()?;
     let started = Instant::now();
     let output = std::process::Command::new(&exe)
         .arg(path)
@@ -461,7 +504,7 @@ fn study_bench(path: &Path) -> Result<u8> {
 fn bench_cache_dir() -> PathBuf {
     match std::env::var_os("OPTIMIZE_BENCH_CACHE_DIR") {
         Some(v) if !v.is_empty() => PathBuf::from(v),
-        _ => Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-cache"),
+        _ => source_tree().join("target/bench-cache"),
     }
 }
 
@@ -828,7 +871,7 @@ fn surrogate_bench(path: &Path, build_truth: bool) -> Result<u8> {
         let example = designs
             .iter()
             .min_by_key(|&&i| (records[i].design.long_count(), i))
-            .map(|&i| commands::short_spec(&clutch_problem, &records[i].design))
+            .map(|&i| clutch_problem.short_spec(&records[i].design))
             .unwrap_or_default();
         println!(
             "{:>3} {:>12.2} {:>11.6} {:>8}  {}",
@@ -845,17 +888,11 @@ fn surrogate_bench(path: &Path, build_truth: bool) -> Result<u8> {
     let mut rows = Vec::new();
     for acquisition in [Acquisition::Parego, Acquisition::Ehvi] {
         for seed in SURROGATE_SEEDS {
-            let args = RunArgs {
-                out: None,
-                jobs: jobs(),
-                cache_dir: None,
-                no_cache: true,
-                strategy: Some("surrogate".into()),
-                seed: Some(seed),
-                quiet: true,
-            };
-            let Strategy::Surrogate(mut settings) = crate::run::strategy(&clutch_problem, &args)?
-            else {
+            let Strategy::Surrogate(mut settings) = optimizer::clutch::plan::strategy(
+                &clutch_problem.setup.study,
+                Some("surrogate"),
+                Some(seed),
+            ) else {
                 anyhow::bail!("expected a surrogate strategy");
             };
             settings.acquisition = acquisition;
@@ -1297,7 +1334,7 @@ fn sweep_bench(path: &Path) -> Result<u8> {
     let inst = problem.setup.clutch();
     let compliance = ChainCompliance::new(inst);
     let clutch = ClutchModel::from_installed(inst, &compliance);
-    let six_e = commands::parse_design(&problem, "6E").or_else(|_| {
+    let six_e = problem.parse_design("6E").or_else(|_| {
         candidates
             .get(1)
             .cloned()
