@@ -1,0 +1,447 @@
+//! The main job, `optimize STUDY`, as named steps: [`search`] (the study's strategy over its
+//! candidates, through the evaluator and cache), [`select`] (the declared rule's pick, the
+//! strict-front pick, layout twins and the runner-up), [`analyse`] (global robustness,
+//! sensitivity and manufacturing scatter, see [`crate::decision`]), then the report:
+//! [`recommendation`] (the `why` sentences), [`summary`] (summary.json) and [`report`] (the
+//! report's input and the files written).
+
+mod recommendation;
+mod report;
+mod summary;
+mod text;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result};
+use optimizer::cache::Cache;
+use optimizer::clutch::design::Design;
+use optimizer::clutch::problem::ClutchProblem;
+use optimizer::clutch::space;
+use optimizer::evaluator::Evaluator;
+use optimizer::pareto::ReferencePoint;
+use optimizer::problem::Problem;
+use optimizer::rule::{Selection, SelectionRule};
+use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
+use optimizer::study::Study;
+
+use crate::cmd::main_job::RunArgs;
+use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
+use crate::selection::{
+    Interrupted, interrupt_flag, near_front, rule, rule_tolerance, select_in_pool, strategy,
+};
+
+/// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
+/// returns the error [`Interrupted`].
+pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
+    let problem = crate::shared::problem(path)?;
+    let study = &problem.setup.study;
+    let rule = rule(&problem)?;
+    let strategy = strategy(&problem, args);
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    let cache = if args.no_cache {
+        None
+    } else {
+        let dir = Cache::resolve_dir(args.cache_dir.as_deref());
+        Some(Cache::open(&dir).with_context(|| format!("opening the cache {}", dir.display()))?)
+    };
+    let flag = interrupt_flag();
+    let evaluator = Evaluator::new(&problem, cache, args.jobs)
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .with_interrupt(flag.clone())
+        .with_progress(optimizer::progress::auto_progress(args.quiet));
+    let candidates = space::candidates(study);
+    let log = |msg: &str| {
+        if !args.quiet {
+            eprintln!("optimize: {msg}");
+        }
+    };
+    let outcome = search(&problem, &evaluator, &strategy, &candidates, &log)?;
+    let choice = select(&problem, &rule, &outcome)?;
+    let calibration = calibration_sidecar(study);
+    let seed = args.seed.unwrap_or(study.search.seed);
+    let job = Job {
+        problem: &problem,
+        study,
+        rule: &rule,
+        strategy: &strategy,
+        candidates: &candidates,
+        seed,
+    };
+    let analyses = analyse(
+        &job,
+        &evaluator,
+        &flag,
+        &outcome,
+        &choice,
+        &calibration,
+        &log,
+    )?;
+    let results = Results {
+        job,
+        outcome: &outcome,
+        choice,
+        calibration,
+        analyses,
+    };
+    report::write(&results, &out_dir)
+}
+
+/// What every step reads: the problem, its study, the declared rule and strategy, the
+/// candidates and the seed of the analyses.
+struct Job<'a> {
+    problem: &'a ClutchProblem,
+    study: &'a Study,
+    rule: &'a SelectionRule,
+    strategy: &'a Strategy,
+    candidates: &'a [Design],
+    seed: u64,
+}
+
+/// The rule's choice from the search (indices into the outcome's records).
+struct Choice {
+    /// The objective names, in the study's order.
+    names: Vec<String>,
+    /// The baseline design and its record, if the search holds it.
+    baseline_design: Design,
+    baseline_idx: Option<usize>,
+    /// The rule's tolerance: the ε of the near-front pool it chooses from.
+    eps: f64,
+    /// The near-front pool of the pick.
+    pool: Vec<usize>,
+    /// The rule's selection (its explanation included).
+    selection: Option<Selection>,
+    /// The recommendation.
+    chosen_idx: Option<usize>,
+    /// The same rule on the strict Pareto front.
+    strict_pick: Option<usize>,
+    /// Layout twins of the recommendation (same types and counts, identical objectives).
+    equivalents: Vec<usize>,
+    /// The rule's pick among the feasible designs of another type or count.
+    runner_idx: Option<usize>,
+}
+
+/// The analyses behind the recommendation.
+struct Analyses {
+    nominal_design: Option<Design>,
+    robustness: Option<RobustnessResult>,
+    sensitivity: Vec<SensitivityRow>,
+    scatter: Vec<ScatterResult>,
+    /// Searches run, designs simulated, designs read from the cache by the analyses.
+    counts: (usize, usize, usize),
+}
+
+/// The calibration sidecar (`<included parameter file>.json`) and the file it belongs to.
+type CalibrationSidecar = Option<(serde_json::Value, PathBuf)>;
+
+/// Everything the report steps read.
+struct Results<'a> {
+    job: Job<'a>,
+    outcome: &'a SearchOutcome<Design>,
+    choice: Choice,
+    calibration: CalibrationSidecar,
+    analyses: Analyses,
+}
+
+/// Step 1: the study's search over its candidates.
+fn search(
+    problem: &ClutchProblem,
+    evaluator: &Evaluator<'_, ClutchProblem>,
+    strategy: &Strategy,
+    candidates: &[Design],
+    log: &dyn Fn(&str),
+) -> Result<SearchOutcome<Design>> {
+    let study = &problem.setup.study;
+    log(&format!(
+        "study `{}`: {} candidate designs, strategy {}, unit reading {}",
+        study.name,
+        candidates.len(),
+        match strategy {
+            Strategy::Exhaustive => "exhaustive".to_string(),
+            Strategy::Surrogate(s) => format!("surrogate (budget {}, seed {})", s.budget, s.seed),
+        },
+        study.unit_reading.tag()
+    ));
+    let mut executor = Executor::new(evaluator, strategy).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(r) = &study.search.hypervolume_reference {
+        executor = executor.with_reference(
+            ReferencePoint::new(r.clone())
+                .map_err(|e| anyhow::anyhow!("search.hypervolume_reference: {e}"))?,
+        );
+    }
+    let outcome: SearchOutcome<Design> = match executor.run(candidates) {
+        Ok(o) => o,
+        Err(SearchError::Interrupted(i)) => {
+            return Err(Interrupted(format!(
+                "interrupted after {} of {} evaluations; everything completed is in the cache — run the same command again to resume",
+                i.completed, i.requested
+            ))
+            .into());
+        }
+        Err(e) => return Err(anyhow::anyhow!("{e}")),
+    };
+    for w in &outcome.warnings {
+        eprintln!("optimize: warning: {w}");
+    }
+    Ok(outcome)
+}
+
+/// Step 2: the declared rule over the designs within its tolerance of the front, the same rule
+/// on the strict front, the recommendation's layout twins and the runner-up.
+fn select(
+    problem: &ClutchProblem,
+    rule: &SelectionRule,
+    outcome: &SearchOutcome<Design>,
+) -> Result<Choice> {
+    let study = &problem.setup.study;
+    let names = problem.objective_names();
+    let objs: Vec<Option<Vec<f64>>> = outcome
+        .records
+        .iter()
+        .map(|r| {
+            r.record
+                .outcome
+                .is_feasible()
+                .then(|| r.record.outcome.objectives.clone())
+                .flatten()
+        })
+        .collect();
+    let baseline_design = Design::baseline(study.clutch.sprag_count);
+    let baseline_idx = outcome
+        .records
+        .iter()
+        .position(|r| r.record.design == baseline_design);
+
+    // The recommendation: the declared rule over the designs within its tolerance of the front.
+    let eps = rule_tolerance(&rule);
+    let picked = crate::selection::pick(outcome, rule, &names, eps)?;
+    let pool: Vec<usize> = picked.as_ref().map(|p| p.1.clone()).unwrap_or_default();
+    let selection = picked.map(|p| p.0);
+    // The same rule on the strict Pareto front (ε = 0), shown beside the rule's pick.
+    let strict_pick = crate::selection::pick(outcome, rule, &names, 0.0)?.map(|p| p.0.chosen);
+    let chosen_idx = selection.as_ref().map(|s| s.chosen);
+    // Layout twins of the recommendation (same types and counts, identical objectives) and the
+    // runner-up: the rule's pick among the feasible designs of another type or count.
+    let equivalents: Vec<usize> = chosen_idx
+        .map(|ci| {
+            (0..objs.len())
+                .filter(|&i| {
+                    let (a, b) = (
+                        &outcome.records[i].record.design,
+                        &outcome.records[ci].record.design,
+                    );
+                    i != ci
+                        && objs[i].is_some()
+                        && objs[i] == objs[ci]
+                        && a.long_types() == b.long_types()
+                        && a.long_count() == b.long_count()
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let runner_idx = match chosen_idx {
+        Some(ci) => runner_up(outcome, &objs, ci, rule, &names, eps)?,
+        None => None,
+    };
+
+    Ok(Choice {
+        names,
+        baseline_design,
+        baseline_idx,
+        eps,
+        pool,
+        selection,
+        chosen_idx,
+        strict_pick,
+        equivalents,
+        runner_idx,
+    })
+}
+
+/// Calibration info from the sidecar of the study's included parameter file.
+fn calibration_sidecar(study: &Study) -> CalibrationSidecar {
+    study.includes.iter().find_map(|inc| {
+        let text = std::fs::read_to_string(inc.with_extension("json")).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        Some((v, inc.clone()))
+    })
+}
+
+/// Step 3: robustness, sensitivity and manufacturing scatter, the whole search re-run under
+/// changed inputs (through the cache), see [`crate::decision`].
+fn analyse(
+    job: &Job<'_>,
+    evaluator: &Evaluator<'_, ClutchProblem>,
+    flag: &Arc<AtomicBool>,
+    outcome: &SearchOutcome<Design>,
+    choice: &Choice,
+    calibration: &CalibrationSidecar,
+    log: &dyn Fn(&str),
+) -> Result<Analyses> {
+    let Job {
+        problem,
+        study,
+        rule,
+        strategy,
+        candidates,
+        seed,
+    } = *job;
+    let (eps, chosen_idx, runner_idx) = (choice.eps, choice.chosen_idx, choice.runner_idx);
+    let fitted: Vec<String> = calibration
+        .as_ref()
+        .and_then(|(v, _)| v["fitted"].as_array())
+        .into_iter()
+        .flatten()
+        .filter_map(|p| p["name"].as_str().map(str::to_string))
+        .collect();
+
+    // Robustness, sensitivity and manufacturing scatter: the whole search re-run under changed
+    // inputs (through the cache), see `crate::decision`.
+    let inputs = crate::decision::inputs(&problem, &fitted, study.search.robustness_spread)?;
+    let nominal_design = chosen_idx.map(|ci| outcome.records[ci].record.design.clone());
+    let searcher = crate::decision::Searcher {
+        problem: &problem,
+        rule: &rule,
+        eps,
+        strategy: &strategy,
+        candidates: &candidates,
+        cache: evaluator.cache().cloned(),
+        pool: evaluator.pool().clone(),
+        flag: flag.clone(),
+        reference: study
+            .search
+            .hypervolume_reference
+            .as_ref()
+            .and_then(|r| ReferencePoint::new(r.clone()).ok()),
+        nominal: nominal_design.clone(),
+        counts: Default::default(),
+        warnings: Default::default(),
+    };
+    let robustness = match (&nominal_design, study.search.robustness_samples) {
+        (Some(_), n) if n > 0 && !inputs.is_empty() => {
+            log(&format!(
+                "robustness: {n} samples, each a whole search with {} inputs drawn within their stated ranges",
+                inputs.len()
+            ));
+            Some(crate::decision::robustness(
+                &searcher, &inputs, n, seed, &log,
+            )?)
+        }
+        _ => None,
+    };
+    let sensitivity = match &nominal_design {
+        Some(_) if !inputs.is_empty() => {
+            log(&format!(
+                "sensitivity: {} inputs, one at a time at both ends of their range",
+                inputs.len()
+            ));
+            crate::decision::sensitivity(
+                &searcher,
+                &inputs,
+                study.uncertainty.bisection_steps,
+                &log,
+            )?
+        }
+        _ => Vec::new(),
+    };
+    let builds = study.uncertainty.scatter_builds;
+    let mut scatter = Vec::new();
+    if builds > 0 {
+        for (k, idx) in [chosen_idx, runner_idx].into_iter().flatten().enumerate() {
+            let d = &outcome.records[idx].record.design;
+            log(&format!(
+                "manufacturing scatter: {builds} builds of {} (each long sprag's Δ uniform within ±{:.4} mm, seed {seed})",
+                problem.short_spec(d),
+                study.uncertainty.scatter_tolerance_m * 1e3
+            ));
+            scatter.push(crate::decision::scatter(
+                &problem,
+                evaluator.pool(),
+                d,
+                builds,
+                study.uncertainty.scatter_tolerance_m,
+                seed,
+                k as u64,
+            ));
+        }
+    }
+    let analysis_counts = *searcher.counts.lock().unwrap_or_else(|e| e.into_inner());
+    evaluator.extend_warnings(
+        searcher
+            .warnings
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone(),
+    );
+    // Warnings raised after the search (the analyses' evaluations: corrupt cache entries,
+    // failed cache writes); the search's own were printed above.
+    for w in evaluator.warnings().iter().skip(outcome.warnings.len()) {
+        eprintln!("optimize: warning: {w}");
+    }
+    if flag.load(Ordering::SeqCst) {
+        return Err(Interrupted(
+            "interrupted; everything completed is in the cache — run the same command again to resume"
+                .to_owned(),
+        )
+        .into());
+    }
+
+    Ok(Analyses {
+        nominal_design,
+        robustness,
+        sensitivity,
+        scatter,
+        counts: analysis_counts,
+    })
+}
+
+/// The rule's pick among the feasible designs of another sprag type or count than `chosen`
+/// (its own ε-approximate front among them): the runner-up that is not a layout twin.
+fn runner_up(
+    outcome: &SearchOutcome<Design>,
+    objs: &[Option<Vec<f64>>],
+    chosen: usize,
+    rule: &SelectionRule,
+    names: &[String],
+    eps: f64,
+) -> Result<Option<usize>> {
+    let key = |d: &Design| -> Vec<(String, usize)> {
+        d.assignments()
+            .into_iter()
+            .map(|(t, s)| (t, s.len()))
+            .collect()
+    };
+    let ck = key(&outcome.records[chosen].record.design);
+    let others: Vec<Option<Vec<f64>>> = objs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            o.clone()
+                .filter(|_| key(&outcome.records[i].record.design) != ck)
+        })
+        .collect();
+    let idx: Vec<usize> = (0..others.len()).filter(|&i| others[i].is_some()).collect();
+    let front: Vec<usize> = idx
+        .iter()
+        .copied()
+        .filter(|&i| {
+            !idx.iter().any(|&j| {
+                optimizer::pareto::dominates(
+                    others[j].as_deref().unwrap_or(&[]),
+                    others[i].as_deref().unwrap_or(&[]),
+                )
+            })
+        })
+        .collect();
+    let pool = near_front(&others, &front, eps);
+    if pool.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(
+        select_in_pool(outcome, rule, names, &others, &pool)?.chosen,
+    ))
+}

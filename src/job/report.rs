@@ -1,0 +1,613 @@
+//! The report: its input (plain data for `reports`: tables of the evaluations and the statics,
+//! traces, the calibration, the recommendation and the analyses), the files it writes, and the
+//! line the main job prints.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use optimizer::clutch::design::Design;
+use optimizer::clutch::problem::ClutchProblem;
+use optimizer::evaluator::Source;
+use optimizer::problem::{Outcome, Problem};
+use optimizer::search::SearchOutcome;
+use reports::input as ri;
+
+use super::Results;
+use super::recommendation::recommend;
+use super::summary::summary_json;
+use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
+
+/// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`
+/// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
+pub(super) fn write(r: &Results<'_>, out_dir: &Path) -> Result<u8> {
+    let outcome = r.outcome;
+    let rec = recommend(r);
+    let summary = summary_json(r, &rec.json);
+    let rec_json = rec.json.clone();
+    let input = report_input(r, rec, summary)?;
+    let written = reports::write_all(&input, &out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for s in &written.skipped_plots {
+        eprintln!("optimize: plot {} skipped: {}", s.file_name, s.reason);
+    }
+    match &rec_json["design"] {
+        serde_json::Value::String(d) => {
+            println!(
+                "recommended design: {d} ({}); report: {}",
+                rec_json["explicit"].as_str().unwrap_or(""),
+                out_dir.join("report.html").display()
+            );
+            Ok(0)
+        }
+        _ => {
+            println!("no feasible design. Binding constraints of the evaluated designs:");
+            let mut worst: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
+            for r in &outcome.records {
+                if let Some(bc) = r.record.outcome.binding_constraint().filter(|c| !c.ok) {
+                    let e = worst.entry(bc.name.clone()).or_insert((0, f64::INFINITY));
+                    e.0 += 1;
+                    e.1 = e.1.min(bc.margin);
+                }
+            }
+            for (k, (n, m)) in worst {
+                println!("  {k}: binds {n} designs, worst margin {m:.4}");
+            }
+            println!("report: {}", out_dir.join("report.html").display());
+            Ok(1)
+        }
+    }
+}
+
+/// Traces of the baseline and the recommendation (re-simulated with a time history).
+fn traces(r: &Results<'_>) -> Vec<ri::Trace> {
+    let problem = r.job.problem;
+    let outcome = r.outcome;
+    let (baseline_design, chosen_idx) = (&r.choice.baseline_design, r.choice.chosen_idx);
+    // Traces of the baseline and the recommendation (re-simulated with a time history).
+    let mut traces = Vec::new();
+    let (_, base_run) = problem.evaluate_run(baseline_design, true);
+    if let Some(r) = &base_run
+        && let Some(t) = trace_of("baseline", baseline_design, r)
+    {
+        traces.push(t);
+    }
+    if let Some(ci) = chosen_idx {
+        let d = &outcome.records[ci].record.design;
+        let (_, rec_run) = problem.evaluate_run(d, true);
+        if let Some(r) = &rec_run
+            && let Some(t) = trace_of(&problem.short_spec(d), d, r)
+        {
+            traces.push(t);
+        }
+    }
+
+    traces
+}
+
+/// The rows of evaluations.parquet / .csv, in the search's record order.
+fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
+    let problem = r.job.problem;
+    let outcome = r.outcome;
+    let names = &r.choice.names;
+    // Tables.
+    let front_set: std::collections::BTreeSet<usize> = outcome.front.iter().copied().collect();
+    outcome
+        .records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let o = &r.record.outcome;
+            let d = &r.record.design;
+            ri::EvaluationRow {
+                design: problem.short_spec(d),
+                types: d.long_types().join("+"),
+                slots: slots_text(d),
+                long_count: d.long_count() as u32,
+                difference_mm: o.metrics.get("difference_mm").copied().unwrap_or(0.0),
+                feasible: o.is_feasible(),
+                failed: o.is_failed(),
+                reason: o.failure.clone().or_else(|| {
+                    o.binding_constraint().filter(|c| !c.ok).map(|c| {
+                        format!(
+                            "{}: {}",
+                            c.name,
+                            o.detail["reasons"][&c.name].as_str().unwrap_or("violated")
+                        )
+                    })
+                }),
+                binding_constraint: o.binding_constraint().map(|c| c.name.clone()),
+                source: match r.record.source {
+                    Source::Simulated => ri::EvaluationSource::Simulated,
+                    Source::Cache => ri::EvaluationSource::Cache,
+                    Source::Screened => ri::EvaluationSource::Screened,
+                },
+                on_front: front_set.contains(&i),
+                objectives: if o.is_feasible() || o.objectives.is_some() {
+                    objectives_of(o, &names)
+                } else {
+                    None
+                },
+                max_speed_difference_rad_s: o.metrics.get("max_speed_difference_rad_s").copied(),
+                margins: margins(o),
+            }
+        })
+        .collect()
+}
+
+/// The report's statics table, from the `statics --json` values.
+fn statics_rows(statics_v: &serde_json::Value) -> Vec<ri::StaticsRow> {
+    // Statics.
+    statics_v["types"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|t| {
+            let f = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
+            ri::StaticsRow {
+                type_name: t["name"].as_str().unwrap_or("").to_string(),
+                difference_mm: f("difference_mm"),
+                inner_wedge_angle_deg: f("inner_wedge_angle_deg"),
+                outer_wedge_angle_deg: f("outer_wedge_angle_deg"),
+                inner_normal_force_n: f("inner_normal_force_n"),
+                outer_normal_force_n: f("outer_normal_force_n"),
+                p0_inner_mpa: f("p0_inner_mpa"),
+                p0_outer_mpa: f("p0_outer_mpa"),
+                ring_hoop_stress_mpa: f("ring_hoop_stress_mpa"),
+                lift_needed_mm: f("lift_needed_mm"),
+                lift_available_mm: f("lift_available_mm"),
+                pce_margin: f("pce_margin"),
+                min_long_count: t["min_long_count"].as_u64().map(|n| n as u32),
+                // The run's speed scale, which the engine and the wear check use.
+                liftoff_rad_s_min: f("run_liftoff_rad_s_min"),
+                liftoff_rad_s_max: f("run_liftoff_rad_s_max"),
+                constraints: t["constraints"]
+                    .as_object()
+                    .into_iter()
+                    .flatten()
+                    .map(|(k, c)| ri::ConstraintCheck {
+                        name: k.clone(),
+                        ok: c["ok"].as_bool().unwrap_or(false),
+                        margin: c["margin"].as_f64().unwrap_or(f64::NAN),
+                    })
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The calibration's objective, optimiser, fitted parameters and residuals, from its sidecar.
+fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
+    let calibration = &r.calibration;
+    calibration.as_ref().map(|(v, _)| ri::CalibrationInfo {
+        objective: v["objective"].as_str().unwrap_or("").to_string(),
+        optimiser: v["optimiser"].as_str().unwrap_or("").to_string(),
+        parameters: v["fitted"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|p| {
+                let name = p["name"].as_str().unwrap_or("").to_string();
+                let unit = name
+                    .rsplit_once('_')
+                    .map(|_| crate::decision::unit_of_key(&name))
+                    .unwrap_or_default();
+                ri::CalibrationParameter {
+                    value: p["value"].as_f64().unwrap_or(f64::NAN),
+                    name,
+                    unit,
+                }
+            })
+            .collect(),
+        residuals: v["residuals"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|r| {
+                let name = r["name"].as_str().unwrap_or("").to_string();
+                ri::Residual {
+                    unit: crate::decision::unit_of_key(&name),
+                    name,
+                    target: r["target"].as_f64().unwrap_or(f64::NAN),
+                    model: r["model"].as_f64().unwrap_or(f64::NAN),
+                    relative: r["relative"].as_f64().unwrap_or(f64::NAN),
+                }
+            })
+            .collect(),
+    })
+}
+
+/// The report's input: plain data for `reports`.
+fn report_input(
+    r: &Results<'_>,
+    rec: super::recommendation::Recommended,
+    summary: serde_json::Value,
+) -> Result<ri::ReportInput> {
+    let job = &r.job;
+    let (problem, study, rule, seed) = (job.problem, job.study, job.rule, job.seed);
+    let outcome = r.outcome;
+    let choice = &r.choice;
+    let (names, baseline_design, chosen_idx) =
+        (&choice.names, &choice.baseline_design, choice.chosen_idx);
+    let base_o = choice
+        .baseline_idx
+        .map(|i| &outcome.records[i].record.outcome);
+    let a = &r.analyses;
+    let (robustness, sensitivity, scatter, nominal_design) =
+        (&a.robustness, &a.sensitivity, &a.scatter, &a.nominal_design);
+    let calibration = &r.calibration;
+    let c = &outcome.counts;
+    let statics_v = crate::cmd::statics::statics_json(&problem.setup)?;
+    let statics = statics_rows(&statics_v);
+    let evaluations = evaluation_rows(r);
+    let traces = traces(r);
+    let calibration_info = calibration_info(r);
+    let (why, rec_summary, runner_up_spec) = (rec.why, rec.summary, rec.runner_up_spec);
+    let reference = reference_rows(&study, base_o, &statics_v, calibration.as_ref());
+    Ok(ri::ReportInput {
+        study: ri::StudyInfo {
+            name: study.name.clone(),
+            description: study.description.clone(),
+            file: study.file.display().to_string(),
+            unit_reading: crate::shared::units_note(study.unit_reading),
+            strategy: summary["strategy"].to_string(),
+            seed,
+            rule: rule_text(&rule),
+            assumptions: assumptions(&problem),
+            calibration: calibration_info,
+        },
+        statics,
+        rated_overrun_speed_rad_s: study.constraints.rated_overrun_speed_rad_s,
+        evaluations,
+        pareto: outcome.front.clone(),
+        baseline: base_o.map(|b| run_summary(&problem, &baseline_design, b)),
+        recommended: rec_summary,
+        runner_up: runner_up_spec,
+        recommendation: chosen_idx.map(|ci| {
+            let o = &outcome.records[ci].record.outcome;
+            ri::Recommendation {
+                design: problem.short_spec(&outcome.records[ci].record.design),
+                why: why.clone(),
+                margins: margins(o),
+                robustness: robustness.as_ref().map(|r| ri::Robustness {
+                    samples: r.samples as u32,
+                    same_share: share(r.same, r.samples),
+                    alternatives: r
+                        .alternatives
+                        .iter()
+                        .map(|(d, n)| ri::Alternative {
+                            design: d
+                                .as_ref()
+                                .map(|d| problem.short_spec(d))
+                                .unwrap_or_else(|| "no feasible design".into()),
+                            count: *n as u32,
+                        })
+                        .collect(),
+                    resampled: r.resampled as u32,
+                    inputs: r.inputs.clone(),
+                }),
+            }
+        }),
+        traces,
+        reference,
+        hypervolume: outcome.hypervolume.as_ref().map(|h| ri::Hypervolume {
+            value: h.value,
+            reference_point: h.reference_point.values().to_vec(),
+        }),
+        evaluation_counts: ri::EvaluationCounts {
+            simulated: c.simulated as u64,
+            from_cache: c.from_cache as u64,
+            screened_by_surrogate: c.screened_by_surrogate as u64,
+            infeasible: c.infeasible as u64,
+        },
+        sensitivity: sensitivity
+            .iter()
+            .map(|row| {
+                let nominal_obj = chosen_idx
+                    .and_then(|ci| outcome.records[ci].record.outcome.objectives.as_ref())
+                    .and_then(|v| v.first().copied());
+                let change = |a: &crate::decision::Answered| match (
+                    a.nominal_objectives.as_ref().and_then(|v| v.first()),
+                    nominal_obj,
+                ) {
+                    (Some(x), Some(y)) => 100.0 * (x / y - 1.0),
+                    _ => f64::NAN,
+                };
+                let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
+                ri::SensitivityRow {
+                    parameter: row.input.key.clone(),
+                    unit: row.input.unit.clone(),
+                    source: row.input.source.clone(),
+                    nominal: row.input.nominal,
+                    low: row.input.low,
+                    high: row.input.high,
+                    recommended_at_low: answer_short(problem, &row.at_low.answer),
+                    recommended_at_high: answer_short(problem, &row.at_high.answer),
+                    flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
+                    flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
+                    flips_at: row.flips_at().map(|(v, _)| v),
+                    flips_to: row.flips_at().map(|(_, a)| answer_short(problem, a)),
+                    objective_change_low_percent: change(&row.at_low),
+                    objective_change_high_percent: change(&row.at_high),
+                }
+            })
+            .collect(),
+        sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
+        scatter: scatter
+            .iter()
+            .map(|r| ri::ScatterSummary {
+                design: problem.short_spec(&r.design),
+                builds: r.builds as u32,
+                pass_share: share(r.passed, r.builds),
+                tolerance_mm: study.uncertainty.scatter_tolerance_m * 1e3,
+                // In the study's objective order (the histogram shows the first).
+                objectives: names
+                    .iter()
+                    .filter_map(|n| Some((n, r.objectives.get(n)?)))
+                    .map(|(n, v)| ri::ScatterObjective {
+                        name: metric_label(n),
+                        unit: crate::decision::unit_of_key(n),
+                        p5: crate::decision::percentile(v, 0.05),
+                        p50: crate::decision::percentile(v, 0.5),
+                        p95: crate::decision::percentile(v, 0.95),
+                        values: v.clone(),
+                    })
+                    .collect(),
+                failures: r
+                    .failures
+                    .iter()
+                    .map(|(k, n)| format!("{}: {n}", constraint_label(k)))
+                    .collect(),
+            })
+            .collect(),
+        liftoff_tests: liftoff_tests(&problem, &baseline_design, nominal_design.as_ref()),
+        study_designs: study_designs(&problem, &outcome),
+        summary_json: summary,
+    })
+}
+
+pub(super) fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objectives> {
+    let get = |n: &str| o.metrics.get(n).copied();
+    let _ = names;
+    Some(ri::Objectives {
+        peak_accel_rad_s2: get("peak_accel_rad_s2")?,
+        engagement_time_s: get("engagement_time_s")?,
+        response_time_s: get("response_time_s").unwrap_or(f64::NAN),
+    })
+}
+
+pub(super) fn margins(o: &Outcome) -> Vec<ri::Margin> {
+    o.constraints
+        .iter()
+        .map(|c| ri::Margin {
+            constraint: c.name.clone(),
+            margin: c.margin,
+        })
+        .collect()
+}
+
+pub(super) fn slots_text(d: &Design) -> String {
+    d.long_slots()
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> ri::RunSummary {
+    ri::RunSummary {
+        design: problem.short_spec(d),
+        types: d.long_types().join("+"),
+        slots: slots_text(d),
+        objectives: objectives_of(o, &problem.objective_names()),
+        max_speed_difference_rad_s: o.metrics.get("max_speed_difference_rad_s").copied(),
+    }
+}
+
+pub(super) fn trace_of(
+    label: &str,
+    design: &Design,
+    run: &model::engine::RunResult,
+) -> Option<ri::Trace> {
+    let t = run.trace.as_ref()?;
+    let n = design.slot_types.len();
+    Some(ri::Trace {
+        label: label.to_string(),
+        time_s: t.points.iter().map(|p| p.t_s).collect(),
+        inner_speed_rad_s: t.points.iter().map(|p| p.omega_inner_rad_s).collect(),
+        outer_speed_rad_s: t.points.iter().map(|p| p.omega_outer_rad_s).collect(),
+        outer_accel_rad_s2: t.points.iter().map(|p| p.outer_accel_rad_s2).collect(),
+        sprag_normal_force_n: (0..n)
+            .map(|k| t.points.iter().map(|p| p.normal_force_n[k]).collect())
+            .collect(),
+        sprag_types: design.slot_types.clone(),
+        sprag_long: design
+            .slot_types
+            .iter()
+            .map(|t| t != optimizer::clutch::design::BASELINE)
+            .collect(),
+    })
+}
+
+fn liftoff_tests(
+    problem: &ClutchProblem,
+    baseline: &Design,
+    recommended: Option<&Design>,
+) -> Vec<ri::LiftoffTestRow> {
+    let compliance = model::engine::ChainCompliance::new(problem.setup.clutch());
+    let clutch = model::engine::ClutchModel::from_installed(problem.setup.clutch(), &compliance);
+    [Some(baseline), recommended]
+        .into_iter()
+        .flatten()
+        .filter_map(|d| {
+            let layout = problem.layout(d).ok()?;
+            let r = model::engine::liftoff_test(
+                &clutch,
+                &layout,
+                &problem.engine,
+                &model::engine::LiftoffTest::default(),
+                &problem.solver,
+            )
+            .ok()?;
+            Some(ri::LiftoffTestRow {
+                design: problem.short_spec(d),
+                releases: r
+                    .releases
+                    .into_iter()
+                    .map(|s| (s.slot, s.type_name, s.speed_rad_s))
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// The source study's own designs (every count of every named long type in the tool's
+/// default layout, and the study's mixes) for the report's prediction table: the search's
+/// evaluation where it simulated the design, else one run here (a screened design, or one
+/// outside the space).
+fn study_designs(
+    problem: &ClutchProblem,
+    outcome: &SearchOutcome<Design>,
+) -> Vec<ri::StudyDesignRow> {
+    let study = &problem.setup.study;
+    let sectors = study.clutch.sectors.max(1);
+    let mut specs = Vec::new();
+    for t in &study.types {
+        for per in &study.space.long_per_sector {
+            specs.push(format!("{}{}", per * sectors, t.name));
+        }
+    }
+    specs.extend(study.space.mixed.iter().map(|m| m.name.clone()));
+    specs
+        .into_iter()
+        .filter_map(|spec| {
+            let design = problem.parse_design(&spec).ok()?;
+            let searched = outcome
+                .records
+                .iter()
+                .map(|r| &r.record)
+                .find(|r| r.design == design && r.outcome.objectives.is_some())
+                .map(|r| r.outcome.clone());
+            let o = searched.unwrap_or_else(|| problem.evaluate_run(&design, false).0);
+            let obj = |k: &str| o.metrics.get(k).copied();
+            let note = o.failure.clone().unwrap_or_else(|| {
+                o.constraints
+                    .iter()
+                    .filter(|c| !c.ok)
+                    .map(|c| c.name.clone())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            });
+            Some(ri::StudyDesignRow {
+                design: spec,
+                explicit: design.explicit_spec(),
+                response_time_s: obj("response_time_s"),
+                engagement_time_s: obj("engagement_time_s"),
+                peak_accel_rad_s2: obj("peak_accel_rad_s2"),
+                feasible: o.is_feasible(),
+                note,
+            })
+        })
+        .collect()
+}
+
+fn assumptions(problem: &ClutchProblem) -> Vec<String> {
+    let e = &problem.engine;
+    let p = &problem.setup.params;
+    let declared_treq = problem
+        .setup
+        .study
+        .constraints
+        .required_engagement_torque_n_m
+        .is_some();
+    vec![
+        "Contact is gated by speed (engine v3): each sprag is lifted, rubbing, wedged, at its limit or popped over by the centrifugal lift-off moment balance (spring, gravity at its slot's phase, centrifugal at the outer ring's speed, Euler term); the cage moves each type's unloaded sprags as a set (their balance is the set's mean).".into(),
+        format!("Speed scale: {}.", crate::shared::speed_scale_note(problem)),
+        "Sprags in contact are reduced quasi-statically (contact modes ~100 kHz vs ring mode tens of Hz); ring bending is coupled between the loaded sprags at their slot angles; rings are rigid bodies; explicit Dormand–Prince 5(4) with event location.".into(),
+        format!("Calibrated on the baseline engagement only ({} reading, the run's speed scale; five unknowns against five targets, so the residuals are ≈ 0 and say nothing of the model's adequacy): I_o = {:.4e} kg·m², T_L = {:.3} N·m, T_m = {:.3} N·m, baseline critical speed ω_c0 = {:.1} rad/s, restitution e = {:.3}; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.motor_torque_n_m, e.baseline_critical_speed_rad_s, e.restitution, e.inner_inertia_kg_m2),
+        "Contact damping is Hunt–Crossley per contact episode, χ = (1 − e)/v⁻ with v⁻ the approach rate when the contact was made (floored at the lock-up tolerance): a hard impact is lightly damped, a gentle one heavily. A set that popped over drops back to its touch attitude when the slip ends (its elastic energy is lost in the flip).".into(),
+        format!("Lift budget B = take-up of 15 baseline sprags at the design torque (the study's static table is the loaded limit state); installed attitude follows from it. Ring sizes assumed: outer ring outer radius {:.1} mm, inner ring bore {:.1} mm, width {:.2} mm.", p.rings.outer_ring_outer_radius_m * 1e3, p.rings.inner_ring_bore_radius_m * 1e3, p.rings.ring_width_m * 1e3),
+        if declared_treq {
+            format!("Required engagement torque (long sprags alone) = {:.2} N·m, declared in the study.", p.load.required_engagement_torque_n_m)
+        } else {
+            format!("Required engagement torque (long sprags alone) = {:.2} N·m, the ring equations' locked clutch torque (T_m I_o + T_L I_i)/(I_i + I_o) of the calibrated engine.", p.load.required_engagement_torque_n_m)
+        },
+        format!("Lift-off: centrifugal lever {:.0} µm and spring preload deflection {:.0}° assumed; spring and gravity moments calibrated to the baseline band, the spring then scaled to the run's speed scale.", p.liftoff.centrifugal_lever_m * 1e6, p.liftoff.spring_preload_deflection_deg),
+        match p.liftoff.wear_scope {
+            model::params::WearScope::All => "Wear: every type must lift off below the rated overrun speed (on the run's speed scale).".to_string(),
+            model::params::WearScope::Short => "Wear: the short (baseline) sprags must lift off below the rated overrun speed; longer types keep inner-race contact there by design and rub (named in the check's detail).".to_string(),
+        },
+    ]
+}
+
+/// The study's published figures against the model's: those the study file states (the
+/// baseline's limit wedge angles and design tangential force, `[clutch]`) and the calibration
+/// targets of the included parameter file (against the baseline run of this study). Nothing
+/// here is a constant of one study.
+fn reference_rows(
+    study: &optimizer::study::Study,
+    base: Option<&Outcome>,
+    statics: &serde_json::Value,
+    calibration: Option<&(serde_json::Value, PathBuf)>,
+) -> Vec<ri::ReferenceComparison> {
+    let b = |k: &str| base.and_then(|o| o.metrics.get(k).copied());
+    let st = statics["types"].as_array().and_then(|a| a.first());
+    let s = |k: &str| st.and_then(|t| t[k].as_f64());
+    let row = |q: &str, study: f64, model: Option<f64>, unit: &str, note: String| {
+        ri::ReferenceComparison {
+            quantity: q.to_string(),
+            study_value: study,
+            model_value: model,
+            unit: unit.to_string(),
+            note,
+        }
+    };
+    let file = study.file.display().to_string();
+    let c = &study.clutch;
+    let mut rows = vec![
+        row(
+            "inner wedge angle V (baseline, limit state)",
+            c.limit_inner_wedge_angle_rad.to_degrees(),
+            s("inner_wedge_angle_deg"),
+            "deg",
+            format!("{file} [clutch]; the geometry is derived from it"),
+        ),
+        row(
+            "outer wedge angle W (baseline, limit state)",
+            c.limit_outer_wedge_angle_rad.to_degrees(),
+            s("outer_wedge_angle_deg"),
+            "deg",
+            format!("{file} [clutch]"),
+        ),
+        row(
+            "design tangential force N_i tan V per sprag",
+            c.design_tangential_force_n,
+            s("inner_normal_force_n")
+                .zip(s("inner_wedge_angle_deg"))
+                .map(|(n, v)| n * v.to_radians().tan()),
+            "N",
+            format!("{file} [clutch], at the design torque"),
+        ),
+    ];
+    if let Some((v, path)) = calibration {
+        for r in v["residuals"].as_array().into_iter().flatten() {
+            let (Some(name), Some(target)) = (r["name"].as_str(), r["target"].as_f64()) else {
+                continue;
+            };
+            // The calibration names the engine's metric; the study's outcome its objective.
+            let metric = match name {
+                "peak_outer_accel_rad_s2" => "peak_accel_rad_s2",
+                other => other,
+            };
+            rows.push(row(
+                &format!("{} (baseline)", metric_label(metric)),
+                target,
+                b(metric),
+                &crate::decision::unit_of_key(name),
+                format!(
+                    "calibration target ({}), baseline run of this study",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    rows
+}

@@ -1,0 +1,211 @@
+//! The main job's words: the rule, metric and constraint names, values with their units,
+//! shares, the answers of the analyses and what settled the rule's choice, as text.
+
+use optimizer::clutch::problem::ClutchProblem;
+use optimizer::rule::SelectionRule;
+
+use crate::decision::Answer;
+
+/// The relative change from `old` to `new`, in percent with its sign.
+pub(super) fn pct(new: f64, old: f64) -> String {
+    format!("{:+.1} %", 100.0 * (new / old - 1.0))
+}
+
+pub fn rule_text(rule: &SelectionRule) -> String {
+    use optimizer::rule::{Criterion, Prefer};
+    let ties: Vec<String> = rule
+        .tie_break
+        .iter()
+        .map(|t| {
+            format!(
+                "{} {}",
+                match t.prefer {
+                    Prefer::Min => "lowest",
+                    Prefer::Max => "highest",
+                },
+                metric_label(&t.metric)
+            )
+        })
+        .collect();
+    let crit = match &rule.criterion {
+        Criterion::Lexicographic {
+            order,
+            tolerance_rel,
+        } => format!(
+            "lexicographic: {}, each within {:.1} % of the best before the next decides",
+            order
+                .iter()
+                .map(|o| metric_label(o))
+                .collect::<Vec<_>>()
+                .join(", then "),
+            100.0 * tolerance_rel
+        ),
+        Criterion::WeightedSum { weights, normalise } => format!(
+            "weighted sum of the normalised objectives ({}; normalised {})",
+            weights
+                .iter()
+                .map(|(k, w)| format!("{} × {w}", metric_label(k)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            format!("{normalise:?}").to_lowercase()
+        ),
+        Criterion::Knee => "the knee of the Pareto front".to_string(),
+        Criterion::MinObjective { objective } => {
+            format!("the lowest {}", metric_label(objective))
+        }
+    };
+    if ties.is_empty() {
+        crit
+    } else {
+        format!("{crit}; ties go to the {}", ties.join(", then the "))
+    }
+}
+
+/// The engine's lift-off test of the baseline and the recommended design (for the report).
+
+pub fn metric_label(name: &str) -> String {
+    match name {
+        "peak_accel_rad_s2" => "peak outer-ring acceleration",
+        "engagement_time_s" => "engagement time",
+        "response_time_s" => "response time",
+        "max_speed_difference_rad_s" => "maximum speed difference",
+        "long_count" => "number of long sprags",
+        "layout_gap_spread" => "spread of the gaps between long sprags (0: evenly spaced)",
+        "long_type_count" => "number of long sprag types",
+        "difference_mm" => "largest wedge difference",
+        other => return other.replace('_', " "),
+    }
+    .to_string()
+}
+
+/// A constraint name in words.
+pub(super) fn constraint_label(name: &str) -> String {
+    match name {
+        "angle" => "gripping angle",
+        "lift" => "lift",
+        "pce" => "limit attitude (PCE)",
+        "strength_hertz" => "Hertz contact pressure",
+        "strength_ring" => "ring stress",
+        "wear" => "wear (lift-off below the rated overrun speed)",
+        "min_long_count" => "minimum long-sprag count",
+        "buildable" => "buildable geometry",
+        other => return other.replace('_', " "),
+    }
+    .to_string()
+}
+
+pub(super) fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
+
+/// A metric value with its unit.
+pub(super) fn value_text(name: &str, v: f64) -> String {
+    if name.ends_with("_rad_s2") {
+        format!("{v:.1} rad/s²")
+    } else if name.ends_with("_rad_s") {
+        format!("{v:.2} rad/s")
+    } else if name.ends_with("_s") {
+        format!("{:.3} ms", v * 1e3)
+    } else {
+        fmt_value(v)
+    }
+}
+
+/// A number with 4 significant digits.
+pub(super) fn fmt_value(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
+pub(super) fn share_text(n: usize, of: usize) -> String {
+    if of == 0 {
+        "n/a".into()
+    } else {
+        format!("{:.0} %", 100.0 * n as f64 / of as f64)
+    }
+}
+
+pub(super) fn finite_json(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// What settled the rule's choice, as a sentence.
+pub(super) fn decision_sentence(d: &optimizer::rule::Decision, next: Option<&str>) -> String {
+    use optimizer::rule::{Decision, Prefer};
+    let next = next.unwrap_or("the next candidate");
+    match d {
+        Decision::OnlyCandidate => {
+            "It was the only candidate within the rule's tolerance of the front.".into()
+        }
+        Decision::Score => format!("It scores best under the rule's criterion; {next} is next."),
+        Decision::LexicographicStage { objective } => format!(
+            "{next}, the next candidate, drops out on {}.",
+            metric_label(objective)
+        ),
+        Decision::TieBreak {
+            metric,
+            prefer,
+            chosen_value,
+            runner_up_value,
+        } => format!(
+            "The candidates left are within the tolerance of each other; the tie-break on {} ({} preferred) decides: {} against {} for {next}.",
+            metric_label(metric),
+            match prefer {
+                Prefer::Min => "lower",
+                Prefer::Max => "higher",
+            },
+            chosen_value.map(fmt_value).unwrap_or_else(|| "n/a".into()),
+            runner_up_value
+                .map(fmt_value)
+                .unwrap_or_else(|| "n/a".into()),
+        ),
+        Decision::LowestId => format!(
+            "It and {next} are tied on every criterion and tie-break (identical results); the first in the candidate list is reported."
+        ),
+    }
+}
+
+/// The short SPEC of an analysis' answer when it is a design.
+pub(super) fn answer_spec(problem: &ClutchProblem, a: &Answer) -> Option<String> {
+    match a {
+        Answer::Design(d) => Some(problem.short_spec(d)),
+        _ => None,
+    }
+}
+
+/// An analysis' answer in words (the reason a draw is no valid clutch included).
+pub(super) fn answer_text(problem: &ClutchProblem, a: &Answer) -> String {
+    match a {
+        Answer::Design(d) => problem.short_spec(d),
+        Answer::NoFeasible => "no feasible design".to_string(),
+        Answer::Invalid(r) => format!("no valid clutch ({r})"),
+    }
+}
+
+/// [`answer_text`] without the reason, for table cells and plot labels.
+pub(super) fn answer_short(problem: &ClutchProblem, a: &Answer) -> String {
+    match a {
+        Answer::Invalid(_) => "no valid clutch".to_string(),
+        other => answer_text(problem, other),
+    }
+}
+
+/// `n` of `of` as a fraction (NaN when `of` is 0).
+pub(super) fn share(n: usize, of: usize) -> f64 {
+    if of > 0 {
+        n as f64 / of as f64
+    } else {
+        f64::NAN
+    }
+}
