@@ -44,16 +44,9 @@ use crate::engine::{
 
 /// Parameters of the default calibration ([`CalibrationSetup::study_baseline`] run with the
 /// default clutch; reproduced by the test `default_calibration_is_reproduced_and_accepted`).
-pub const DEFAULT_CALIBRATED: EngineParams = EngineParams {
-    inner_inertia_kg_m2: 4.7e-3,
-    outer_inertia_kg_m2: 0.005196381378785082,
-    motor_torque_n_m: 12.076946464032824,
-    load_torque_n_m: 7.739037243694797,
-    baseline_critical_speed_rad_s: 1864.354024804106,
-    restitution: 0.8056962431002117,
-    static_friction: 0.10,
-    kinetic_friction: 0.08,
-};
+/// The values live with the engine's parameters ([`EngineParams::DEFAULT_CALIBRATED`], the
+/// engine's defaults), so that the engine does not depend on its calibration.
+pub const DEFAULT_CALIBRATED: EngineParams = EngineParams::DEFAULT_CALIBRATED;
 
 /// An engine parameter the fit may vary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -83,13 +83,28 @@ pub struct EngineParams {
 }
 
 impl Default for EngineParams {
-    /// The default calibration ([`crate::calibration::DEFAULT_CALIBRATED`]).
+    /// The default calibration ([`EngineParams::DEFAULT_CALIBRATED`]).
     fn default() -> Self {
-        crate::calibration::DEFAULT_CALIBRATED
+        Self::DEFAULT_CALIBRATED
     }
 }
 
 impl EngineParams {
+    /// Parameters of the default calibration: the result of the calibration module's
+    /// `CalibrationSetup::study_baseline` fit with the default clutch, reproduced bit for bit
+    /// by its test `default_calibration_is_reproduced_and_accepted` (the calibration module
+    /// re-exports them as `DEFAULT_CALIBRATED`; it depends on the engine, not the reverse).
+    pub const DEFAULT_CALIBRATED: EngineParams = EngineParams {
+        inner_inertia_kg_m2: 4.7e-3,
+        outer_inertia_kg_m2: 0.005196381378785082,
+        motor_torque_n_m: 12.076946464032824,
+        load_torque_n_m: 7.739037243694797,
+        baseline_critical_speed_rad_s: 1864.354024804106,
+        restitution: 0.8056962431002117,
+        static_friction: 0.10,
+        kinetic_friction: 0.08,
+    };
+
     /// Lists every invalid parameter.
     pub fn validate(&self) -> Result<(), EngineError> {
         let mut p = Problems::default();
