@@ -65,13 +65,8 @@ pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     })
 }
 
-/// Writes a file atomically (temporary file in the same folder, then rename).
+/// Writes a file atomically: [`reports::atomic::write_atomic`] (temporary file in the same
+/// folder, fsync, rename), the one atomic-write helper of the reports and the binary.
 pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    reports::atomic::write_atomic(path, bytes).map_err(|e| anyhow::anyhow!("{e}"))
 }

@@ -30,6 +30,7 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
+/// Default `--jobs`: the machine's available parallelism.
 fn default_jobs() -> usize {
     std::thread::available_parallelism()
         .map(|n| n.get())

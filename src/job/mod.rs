@@ -217,7 +217,7 @@ fn select(
         .position(|r| r.record.design == baseline_design);
 
     // The recommendation: the declared rule over the designs within its tolerance of the front.
-    let eps = rule_tolerance(&rule);
+    let eps = rule_tolerance(rule);
     let picked = crate::selection::pick(outcome, rule, &names, eps)?;
     let pool: Vec<usize> = picked.as_ref().map(|p| p.1.clone()).unwrap_or_default();
     let selection = picked.map(|p| p.0);
@@ -301,14 +301,14 @@ fn analyse(
 
     // Robustness, sensitivity and manufacturing scatter: the whole search re-run under changed
     // inputs (through the cache), see `crate::decision`.
-    let inputs = crate::decision::inputs(&problem, &fitted, study.search.robustness_spread)?;
+    let inputs = crate::decision::inputs(problem, &fitted, study.search.robustness_spread)?;
     let nominal_design = chosen_idx.map(|ci| outcome.records[ci].record.design.clone());
     let searcher = crate::decision::Searcher {
-        problem: &problem,
-        rule: &rule,
+        problem,
+        rule,
         eps,
-        strategy: &strategy,
-        candidates: &candidates,
+        strategy,
+        candidates,
         cache: evaluator.cache().cloned(),
         pool: evaluator.pool().clone(),
         flag: flag.clone(),
@@ -359,7 +359,7 @@ fn analyse(
                 study.uncertainty.scatter_tolerance_m * 1e3
             ));
             scatter.push(crate::decision::scatter(
-                &problem,
+                problem,
                 evaluator.pool(),
                 d,
                 builds,

@@ -66,7 +66,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
         why.push(format!(
             "Rule (declared in {} before the run): {}. It chooses among the {} feasible designs within {:.1} % of the Pareto front in every objective (an ε-approximate front with the rule's own tolerance).",
             study.file.display(),
-            rule_text(&rule),
+            rule_text(rule),
             pool.len(),
             100.0 * eps
         ));
@@ -131,7 +131,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
             runner_up_spec = Some(rs);
         }
         analysis_sentences(r, &spec, &rec.design, &mut why);
-        rec_summary = Some(run_summary(&problem, &rec.design, o));
+        rec_summary = Some(run_summary(problem, &rec.design, o));
         rec_json = serde_json::json!({
             "design": spec,
             "explicit": rec.design.explicit_spec(),

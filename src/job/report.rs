@@ -25,7 +25,7 @@ pub(super) fn write(r: &Results<'_>, out_dir: &Path) -> Result<u8> {
     let summary = summary_json(r, &rec.json);
     let rec_json = rec.json.clone();
     let input = report_input(r, rec, summary)?;
-    let written = reports::write_all(&input, &out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let written = reports::write_all(&input, out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
     for s in &written.skipped_plots {
         eprintln!("optimize: plot {} skipped: {}", s.file_name, s.reason);
     }
@@ -122,7 +122,7 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
                 },
                 on_front: front_set.contains(&i),
                 objectives: if o.is_feasible() || o.objectives.is_some() {
-                    objectives_of(o, &names)
+                    objectives_of(o, names)
                 } else {
                     None
                 },
@@ -241,7 +241,7 @@ fn report_input(
     let traces = traces(r);
     let calibration_info = calibration_info(r);
     let (why, rec_summary, runner_up_spec) = (rec.why, rec.summary, rec.runner_up_spec);
-    let reference = reference_rows(&study, base_o, &statics_v, calibration.as_ref());
+    let reference = reference_rows(study, base_o, &statics_v, calibration.as_ref());
     Ok(ri::ReportInput {
         study: ri::StudyInfo {
             name: study.name.clone(),
@@ -250,15 +250,15 @@ fn report_input(
             unit_reading: crate::shared::units_note(study.unit_reading),
             strategy: summary["strategy"].to_string(),
             seed,
-            rule: rule_text(&rule),
-            assumptions: assumptions(&problem),
+            rule: rule_text(rule),
+            assumptions: assumptions(problem),
             calibration: calibration_info,
         },
         statics,
         rated_overrun_speed_rad_s: study.constraints.rated_overrun_speed_rad_s,
         evaluations,
         pareto: outcome.front.clone(),
-        baseline: base_o.map(|b| run_summary(&problem, &baseline_design, b)),
+        baseline: base_o.map(|b| run_summary(problem, baseline_design, b)),
         recommended: rec_summary,
         runner_up: runner_up_spec,
         recommendation: chosen_idx.map(|ci| {
@@ -358,12 +358,13 @@ fn report_input(
                     .collect(),
             })
             .collect(),
-        liftoff_tests: liftoff_tests(&problem, &baseline_design, nominal_design.as_ref()),
-        study_designs: study_designs(&problem, &outcome),
+        liftoff_tests: liftoff_tests(problem, baseline_design, nominal_design.as_ref()),
+        study_designs: study_designs(problem, outcome),
         summary_json: summary,
     })
 }
 
+/// The report's objective columns of an outcome (`None` without peak and engagement time).
 pub(super) fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objectives> {
     let get = |n: &str| o.metrics.get(n).copied();
     let _ = names;
@@ -374,6 +375,7 @@ pub(super) fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objecti
     })
 }
 
+/// Every constraint's margin of an outcome.
 pub(super) fn margins(o: &Outcome) -> Vec<ri::Margin> {
     o.constraints
         .iter()
@@ -384,6 +386,7 @@ pub(super) fn margins(o: &Outcome) -> Vec<ri::Margin> {
         .collect()
 }
 
+/// A design's long slots, comma-separated.
 pub(super) fn slots_text(d: &Design) -> String {
     d.long_slots()
         .iter()
@@ -392,6 +395,7 @@ pub(super) fn slots_text(d: &Design) -> String {
         .join(",")
 }
 
+/// The report's summary row of one design.
 pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> ri::RunSummary {
     ri::RunSummary {
         design: problem.short_spec(d),
@@ -402,6 +406,7 @@ pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> r
     }
 }
 
+/// The report's time history of one run (`None` without a recorded trace).
 pub(super) fn trace_of(
     label: &str,
     design: &Design,
@@ -427,6 +432,7 @@ pub(super) fn trace_of(
     })
 }
 
+/// The engine's lift-off test of the baseline and the recommended design (for the report).
 fn liftoff_tests(
     problem: &ClutchProblem,
     baseline: &Design,
@@ -509,6 +515,7 @@ fn study_designs(
         .collect()
 }
 
+/// The assumptions the report states (study text, speed scale, calibration).
 fn assumptions(problem: &ClutchProblem) -> Vec<String> {
     let e = &problem.engine;
     let p = &problem.setup.params;

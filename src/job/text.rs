@@ -11,6 +11,7 @@ pub(super) fn pct(new: f64, old: f64) -> String {
     format!("{:+.1} %", 100.0 * (new / old - 1.0))
 }
 
+/// The rule in words.
 pub fn rule_text(rule: &SelectionRule) -> String {
     use optimizer::rule::{Criterion, Prefer};
     let ties: Vec<String> = rule
@@ -61,8 +62,7 @@ pub fn rule_text(rule: &SelectionRule) -> String {
     }
 }
 
-/// The engine's lift-off test of the baseline and the recommended design (for the report).
-
+/// A metric or objective name in words.
 pub fn metric_label(name: &str) -> String {
     match name {
         "peak_accel_rad_s2" => "peak outer-ring acceleration",
@@ -94,6 +94,7 @@ pub(super) fn constraint_label(name: &str) -> String {
     .to_string()
 }
 
+/// `s` with its first letter upper-case.
 pub(super) fn capitalise(s: &str) -> String {
     let mut c = s.chars();
     match c.next() {
@@ -124,6 +125,7 @@ pub(super) fn fmt_value(v: f64) -> String {
     format!("{v:.digits$}")
 }
 
+/// `n` of `of` as a percentage text.
 pub(super) fn share_text(n: usize, of: usize) -> String {
     if of == 0 {
         "n/a".into()
@@ -132,6 +134,7 @@ pub(super) fn share_text(n: usize, of: usize) -> String {
     }
 }
 
+/// `v` as a JSON number, `null` when it is not finite.
 pub(super) fn finite_json(v: f64) -> serde_json::Value {
     if v.is_finite() {
         serde_json::json!(v)
