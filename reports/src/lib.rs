@@ -24,8 +24,10 @@
 //! ([`doc`]): a template engine would cost more compile time than the few hundred lines it
 //! saves.
 //!
-//! [`render_check`] holds the headless Chromium helpers used by the render tests (only
-//! `std::process`; the report does not use it).
+//! Test support, compiled only with the `test-support` feature (the crate's own tests and the
+//! binary's end-to-end tests turn it on through their dev-dependencies; the shipped binary
+//! does not): `render_check`, the headless Chromium helpers of the render tests (only
+//! `std::process`), and `ReportInput::example()`, a synthetic input (`example.rs`).
 
 #![warn(missing_docs)]
 
@@ -33,10 +35,12 @@ pub mod atomic;
 pub mod content;
 pub mod doc;
 mod error;
+#[cfg(any(test, feature = "test-support"))]
 mod example;
 pub mod fmt;
 pub mod input;
 pub mod plots;
+#[cfg(feature = "test-support")]
 pub mod render_check;
 pub mod tables;
 pub mod trace;

@@ -1,16 +1,17 @@
 //! Headless Chromium helpers used by the render tests.
 //!
 //! Shared by this crate's `tests/chromium.rs` (the example report, with pixel checks) and the
-//! binary's `tests/e2e_report_render.rs` (the report of a real main-job run). The report
+//! binary's `tests/e2e/report_render.rs` (the report of a real main-job run). Compiled only
+//! with the `test-support` feature, which the tests turn on; the shipped binary does not have it. The report
 //! itself never calls them. Only `std` is used (`std::process` to run the browser), so the
 //! module adds no dependency.
 //!
 //! The helpers are for tests: they panic, with a message that says what went wrong, instead
 //! of returning errors.
 //!
-//! Without Chromium a render test fails when `CI` is set (CI installs it:
-//! `apt-get install -y chromium`) and otherwise prints a note and passes (see
-//! [`chromium_for_test`]). Set `CHROMIUM` to use a browser binary outside `PATH`.
+//! Without Chromium a render test fails, saying what is missing and how to install it (see
+//! [`chromium_for_test`]): a render check that did not run must not report ok. `.ci/run`
+//! installs Debian's `chromium` first. Set `CHROMIUM` to use a browser binary outside `PATH`.
 
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
@@ -32,24 +33,21 @@ pub fn find_chromium() -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
-/// The Chromium binary for a render test, or `None` when it is missing and the test should
-/// pass without rendering (a note is printed).
+/// The Chromium binary for a render test.
 ///
 /// # Panics
 ///
-/// If Chromium is missing and `CI` is set (and not empty): CI must render.
-pub fn chromium_for_test() -> Option<PathBuf> {
-    let bin = find_chromium();
-    if bin.is_none() {
-        if std::env::var_os("CI").is_some_and(|v| !v.is_empty()) {
-            panic!(
-                "chromium is not installed but CI is set: install it (apt-get install -y \
-                 chromium) or set CHROMIUM to the browser binary"
-            );
-        }
-        eprintln!("note: chromium not found; skipping the headless render test");
-    }
-    bin
+/// If Chromium is missing (neither `$CHROMIUM` nor `chromium` / `chromium-browser` on
+/// `PATH`): the message says what is missing and how to install it, so that the test fails
+/// instead of passing without rendering.
+pub fn chromium_for_test() -> PathBuf {
+    find_chromium().unwrap_or_else(|| {
+        panic!(
+            "chromium is missing: this render test needs a headless Chromium. Install it \
+             (Debian: apt-get install -y chromium; `bash .ci/run` does this) or set CHROMIUM to \
+             the browser binary"
+        )
+    })
 }
 
 /// Runs Chromium headless on `url` with `extra` arguments, in a fresh profile under `work`

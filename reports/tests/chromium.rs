@@ -2,9 +2,9 @@
 //! decoded and must not be blank), the Pareto figure and the recommendation section must be
 //! in the rendered DOM, and the Pareto SVG must paint its markers.
 //!
-//! Without Chromium the test fails when `CI` is set (CI installs it:
-//! `apt-get install -y chromium`) and otherwise prints a note and passes. Set `CHROMIUM` to
-//! use a browser binary outside `PATH`. Chromium is run by [`reports::render_check`].
+//! Without Chromium the test fails with a message saying what is missing (`.ci/run`
+//! installs it: `apt-get install -y chromium`). Set `CHROMIUM` to use a browser binary
+//! outside `PATH`. Chromium is run by [`reports::render_check`].
 
 use std::fs::{self, File};
 use std::io::BufReader;
@@ -48,9 +48,7 @@ fn near(p: [u8; 3], c: [u8; 3], tol: i32) -> bool {
 
 #[test]
 fn report_renders_in_headless_chromium() {
-    let Some(bin) = chromium_for_test() else {
-        return;
-    };
+    let bin = chromium_for_test();
     let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join("chromium");
     let _ = fs::remove_dir_all(&work);
     let out = work.join("report");

@@ -8,12 +8,10 @@
 //!   simulated design from it (`from_cache` equals a cold run's `simulated`), warns about
 //!   nothing, and leaves no temporary files behind.
 
-mod common;
-
 use std::fs;
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 fn flip_middle_byte(path: &Path) {
     let mut bytes = fs::read(path).unwrap();

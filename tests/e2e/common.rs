@@ -1,10 +1,8 @@
-//! Shared helpers of the end-to-end tests (`tests/e2e_*.rs`): they run the real `optimize`
+//! Shared helpers of the end-to-end tests (the modules of `tests/e2e/`): they run the real `optimize`
 //! binary, each test in its own folder under the target's temp dir with its own `--out` and
 //! `--cache-dir`, so tests can run in parallel.
 //!
 //! Nothing here knows an expected result: helpers run, read and compare.
-
-#![allow(dead_code)] // each test crate uses a different subset
 
 use std::collections::BTreeSet;
 use std::ffi::OsStr;

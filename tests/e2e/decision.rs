@@ -11,11 +11,9 @@
 //! * Nothing here names an expected design: every check compares the tool with itself (the
 //!   declared rule re-run by the main job) or with the summary's own numbers.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::*;
+use crate::common::*;
 
 const SAMPLES: usize = 6;
 const STEPS: usize = 4;

@@ -12,11 +12,9 @@
 //!   (written from the same tables), cell by cell, text for text.
 //! * The surrogate strategy is deterministic too: same seed, `--jobs 1` vs `--jobs 2`.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 const DETERMINISTIC_FILES: [&str; 3] = ["summary.json", "pareto.parquet", "evaluations.parquet"];
 

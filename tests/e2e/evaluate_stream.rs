@@ -6,15 +6,13 @@
 //! * `--batch N` answers every N designs together, a blank line answers a partial batch, and the
 //!   answers are the same as one at a time.
 
-mod common;
-
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
-use common::*;
+use crate::common::*;
 
 /// How long one answer may take before the test calls the process non-streaming.
 const ANSWER_TIMEOUT: Duration = Duration::from_secs(120);

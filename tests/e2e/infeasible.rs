@@ -7,12 +7,10 @@
 //! (grouped by each design's binding constraint), the outputs are still written, and the
 //! summary recommends nothing.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 /// The number in `key = number` of the bundled study.
 fn declared(section: &str, key: &str) -> f64 {

@@ -19,13 +19,11 @@
 //! instead), and the evaluation and Pareto tables are identical except for their `source`
 //! column (simulated now or read from the cache).
 
-mod common;
-
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 
 const JOBS: &str = "2";
 

@@ -8,12 +8,10 @@
 //! model's, not asserted: with engine v3 the model recommends otherwise (README "What the
 //! bundled study gives"), and tuning toward the published answer is not allowed.
 
-mod common;
-
 use std::collections::BTreeSet;
 use std::fs;
 
-use common::*;
+use crate::common::*;
 
 /// The study's published choice (printed beside the model's, not asserted).
 const PUBLISHED_DESIGN: &str = "6E";

@@ -9,16 +9,14 @@
 //!   empty page of the same size (so something painted; this package has no PNG decoder: the
 //!   pixel-level checks live in the reports crate's test).
 //!
-//! Without Chromium the test fails when `CI` is set and otherwise prints a note and passes.
+//! Without Chromium the test fails with a message saying what is missing.
 //! Set `CHROMIUM` to use a browser binary outside `PATH`. Chromium is run by
 //! [`reports::render_check`], shared with the reports crate's test.
-
-mod common;
 
 use std::fs;
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 use reports::render_check::{chromium_for_test, dump_dom};
 
 const WIDTH: u32 = 1200;
@@ -43,9 +41,7 @@ fn screenshot(bin: &Path, work: &Path, tag: &str, url: &str) -> Vec<u8> {
 
 #[test]
 fn real_report_renders_in_headless_chromium() {
-    let Some(bin) = chromium_for_test() else {
-        return;
-    };
+    let bin = chromium_for_test();
     let dir = work_dir("report_render");
     let (run, out) = main_job(&dir, &study(), "out", &dir.join("cache"), &["--quiet"]);
     run.expect_code(0);

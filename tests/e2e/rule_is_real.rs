@@ -2,9 +2,7 @@
 //! taken out of the design space the same job recommends another feasible design, one without
 //! E, chosen from what was simulated.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 /// The published choice of the bundled study (what must *not* come back).
 const PUBLISHED_DESIGN: &str = "6E";

@@ -8,13 +8,11 @@
 //! * `evaluate` answers 3 JSON lines with 3 JSON lines, the same numbers as `simulate`, and a
 //!   second call reads the simulated designs from the cache (`"source": "cache"`).
 
-mod common;
-
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use common::*;
+use crate::common::*;
 
 fn simulate_json(dir: &Path, spec: &str) -> serde_json::Value {
     let run = optimize(

@@ -1,10 +1,17 @@
-//! `optimize statics --json` on the bundled study, checked against the source study's
-//! published baseline (`studies/reference/baseline.toml`, a verbatim copy of the project's
-//! reference data) and against the physics it must show:
+//! `optimize statics --json` on the bundled study: regression checks of values the model is
+//! built from, and checks of the physics it must show.
+//!
+//! Regression checks (they cannot validate the model: the geometry is derived from the
+//! study's baseline static table and the lift-off balance is calibrated to its band, so these
+//! values are inputs or fitted exactly; they fail when a change breaks that derivation):
 //!
 //! * every type carries the keys of the documented JSON shape;
-//! * baseline V, W, N_i, N_o within 0.1 % of the study's static table, the lift-off band
-//!   within 1 % of the study's theoretical band;
+//! * baseline V, W, N_i, N_o within 0.1 % of the study's static table
+//!   (`studies/reference/baseline.toml`, a verbatim copy of the project's reference data), the
+//!   lift-off band within 1 % of the study's theoretical band.
+//!
+//! Physics (results of the model, not inputs):
+//!
 //! * lift-off rises monotonically with Δ, and the human table prints the rise per step;
 //! * the minimum long count never falls as Δ grows, 3 E cannot carry the required torque, and
 //!   the counts rise when the required torque rises and fall when it falls.
@@ -13,12 +20,10 @@
 //! they are a prediction of the model that it does not fully reproduce (README, "Required
 //! engagement torque and the minimum long counts").
 
-mod common;
-
 use std::fs;
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 fn reference() -> toml::Table {
     let path = repo()
@@ -71,7 +76,7 @@ fn study_with_required_torque(dir: &Path, factor: f64) -> std::path::PathBuf {
 }
 
 #[test]
-fn json_shape_and_baseline_against_the_study() {
+fn regression_json_shape_and_baseline_inputs_reproduced() {
     let dir = work_dir("statics_baseline");
     let v = statics_json(&dir, &study());
     let types = v["types"].as_array().expect("types is an array");

@@ -1,13 +1,17 @@
-//! Search strategies agree: `--strategy exhaustive` and the study's own strategy give the same
-//! front (designs and objective values, bit for bit) and the same recommendation; the surrogate
-//! search (`--strategy surrogate --seed 1`) recommends the same long type and count, reports
-//! only simulated designs on its front, and simulates fewer designs than exhaustive enumeration.
-
-mod common;
+//! Search strategies, compared for real: the bundled study (its own strategy is exhaustive)
+//! against a copy whose own strategy is the surrogate (`search.strategy = "surrogate"`, seed 1).
+//!
+//! * The study's declared strategy is the one that runs: the surrogate study's summary says
+//!   `surrogate`, and it gives exactly what the command-line override `--strategy surrogate
+//!   --seed 1` gives on the exhaustive study (front, recommendation, evaluation counts), so
+//!   the declaration and the override are one path.
+//! * The surrogate search recommends the same long type and count as exhaustive enumeration,
+//!   reports only simulated designs on its front (their objectives are the exhaustive run's,
+//!   bit for bit), and simulates fewer designs.
 
 use std::collections::BTreeMap;
 
-use common::*;
+use crate::common::*;
 
 fn recommended(s: &serde_json::Value) -> (String, serde_json::Value, u64) {
     let r = &s["recommended"];
@@ -19,13 +23,34 @@ fn recommended(s: &serde_json::Value) -> (String, serde_json::Value, u64) {
 }
 
 #[test]
-fn exhaustive_and_study_strategy_agree_and_surrogate_finds_the_same_type_and_count() {
+fn surrogate_study_against_exhaustive() {
     let dir = work_dir("strategies");
     let declared: toml::Table = study_text().parse().unwrap();
-    let own = declared["search"]["strategy"].as_str().unwrap().to_string();
+    assert_eq!(
+        declared["search"]["strategy"].as_str(),
+        Some("exhaustive"),
+        "the bundled study's own strategy (the surrogate copy below changes exactly this)"
+    );
+    let surrogate_text =
+        study_text().replacen("strategy = \"exhaustive\"", "strategy = \"surrogate\"", 1);
+    let surrogate_declared: toml::Table = surrogate_text.parse().unwrap();
+    assert_eq!(
+        surrogate_declared["search"]["strategy"].as_str(),
+        Some("surrogate")
+    );
+    assert_eq!(surrogate_declared["search"]["seed"].as_integer(), Some(1));
+    let surrogate_study = write_study(&dir, "surrogate.toml", &surrogate_text);
 
-    let (a, out_a) = main_job(&dir, &study(), "own", &dir.join("cache-own"), &["--quiet"]);
+    // The surrogate study with its own strategy (no override).
+    let (a, out_a) = main_job(
+        &dir,
+        &surrogate_study,
+        "own-surrogate",
+        &dir.join("cache-own"),
+        &["--quiet"],
+    );
     a.expect_code(0);
+    // The bundled study, exhaustive (its own strategy, stated explicitly).
     let (b, out_b) = main_job(
         &dir,
         &study(),
@@ -34,6 +59,7 @@ fn exhaustive_and_study_strategy_agree_and_surrogate_finds_the_same_type_and_cou
         &["--quiet", "--strategy", "exhaustive"],
     );
     b.expect_code(0);
+    // The bundled study with the surrogate by override.
     let (c, out_c) = main_job(
         &dir,
         &study(),
@@ -45,16 +71,21 @@ fn exhaustive_and_study_strategy_agree_and_surrogate_finds_the_same_type_and_cou
     let (sa, sb, sc) = (summary(&out_a), summary(&out_b), summary(&out_c));
 
     assert_eq!(sb["strategy"]["kind"].as_str(), Some("exhaustive"));
-    assert_eq!(sa["strategy"]["kind"].as_str(), Some(own.as_str()));
+    assert_eq!(sa["strategy"]["kind"].as_str(), Some("surrogate"));
+    assert_eq!(sa["strategy"]["seed"].as_u64(), Some(1));
     assert_eq!(sc["strategy"]["kind"].as_str(), Some("surrogate"));
     assert_eq!(sc["strategy"]["seed"].as_u64(), Some(1));
 
-    // Exhaustive vs the study's strategy.
-    assert_eq!(front_set(&sa), front_set(&sb), "same front");
-    assert_eq!(recommended(&sa), recommended(&sb), "same recommendation");
+    // The study's declared surrogate is the override's surrogate.
+    assert_eq!(front_set(&sa), front_set(&sc), "same front");
+    assert_eq!(recommended(&sa), recommended(&sc), "same recommendation");
     assert_eq!(
-        sa["recommended"]["objectives"], sb["recommended"]["objectives"],
+        sa["recommended"]["objectives"], sc["recommended"]["objectives"],
         "same recommended objectives"
+    );
+    assert_eq!(
+        sa["evaluations"], sc["evaluations"],
+        "same evaluation counts"
     );
     assert_eq!(
         count(&sb, "screened_by_surrogate"),

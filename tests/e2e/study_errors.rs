@@ -8,8 +8,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const STUDY: &str = include_str!("../studies/slow_connect.toml");
-const INCLUDE: &str = include_str!("../studies/calibration/baseline_fit.toml");
+const STUDY: &str = include_str!("../../studies/slow_connect.toml");
+const INCLUDE: &str = include_str!("../../studies/calibration/baseline_fit.toml");
 const STUDY_FILE: &str = "slow_connect.toml";
 const INCLUDE_FILE: &str = "baseline_fit.toml";
 

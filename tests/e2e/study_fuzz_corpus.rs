@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use optimizer::study;
 
-const STUDY: &str = include_str!("../studies/slow_connect.toml");
-const INCLUDE: &str = include_str!("../studies/calibration/baseline_fit.toml");
+const STUDY: &str = include_str!("../../studies/slow_connect.toml");
+const INCLUDE: &str = include_str!("../../studies/calibration/baseline_fit.toml");
 
 /// The virtual study path, in a folder laid out like the fuzz target's.
 fn study_path() -> PathBuf {
