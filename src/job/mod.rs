@@ -29,7 +29,8 @@ use optimizer::study::Study;
 use crate::cmd::main_job::RunArgs;
 use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
 use crate::selection::{
-    Interrupted, interrupt_flag, near_front, rule, rule_tolerance, select_in_pool, strategy,
+    Interrupted, feasible_objectives, interrupt_flag, near_front, rule, rule_tolerance,
+    select_in_pool, strategy,
 };
 
 /// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
@@ -199,17 +200,7 @@ fn select(
 ) -> Result<Choice> {
     let study = &problem.setup.study;
     let names = problem.objective_names();
-    let objs: Vec<Option<Vec<f64>>> = outcome
-        .records
-        .iter()
-        .map(|r| {
-            r.record
-                .outcome
-                .is_feasible()
-                .then(|| r.record.outcome.objectives.clone())
-                .flatten()
-        })
-        .collect();
+    let objs = feasible_objectives(outcome);
     let baseline_design = Design::baseline(study.clutch.sprag_count);
     let baseline_idx = outcome
         .records
@@ -425,17 +416,13 @@ fn runner_up(
         })
         .collect();
     let idx: Vec<usize> = (0..others.len()).filter(|&i| others[i].is_some()).collect();
-    let front: Vec<usize> = idx
+    let points: Vec<Vec<f64>> = idx
         .iter()
-        .copied()
-        .filter(|&i| {
-            !idx.iter().any(|&j| {
-                optimizer::pareto::dominates(
-                    others[j].as_deref().unwrap_or(&[]),
-                    others[i].as_deref().unwrap_or(&[]),
-                )
-            })
-        })
+        .map(|&i| others[i].clone().unwrap_or_default())
+        .collect();
+    let front: Vec<usize> = optimizer::pareto::pareto_front(&points)
+        .into_iter()
+        .map(|k| idx[k])
         .collect();
     let pool = near_front(&others, &front, eps);
     if pool.is_empty() {

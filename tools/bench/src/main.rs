@@ -610,34 +610,11 @@ fn screen_all(
     out
 }
 
-/// Indices of the non-dominated points among 2-objective `points` (minimised), ascending; equal
-/// points are all kept (neither dominates the other), as in [`optimizer::pareto::pareto_front`].
-/// O(n log n): sorted lexicographically, a point is dominated exactly when an earlier point
-/// different from it has a second objective no larger.
+/// Indices (ascending) of the non-dominated points of a two-objective set: the one front
+/// function of the workspace, [`optimizer::pareto::pareto_front`].
 fn front_2d(points: &[[f64; 2]]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| {
-        points[a][0]
-            .total_cmp(&points[b][0])
-            .then(points[a][1].total_cmp(&points[b][1]))
-    });
-    let mut front = Vec::new();
-    let mut best = f64::INFINITY;
-    let mut k = 0;
-    while k < order.len() {
-        let p = points[order[k]];
-        let mut end = k;
-        while end < order.len() && points[order[end]] == p {
-            end += 1;
-        }
-        if p[1] < best {
-            front.extend_from_slice(&order[k..end]);
-        }
-        best = best.min(p[1]);
-        k = end;
-    }
-    front.sort_unstable();
-    front
+    let points: Vec<Vec<f64>> = points.iter().map(|p| p.to_vec()).collect();
+    optimizer::pareto::pareto_front(&points)
 }
 
 /// One surrogate run's result against the ground truth.
@@ -1468,23 +1445,6 @@ mod tests {
             reason_class("params.restitution: -1 m"),
             "params.restitution: # m"
         );
-    }
-
-    #[test]
-    fn front_2d_matches_the_quadratic_front() {
-        let mut rng = SplitMix64::new(3);
-        for n in [0usize, 1, 2, 7, 200] {
-            // Coarse values so that ties and duplicates occur.
-            let pts: Vec<[f64; 2]> = (0..n)
-                .map(|_| [rng.below(12) as f64, rng.below(12) as f64])
-                .collect();
-            let vecs: Vec<Vec<f64>> = pts.iter().map(|p| p.to_vec()).collect();
-            assert_eq!(
-                front_2d(&pts),
-                optimizer::pareto::pareto_front(&vecs),
-                "n = {n}"
-            );
-        }
     }
 
     #[test]
