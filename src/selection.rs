@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Result;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
+use optimizer::pareto::near_front;
 use optimizer::rule::{Candidate, Selection, SelectionRule};
 use optimizer::search::{SearchOutcome, Strategy};
 
@@ -49,25 +50,6 @@ pub fn strategy(problem: &ClutchProblem, args: &RunArgs) -> Strategy {
 /// The study's declared rule, checked against the problem's objectives.
 pub fn rule(problem: &ClutchProblem) -> Result<SelectionRule> {
     optimizer::clutch::plan::rule(problem).map_err(|e| anyhow::anyhow!("{e}"))
-}
-
-/// Designs within `eps` (relative) of the front in every objective: the pool the declared rule
-/// chooses from. Differences below the rule's own tolerance are treated as indistinguishable
-/// (an ε-approximate Pareto set), so a design marginally dominated by a front member stays a
-/// candidate; with `eps = 0` this is the front itself.
-pub fn near_front(objectives: &[Option<Vec<f64>>], front: &[usize], eps: f64) -> Vec<usize> {
-    (0..objectives.len())
-        .filter(|&i| {
-            let Some(x) = &objectives[i] else {
-                return false;
-            };
-            front.iter().any(|&f| {
-                objectives[f]
-                    .as_ref()
-                    .is_some_and(|fv| x.iter().zip(fv).all(|(xj, fj)| *xj <= fj + eps * fj.abs()))
-            })
-        })
-        .collect()
 }
 
 /// The relative tolerance of a lexicographic rule (0 for the other criteria): the ε of the

@@ -26,6 +26,7 @@ pub mod progress;
 pub mod rng;
 pub mod robustness;
 pub mod rule;
+pub mod sampling;
 pub mod search;
 pub mod study;
 pub mod surrogate;

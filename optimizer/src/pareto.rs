@@ -118,6 +118,27 @@ pub fn pareto_front(points: &[Vec<f64>]) -> Vec<usize> {
         .unwrap_or_default()
 }
 
+/// Indices (ascending) of the designs within `eps` (relative, in every objective) of some member
+/// of `front` (indices into `objectives`; `None` = no objectives, never in the pool): the
+/// ε-approximate Pareto set a tolerant rule chooses from. Differences below the tolerance are
+/// treated as indistinguishable, so a design marginally dominated by a front member stays a
+/// candidate; with `eps = 0` this is the front itself (a design no worse than a non-dominated one
+/// in every objective has the same objectives).
+pub fn near_front(objectives: &[Option<Vec<f64>>], front: &[usize], eps: f64) -> Vec<usize> {
+    (0..objectives.len())
+        .filter(|&i| {
+            let Some(x) = &objectives[i] else {
+                return false;
+            };
+            front.iter().any(|&f| {
+                objectives[f]
+                    .as_ref()
+                    .is_some_and(|fv| x.iter().zip(fv).all(|(xj, fj)| *xj <= fj + eps * fj.abs()))
+            })
+        })
+        .collect()
+}
+
 /// NSGA-II crowding distance of each member of one front (indices into `points`); boundary
 /// points get `f64::INFINITY`. Returned in the order of `front`.
 #[allow(clippy::needless_range_loop)] // `obj` indexes every point of the front
@@ -372,6 +393,26 @@ mod tests {
 
     fn rp(v: &[f64]) -> ReferencePoint {
         ReferencePoint::new(v.to_vec()).unwrap()
+    }
+
+    #[test]
+    fn near_front_is_the_front_at_zero_and_widens_with_eps() {
+        let objs = vec![
+            Some(vec![1.0, 4.0]),
+            Some(vec![1.01, 4.01]), // dominated, within 1 % of the first
+            Some(vec![4.0, 1.0]),
+            None,
+            Some(vec![2.0, 5.0]), // dominated, far
+        ];
+        let points: Vec<Vec<f64>> = objs.iter().flatten().cloned().collect();
+        let front: Vec<usize> = pareto_front(&points)
+            .into_iter()
+            .map(|k| [0, 1, 2, 4][k])
+            .collect();
+        assert_eq!(front, vec![0, 2]);
+        assert_eq!(near_front(&objs, &front, 0.0), vec![0, 2]);
+        assert_eq!(near_front(&objs, &front, 0.02), vec![0, 1, 2]);
+        assert_eq!(near_front(&objs, &front, 1.0), vec![0, 1, 2, 4]);
     }
 
     #[test]

@@ -21,10 +21,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::evaluator::{Evaluator, Interrupted};
-use crate::pareto::{ReferencePoint, dominates};
+use crate::pareto::{ReferencePoint, near_front, pareto_front};
 use crate::problem::Problem;
 use crate::rng::SplitMix64;
 use crate::rule::{Candidate, RuleError, SelectionRule};
+use crate::sampling::stratified_column;
 
 /// How perturbation factors are sampled.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -179,15 +180,11 @@ fn sample_factors(
 ) -> Vec<Vec<f64>> {
     let mut rows = vec![vec![0.0; dims]; samples];
     for j in 0..dims {
-        let mut strata: Vec<usize> = (0..samples).collect();
-        if sampling == Sampling::LatinHypercube {
-            rng.shuffle(&mut strata);
-        }
-        for (s, row) in rows.iter_mut().enumerate() {
-            let u = match sampling {
-                Sampling::LatinHypercube => (strata[s] as f64 + rng.next_f64()) / samples as f64,
-                Sampling::Uniform => rng.next_f64(),
-            };
+        let column = match sampling {
+            Sampling::LatinHypercube => stratified_column(samples, rng),
+            Sampling::Uniform => (0..samples).map(|_| rng.next_f64()).collect(),
+        };
+        for (row, u) in rows.iter_mut().zip(column) {
             row[j] = 1.0 - spread + 2.0 * spread * u;
         }
     }
@@ -205,41 +202,35 @@ fn choose<P: Problem>(
     eps: f64,
 ) -> Result<(Option<usize>, usize), RobustnessError> {
     let records = evaluator.evaluate_stage("robustness", designs)?;
-    let feasible: Vec<usize> = (0..records.len())
-        .filter(|&i| records[i].outcome.is_feasible())
-        .collect();
-    let objectives = |i: usize| records[i].outcome.objectives.as_deref().unwrap_or(&[]);
-    let front: Vec<usize> = feasible
+    let objectives: Vec<Option<Vec<f64>>> = records
         .iter()
-        .copied()
-        .filter(|&i| {
-            !feasible
-                .iter()
-                .any(|&j| dominates(objectives(j), objectives(i)))
+        .map(|r| {
+            r.outcome
+                .is_feasible()
+                .then(|| r.outcome.objectives.clone())
+                .flatten()
         })
+        .collect();
+    let feasible: Vec<usize> = (0..records.len())
+        .filter(|&i| objectives[i].is_some())
+        .collect();
+    let points: Vec<Vec<f64>> = feasible
+        .iter()
+        .filter_map(|&i| objectives[i].clone())
+        .collect();
+    let front: Vec<usize> = pareto_front(&points)
+        .into_iter()
+        .map(|k| feasible[k])
         .collect();
     if front.is_empty() {
         return Ok((None, 0));
     }
-    // The ε-approximate front (with ε = 0 exactly the strict front: a design no worse than a
-    // non-dominated one in every objective has the same objectives).
-    let pool: Vec<usize> = feasible
-        .iter()
-        .copied()
-        .filter(|&i| {
-            front.iter().any(|&f| {
-                objectives(i)
-                    .iter()
-                    .zip(objectives(f))
-                    .all(|(x, y)| *x <= y + eps * y.abs())
-            })
-        })
-        .collect();
+    let pool = near_front(&objectives, &front, eps);
     let candidates: Vec<Candidate<'_>> = pool
         .iter()
         .map(|&i| Candidate {
             id: i,
-            objectives: objectives(i),
+            objectives: objectives[i].as_deref().unwrap_or(&[]),
             metrics: &records[i].outcome.metrics,
         })
         .collect();
@@ -365,6 +356,7 @@ mod tests {
     use super::*;
     use crate::cache::Cache;
     use crate::cache::tests::temp_dir;
+    use crate::pareto::dominates;
     use crate::rule::{Criterion, Normalise};
     use crate::search::{Executor, Strategy};
     use crate::testutil::{Toy, ToyDesign, grid};

@@ -20,7 +20,7 @@ use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::clutch::space;
 use optimizer::evaluator::Evaluator;
-use optimizer::pareto::ReferencePoint;
+use optimizer::pareto::{ReferencePoint, near_front};
 use optimizer::problem::Problem;
 use optimizer::rule::{Selection, SelectionRule};
 use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
@@ -29,8 +29,8 @@ use optimizer::study::Study;
 use crate::cmd::main_job::RunArgs;
 use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
 use crate::selection::{
-    Interrupted, feasible_objectives, interrupt_flag, near_front, rule, rule_tolerance,
-    select_in_pool, strategy,
+    Interrupted, feasible_objectives, interrupt_flag, rule, rule_tolerance, select_in_pool,
+    strategy,
 };
 
 /// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run

@@ -41,7 +41,7 @@ use optimizer::clutch::space;
 use optimizer::evaluator::{Evaluator, Source};
 use optimizer::pareto::{ReferencePoint, hypervolume};
 use optimizer::problem::{Outcome, Problem};
-use optimizer::rng::SplitMix64;
+use optimizer::sampling::latin_hypercube;
 use optimizer::search::{Executor, Strategy, Termination};
 use optimizer::surrogate::Acquisition;
 
@@ -382,27 +382,12 @@ fn engine_bench(path: &Path) -> Result<u8> {
 // ---------------------------------------------------------------------------------------------
 // bench study
 
-/// A fresh temporary folder (removed by [`TempDir::drop`]).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Result<Self> {
-        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let dir =
-            std::env::temp_dir().join(format!("optimize-bench-{}-{tag}-{n}", std::process::id()));
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir).ok();
-        }
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(Self(dir))
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// A fresh temporary folder, removed when dropped.
+fn temp_dir(tag: &str) -> Result<tempfile::TempDir> {
+    tempfile::Builder::new()
+        .prefix(&format!("optimize-bench-{tag}-"))
+        .tempdir()
+        .with_context(|| format!("creating a temporary folder for {tag}"))
 }
 
 /// Runs the main job in a child process (the real binary, as a user runs it); returns the wall
@@ -451,12 +436,12 @@ fn study_bench(path: &Path) -> Result<u8> {
     let mut warm = Vec::new();
     let mut recommended = Vec::new();
     for rep in 0..STUDY_REPEATS {
-        let cache = TempDir::new(&format!("cache{rep}"))?;
-        let out = TempDir::new(&format!("out{rep}"))?;
-        let (t, r) = main_job(path, &out.0, &cache.0)?;
+        let cache = temp_dir(&format!("cache{rep}"))?;
+        let out = temp_dir(&format!("out{rep}"))?;
+        let (t, r) = main_job(path, out.path(), cache.path())?;
         cold.push(t);
         recommended.push(r);
-        let (t, r) = main_job(path, &out.0, &cache.0)?;
+        let (t, r) = main_job(path, out.path(), cache.path())?;
         warm.push(t);
         recommended.push(r);
     }
@@ -1077,22 +1062,6 @@ fn surrogate_bench(path: &Path, build_truth: bool) -> Result<u8> {
 // ---------------------------------------------------------------------------------------------
 // bench sweep
 
-/// A Latin-hypercube sample of `n` points in `[0, 1)^dims`: every dimension is cut into `n`
-/// equal strata, each stratum holds exactly one point (at a uniform position inside it), and
-/// the strata are matched across dimensions by independent seeded permutations.
-pub fn latin_hypercube(n: usize, dims: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut points = vec![vec![0.0; dims]; n];
-    for d in 0..dims {
-        let mut rng = SplitMix64::derive(seed, 0x4c48_5300 + d as u64);
-        let mut strata: Vec<usize> = (0..n).collect();
-        rng.shuffle(&mut strata);
-        for (p, s) in points.iter_mut().zip(strata) {
-            p[d] = (s as f64 + rng.next_f64()) / n as f64;
-        }
-    }
-    points
-}
-
 /// Log-uniform factor in `[lo, hi]` at `u ∈ [0, 1)`.
 fn log_factor(u: f64, lo: f64, hi: f64) -> f64 {
     lo * (hi / lo).powf(u)
@@ -1418,20 +1387,6 @@ fn clip(s: &str, width: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn latin_hypercube_has_one_point_per_stratum() {
-        let n = 37;
-        let pts = latin_hypercube(n, 4, 9);
-        assert_eq!(pts.len(), n);
-        for d in 0..4 {
-            let mut strata: Vec<usize> = pts.iter().map(|p| (p[d] * n as f64) as usize).collect();
-            strata.sort_unstable();
-            assert_eq!(strata, (0..n).collect::<Vec<_>>());
-        }
-        assert_eq!(pts, latin_hypercube(n, 4, 9));
-        assert_ne!(pts, latin_hypercube(n, 4, 10));
-    }
 
     #[test]
     fn reasons_group_without_numbers() {
