@@ -16,6 +16,7 @@ use super::Results;
 use super::recommendation::recommend;
 use super::summary::summary_json;
 use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
+use crate::cmd::statics::{StaticsReport, TypeStaticsRow};
 
 /// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`
 /// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
@@ -133,43 +134,37 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
         .collect()
 }
 
-/// The report's statics table, from the `statics --json` values.
-fn statics_rows(statics_v: &serde_json::Value) -> Vec<ri::StaticsRow> {
-    // Statics.
-    statics_v["types"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|t| {
-            let f = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
-            ri::StaticsRow {
-                type_name: t["name"].as_str().unwrap_or("").to_string(),
-                difference_mm: f("difference_mm"),
-                inner_wedge_angle_deg: f("inner_wedge_angle_deg"),
-                outer_wedge_angle_deg: f("outer_wedge_angle_deg"),
-                inner_normal_force_n: f("inner_normal_force_n"),
-                outer_normal_force_n: f("outer_normal_force_n"),
-                p0_inner_mpa: f("p0_inner_mpa"),
-                p0_outer_mpa: f("p0_outer_mpa"),
-                ring_hoop_stress_mpa: f("ring_hoop_stress_mpa"),
-                lift_needed_mm: f("lift_needed_mm"),
-                lift_available_mm: f("lift_available_mm"),
-                pce_margin: f("pce_margin"),
-                min_long_count: t["min_long_count"].as_u64().map(|n| n as u32),
-                // The run's speed scale, which the engine and the wear check use.
-                liftoff_rad_s_min: f("run_liftoff_rad_s_min"),
-                liftoff_rad_s_max: f("run_liftoff_rad_s_max"),
-                constraints: t["constraints"]
-                    .as_object()
-                    .into_iter()
-                    .flatten()
-                    .map(|(k, c)| ri::ConstraintCheck {
-                        name: k.clone(),
-                        ok: c["ok"].as_bool().unwrap_or(false),
-                        margin: c["margin"].as_f64().unwrap_or(f64::NAN),
-                    })
-                    .collect(),
-            }
+/// The report's statics table, from the typed statics.
+fn statics_rows(statics: &StaticsReport) -> Vec<ri::StaticsRow> {
+    statics
+        .types
+        .iter()
+        .map(|t| ri::StaticsRow {
+            type_name: t.name.clone(),
+            difference_mm: t.difference_mm,
+            inner_wedge_angle_deg: t.inner_wedge_angle_deg,
+            outer_wedge_angle_deg: t.outer_wedge_angle_deg,
+            inner_normal_force_n: t.inner_normal_force_n,
+            outer_normal_force_n: t.outer_normal_force_n,
+            p0_inner_mpa: t.p0_inner_mpa,
+            p0_outer_mpa: t.p0_outer_mpa,
+            ring_hoop_stress_mpa: t.ring_hoop_stress_mpa,
+            lift_needed_mm: t.lift_needed_mm,
+            lift_available_mm: t.lift_available_mm,
+            pce_margin: t.pce_margin,
+            min_long_count: t.min_long_count.map(|n| n as u32),
+            // The run's speed scale, which the engine and the wear check use.
+            liftoff_rad_s_min: t.run_liftoff_rad_s_min,
+            liftoff_rad_s_max: t.run_liftoff_rad_s_max,
+            constraints: t
+                .constraints
+                .iter()
+                .map(|(k, c)| ri::ConstraintCheck {
+                    name: k.clone(),
+                    ok: c.ok,
+                    margin: c.margin.unwrap_or(f64::NAN),
+                })
+                .collect(),
         })
         .collect()
 }
@@ -235,7 +230,7 @@ fn report_input(
         (&a.robustness, &a.sensitivity, &a.scatter, &a.nominal_design);
     let calibration = &r.calibration;
     let c = &outcome.counts;
-    let statics_v = crate::cmd::statics::statics_json(&problem.setup)?;
+    let statics_v = crate::cmd::statics::statics_report(&problem.setup)?;
     let statics = statics_rows(&statics_v);
     let evaluations = evaluation_rows(r);
     let traces = traces(r);
@@ -552,12 +547,13 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
 fn reference_rows(
     study: &optimizer::study::Study,
     base: Option<&Outcome>,
-    statics: &serde_json::Value,
+    statics: &StaticsReport,
     calibration: Option<&(serde_json::Value, PathBuf)>,
 ) -> Vec<ri::ReferenceComparison> {
     let b = |k: &str| base.and_then(|o| o.metrics.get(k).copied());
-    let st = statics["types"].as_array().and_then(|a| a.first());
-    let s = |k: &str| st.and_then(|t| t[k].as_f64());
+    // The baseline type's statics (the first of the catalogue); a non-finite value is absent.
+    let st = statics.types.first();
+    let s = |field: fn(&TypeStaticsRow) -> f64| st.map(field).filter(|x| x.is_finite());
     let row = |q: &str, study: f64, model: Option<f64>, unit: &str, note: String| {
         ri::ReferenceComparison {
             quantity: q.to_string(),
@@ -573,22 +569,22 @@ fn reference_rows(
         row(
             "inner wedge angle V (baseline, limit state)",
             c.limit_inner_wedge_angle_rad.to_degrees(),
-            s("inner_wedge_angle_deg"),
+            s(|t| t.inner_wedge_angle_deg),
             "deg",
             format!("{file} [clutch]; the geometry is derived from it"),
         ),
         row(
             "outer wedge angle W (baseline, limit state)",
             c.limit_outer_wedge_angle_rad.to_degrees(),
-            s("outer_wedge_angle_deg"),
+            s(|t| t.outer_wedge_angle_deg),
             "deg",
             format!("{file} [clutch]"),
         ),
         row(
             "design tangential force N_i tan V per sprag",
             c.design_tangential_force_n,
-            s("inner_normal_force_n")
-                .zip(s("inner_wedge_angle_deg"))
+            s(|t| t.inner_normal_force_n)
+                .zip(s(|t| t.inner_wedge_angle_deg))
                 .map(|(n, v)| n * v.to_radians().tan()),
             "N",
             format!("{file} [clutch], at the design torque"),
