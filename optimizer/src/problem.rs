@@ -52,6 +52,13 @@ pub trait Problem: Sync {
     /// catches a panic and records it as a failure, but that is a bug in the problem.)
     fn evaluate(&self, design: &Self::Design) -> Outcome;
 
+    /// The space as a mixed-integer encoding, when the surrogate search should propose designs
+    /// by optimising its acquisition over it instead of scoring a candidate list (spaces too
+    /// large to list); default `None`. See [`crate::surrogate::encoding`].
+    fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<Self::Design>> {
+        None
+    }
+
     /// Number of perturbable calibrated unknowns (for robustness); default 0.
     fn perturbation_dims(&self) -> usize {
         0

@@ -232,6 +232,9 @@ pub struct SpaceSpec {
     pub all_layouts: bool,
     /// Also consider clutches with two long types (every pair of allowed types, every assignment).
     pub two_long_types: bool,
+    /// Every long slot carries its own type (its own Δ on the grid): any number of long types
+    /// per clutch. Such a space cannot be enumerated; the surrogate searches its encoding.
+    pub per_slot_types: bool,
     /// Explicit mixed designs.
     pub mixed: Vec<MixedSpec>,
 }
@@ -251,6 +254,10 @@ pub struct SearchSpec {
     pub seed: u64,
     /// "parego" or "ehvi".
     pub acquisition: String,
+    /// How the surrogate proposes designs: "list" (scores the enumerated candidates) or
+    /// "encoding" (optimises its acquisition over the space's encoding, never listing it).
+    /// Default "encoding" for a space that cannot be enumerated, else "list".
+    pub proposal: String,
     /// Hypervolume reference point, in objective units, if declared.
     pub hypervolume_reference: Option<Vec<f64>>,
     /// Robustness samples (0 disables).
@@ -940,6 +947,7 @@ mod schema {
         "sector_symmetry",
         "all_layouts",
         "two_long_types",
+        "per_slot_types",
         "mixed",
     ];
     pub const GRID: &[&str] = &["start", "stop", "step"];
@@ -962,6 +970,7 @@ mod schema {
         "batch",
         "seed",
         "acquisition",
+        "proposal",
         "hypervolume_reference",
         "robustness_samples",
         "robustness_spread",
@@ -1339,16 +1348,26 @@ impl Loader {
         let sector_symmetry = r
             .boolean(space_t, "space", "sector_symmetry")
             .unwrap_or(true);
-        if !sector_symmetry {
-            r.bad(
-                "space.sector_symmetry",
-                "only sector-symmetric spaces are supported (set true; list other layouts under [[space.mixed]])",
-            );
-        }
         let all_layouts = r.boolean(space_t, "space", "all_layouts").unwrap_or(true);
         let two_long_types = r
             .boolean(space_t, "space", "two_long_types")
             .unwrap_or(false);
+        let per_slot_types = r
+            .boolean(space_t, "space", "per_slot_types")
+            .unwrap_or(false);
+        // Spaces that cannot be enumerated are searched over their encoding, which knows every
+        // layout: the "most uniform layout only" restriction does not apply there.
+        let open_space = per_slot_types || !sector_symmetry;
+        if open_space && !all_layouts {
+            r.bad(
+                if per_slot_types {
+                    "space.per_slot_types"
+                } else {
+                    "space.sector_symmetry"
+                },
+                "a space searched over its encoding (per_slot_types = true or sector_symmetry = false) needs all_layouts = true",
+            );
+        }
         let mut mixed: Vec<MixedSpec> = Vec::new();
         if let Some(v) = space_t.get("mixed") {
             match v {
@@ -1513,7 +1532,7 @@ impl Loader {
                     size += pairs * layouts * (2f64.powi(k.min(1000) as i32) - 2.0).max(0.0);
                 }
             }
-            if size > MAX_SPACE_DESIGNS {
+            if size > MAX_SPACE_DESIGNS && !open_space {
                 r.bad(
                     "space",
                     format!(
@@ -1644,6 +1663,26 @@ impl Loader {
             r.bad(
                 "search.acquisition",
                 format!("must be \"parego\" or \"ehvi\", got \"{acquisition}\""),
+            );
+        }
+        let proposal = r
+            .string(search_t, "search", "proposal", false)
+            .unwrap_or_else(|| if open_space { "encoding" } else { "list" }.to_string());
+        if proposal != "list" && proposal != "encoding" {
+            r.bad(
+                "search.proposal",
+                format!("must be \"list\" or \"encoding\", got \"{proposal}\""),
+            );
+        } else if open_space && proposal == "list" {
+            r.bad(
+                "search.proposal",
+                "this space cannot be enumerated (per_slot_types = true or sector_symmetry = false): the surrogate must search its encoding (proposal = \"encoding\")",
+            );
+        }
+        if open_space && strategy == "exhaustive" {
+            r.bad(
+                "search.strategy",
+                "this space cannot be enumerated (per_slot_types = true or sector_symmetry = false): use strategy = \"surrogate\"",
             );
         }
         let hv_ref = match search_t.get("hypervolume_reference") {
@@ -1800,6 +1839,7 @@ impl Loader {
                 sector_symmetry,
                 all_layouts,
                 two_long_types,
+                per_slot_types,
                 mixed,
             },
             constraints: ConstraintSpec {
@@ -1821,6 +1861,7 @@ impl Loader {
                 batch,
                 seed,
                 acquisition,
+                proposal,
                 hypervolume_reference: hv_ref,
                 robustness_samples,
                 robustness_spread,
@@ -2538,6 +2579,7 @@ pub fn to_toml_table(study: &Study) -> toml::Table {
     t.insert("sector_symmetry".into(), V::Boolean(sp.sector_symmetry));
     t.insert("all_layouts".into(), V::Boolean(sp.all_layouts));
     t.insert("two_long_types".into(), V::Boolean(sp.two_long_types));
+    t.insert("per_slot_types".into(), V::Boolean(sp.per_slot_types));
     if !sp.mixed.is_empty() {
         let mixed = sp
             .mixed
@@ -2596,6 +2638,7 @@ pub fn to_toml_table(study: &Study) -> toml::Table {
         V::Integer(i64::try_from(se.seed).unwrap_or(i64::MAX)),
     );
     t.insert("acquisition".into(), V::String(se.acquisition.clone()));
+    t.insert("proposal".into(), V::String(se.proposal.clone()));
     if let Some(h) = &se.hypervolume_reference {
         t.insert(
             "hypervolume_reference".into(),
@@ -3090,6 +3133,7 @@ mod tests {
             sector_symmetry: true,
             all_layouts: p.bool(),
             two_long_types: p.bool(),
+            per_slot_types: false,
             mixed,
         };
 
@@ -3130,6 +3174,7 @@ mod tests {
             batch: p.int(1, 100),
             seed: ((p.int(0, u32::MAX as usize) as u64) << 31) ^ p.int(0, u32::MAX as usize) as u64,
             acquisition: if p.bool() { "parego" } else { "ehvi" }.to_string(),
+            proposal: if p.bool() { "list" } else { "encoding" }.to_string(),
             hypervolume_reference: p
                 .bool()
                 .then(|| objectives.iter().map(|_| p.range(0.1, 1e6)).collect()),

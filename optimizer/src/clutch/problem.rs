@@ -31,6 +31,7 @@ use crate::study::{Problem as StudyProblem, StudyError, parameter_table};
 
 use super::design::Design;
 use super::setup::ClutchSetup;
+use super::space::ClutchEncoding;
 
 /// Names of the perturbable calibrated unknowns, in `perturbed` order.
 pub const PERTURBATION_NAMES: [&str; 6] = [
@@ -64,6 +65,9 @@ pub struct ClutchProblem {
     /// Static checks of designs that passed [`Problem::screen`], by slot assignment, taken
     /// (removed) by the design's evaluation so that the checks run once per design.
     screened_checks: Mutex<HashMap<Vec<usize>, StaticChecks>>,
+    /// The space's encoding, when the study's surrogate searches it (`search.proposal =
+    /// "encoding"`; see [`ClutchEncoding`]).
+    encoding: Option<ClutchEncoding>,
 }
 
 /// The static checks of one design: margin and detail of each enabled check.
@@ -133,6 +137,7 @@ impl ClutchProblem {
             "objectives": study.objectives,
         })
         .to_string();
+        let encoding = (study.search.proposal == "encoding").then(|| ClutchEncoding::new(study));
         Ok(Self {
             enabled: study.constraints.enabled.clone(),
             objectives: study.objectives.clone(),
@@ -144,6 +149,7 @@ impl ClutchProblem {
             context,
             difference_scale_m,
             screened_checks: Mutex::new(HashMap::new()),
+            encoding,
         })
     }
 
@@ -471,6 +477,12 @@ impl Problem for ClutchProblem {
         self.objectives.clone()
     }
 
+    fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<Design>> {
+        self.encoding
+            .as_ref()
+            .map(|e| e as &dyn crate::surrogate::Encoding<Design>)
+    }
+
     fn features(&self, design: &Design) -> Vec<f64> {
         // Largest-Δ long type first, then the second; counts as fractions; layout spread.
         let n = design.slot_types.len().max(1) as f64;
@@ -548,6 +560,7 @@ impl Problem for ClutchProblem {
             context: ctx.to_string(),
             difference_scale_m: self.difference_scale_m,
             screened_checks: Mutex::new(HashMap::new()),
+            encoding: self.encoding.clone(),
         })
     }
 }

@@ -5,10 +5,20 @@
 //! pattern is a candidate; otherwise only the most uniform pattern per count. Named mixes of
 //! the study are added as given; the baseline clutch is always the first candidate (it is the
 //! reference every objective is compared with).
+//!
+//! Spaces that cannot be enumerated (`per_slot_types`: every long slot its own Δ on the grid;
+//! `sector_symmetry = false`: every sector its own pattern) yield only the baseline and the
+//! named mixes as candidates; the surrogate searches them through [`ClutchEncoding`], the
+//! mixed-integer encoding (one variable per allowed slot: 0 = short, `j` = the `j`-th long
+//! type by ascending Δ), which every space has.
 
+use std::collections::HashMap;
+
+use crate::rng::SplitMix64;
 use crate::study::{SpragTypeSpec, Study};
+use crate::surrogate::{Encoding, Point};
 
-use super::design::{BASELINE, Design};
+use super::design::{BASELINE, Design, gap_spread};
 
 /// A long type available to the space: its name and Δ (m).
 #[derive(Debug, Clone, PartialEq)]
@@ -122,8 +132,24 @@ pub fn allowed_global_slots(study: &Study) -> Vec<usize> {
     v
 }
 
+/// Whether the study's space can be listed (neither `per_slot_types` nor sector asymmetry).
+pub fn enumerable(study: &Study) -> bool {
+    study.space.sector_symmetry && !study.space.per_slot_types
+}
+
 /// All candidate designs of the study, deduplicated, in a deterministic order (baseline first).
+/// For a space that cannot be enumerated ([`enumerable`]), only the baseline and the named
+/// mixes: the surrogate searches the rest through [`ClutchEncoding`].
 pub fn candidates(study: &Study) -> Vec<Design> {
+    if !enumerable(study) {
+        let mut out = vec![Design::baseline(study.clutch.sprag_count)];
+        for (_, d) in named_designs(study) {
+            if !out.contains(&d) {
+                out.push(d);
+            }
+        }
+        return out;
+    }
     let types = long_types(study);
     let allowed = &study.space.allowed_slots;
     let per = study.clutch.slots_per_sector();
@@ -198,4 +224,256 @@ pub fn candidates(study: &Study) -> Vec<Design> {
 /// True when `name` is the short type.
 pub fn is_baseline(name: &str) -> bool {
     name == BASELINE
+}
+
+/// The study's space as a mixed-integer encoding (see the module docs).
+///
+/// Variables: with sector symmetry one per allowed slot of a sector (the pattern repeats), else
+/// one per allowed slot of the ring (sector-major). Level 0 is the short sprag, level `j ≥ 1`
+/// the `j`-th long type by ascending Δ. A point is valid when every sector holds a count of
+/// long sprags listed in `long_per_sector` and, unless `per_slot_types`, at most one (two with
+/// `two_long_types`) distinct long types. Features: the variables' Δ sorted in descending
+/// order (relative to the largest Δ), then the layout's gap spread (relative to the slot
+/// count): the first are blind to where a type sits, the last sees the layout.
+#[derive(Debug, Clone)]
+pub struct ClutchEncoding {
+    sprag_count: usize,
+    sectors: usize,
+    per: usize,
+    allowed: Vec<usize>,
+    symmetric: bool,
+    types: Vec<LongType>,
+    level_of: HashMap<String, u16>,
+    long_per_sector: Vec<usize>,
+    max_types: Option<usize>,
+    delta_max: f64,
+    seeds: Vec<Design>,
+    enumerable: bool,
+}
+
+impl ClutchEncoding {
+    /// The encoding of a study's space.
+    pub fn new(study: &Study) -> Self {
+        let mut types = long_types(study);
+        types.sort_by(|a, b| {
+            a.difference_m
+                .total_cmp(&b.difference_m)
+                .then(a.name.cmp(&b.name))
+        });
+        let level_of = types
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (t.name.clone(), (i + 1) as u16))
+            .collect();
+        let mut allowed = study.space.allowed_slots.clone();
+        allowed.sort_unstable();
+        allowed.dedup();
+        let mut seeds = vec![Design::baseline(study.clutch.sprag_count)];
+        seeds.extend(named_designs(study).into_iter().map(|(_, d)| d));
+        Self {
+            sprag_count: study.clutch.sprag_count,
+            sectors: study.clutch.sectors,
+            per: study.clutch.slots_per_sector(),
+            allowed,
+            symmetric: study.space.sector_symmetry,
+            delta_max: types
+                .iter()
+                .map(|t| t.difference_m)
+                .fold(0.0, f64::max)
+                .max(1e-9),
+            types,
+            level_of,
+            long_per_sector: study.space.long_per_sector.clone(),
+            max_types: if study.space.per_slot_types {
+                None
+            } else if study.space.two_long_types {
+                Some(2)
+            } else {
+                Some(1)
+            },
+            seeds,
+            enumerable: enumerable(study),
+        }
+    }
+
+    fn vars(&self) -> usize {
+        if self.symmetric {
+            self.allowed.len()
+        } else {
+            self.allowed.len() * self.sectors
+        }
+    }
+
+    /// Global slots of variable `v` (all sectors with symmetry).
+    fn slots_of(&self, v: usize) -> Vec<usize> {
+        let a = self.allowed.len();
+        if self.symmetric {
+            (0..self.sectors)
+                .map(|k| k * self.per + self.allowed[v])
+                .collect()
+        } else {
+            vec![(v / a) * self.per + self.allowed[v % a]]
+        }
+    }
+
+    /// Long sprags per sector of a point.
+    fn sector_counts(&self, x: &[u16]) -> Vec<usize> {
+        let a = self.allowed.len();
+        x.chunks(a.max(1))
+            .map(|c| c.iter().filter(|&&v| v > 0).count())
+            .collect()
+    }
+
+    /// Global slots holding long sprags, ascending.
+    fn long_slots(&self, x: &[u16]) -> Vec<usize> {
+        let mut s: Vec<usize> = (0..x.len())
+            .filter(|&v| x[v] > 0)
+            .flat_map(|v| self.slots_of(v))
+            .collect();
+        s.sort_unstable();
+        s
+    }
+}
+
+impl Encoding<Design> for ClutchEncoding {
+    fn levels(&self) -> Vec<u16> {
+        vec![(self.types.len() + 1) as u16; self.vars()]
+    }
+
+    fn is_valid(&self, x: &[u16]) -> bool {
+        if x.len() != self.vars() || x.iter().any(|&v| v as usize > self.types.len()) {
+            return false;
+        }
+        if !self
+            .sector_counts(x)
+            .iter()
+            .all(|c| self.long_per_sector.contains(c))
+        {
+            return false;
+        }
+        match self.max_types {
+            None => true,
+            Some(m) => {
+                let mut t: Vec<u16> = x.iter().copied().filter(|&v| v > 0).collect();
+                t.sort_unstable();
+                t.dedup();
+                t.len() <= m
+            }
+        }
+    }
+
+    fn decode(&self, x: &[u16]) -> Design {
+        let mut d = Design::baseline(self.sprag_count);
+        for (v, &l) in x.iter().enumerate() {
+            if l > 0 {
+                for s in self.slots_of(v) {
+                    d.slot_types[s] = self.types[l as usize - 1].name.clone();
+                }
+            }
+        }
+        d
+    }
+
+    fn encode(&self, design: &Design) -> Option<Point> {
+        if design.slot_types.len() != self.sprag_count {
+            return None;
+        }
+        let level = |t: &String| -> Option<u16> {
+            if is_baseline(t) {
+                Some(0)
+            } else {
+                self.level_of.get(t).copied()
+            }
+        };
+        let x: Point = (0..self.vars())
+            .map(|v| level(&design.slot_types[self.slots_of(v)[0]]))
+            .collect::<Option<_>>()?;
+        // The point must reproduce the design exactly (no long sprag outside the allowed
+        // slots, every sector alike under symmetry).
+        (self.is_valid(&x) && self.decode(&x) == *design).then_some(x)
+    }
+
+    fn features(&self, x: &[u16]) -> Vec<f64> {
+        let mut f: Vec<f64> = x
+            .iter()
+            .map(|&l| {
+                if l == 0 {
+                    0.0
+                } else {
+                    self.types[l as usize - 1].difference_m / self.delta_max
+                }
+            })
+            .collect();
+        f.sort_by(|a, b| b.total_cmp(a));
+        f.push(gap_spread(&self.long_slots(x), self.sprag_count) / self.sprag_count.max(1) as f64);
+        f
+    }
+
+    fn enumerable(&self) -> bool {
+        self.enumerable
+    }
+
+    fn size(&self) -> f64 {
+        let a = self.allowed.len();
+        let t = self.types.len() as f64;
+        let choose = |n: usize, k: usize| -> f64 {
+            (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+        };
+        let per_sector: f64 = self
+            .long_per_sector
+            .iter()
+            .filter(|&&c| c <= a)
+            .map(|&c| {
+                let layouts = choose(a, c);
+                match self.max_types {
+                    None => layouts * t.powi(c as i32),
+                    Some(1) => layouts * t,
+                    Some(_) => {
+                        layouts * (t + t * (t - 1.0) / 2.0 * (2f64.powi(c as i32) - 2.0).max(0.0))
+                    }
+                }
+            })
+            .sum();
+        if self.symmetric {
+            per_sector
+        } else {
+            per_sector.powi(self.sectors as i32)
+        }
+    }
+
+    fn seeds(&self) -> Vec<Point> {
+        self.seeds.iter().filter_map(|d| self.encode(d)).collect()
+    }
+
+    fn sample(&self, rng: &mut SplitMix64) -> Option<Point> {
+        let a = self.allowed.len();
+        let t = self.types.len();
+        if a == 0 || t == 0 || self.long_per_sector.is_empty() {
+            return None;
+        }
+        let palette: Vec<u16> = match self.max_types {
+            None => Vec::new(),
+            Some(m) => {
+                let mut all: Vec<u16> = (1..=t as u16).collect();
+                rng.shuffle(&mut all);
+                all.truncate(m.min(t));
+                all
+            }
+        };
+        let sectors = if self.symmetric { 1 } else { self.sectors };
+        let mut x: Point = vec![0; a * sectors];
+        for k in 0..sectors {
+            let c = self.long_per_sector[rng.below(self.long_per_sector.len())];
+            let mut idx: Vec<usize> = (0..a).collect();
+            rng.shuffle(&mut idx);
+            for &j in idx.iter().take(c.min(a)) {
+                x[k * a + j] = if palette.is_empty() {
+                    1 + rng.below(t) as u16
+                } else {
+                    palette[rng.below(palette.len())]
+                };
+            }
+        }
+        self.is_valid(&x).then_some(x)
+    }
 }

@@ -459,6 +459,171 @@ impl Gp {
     }
 }
 
+/// The covariance of a growing set of inputs under fixed hyperparameters, factorised once and
+/// extended point by point (incremental Cholesky: `O(n²)` per added point instead of a new
+/// `O(n³)` factorisation), so that the surrogate loop refits hyperparameters only now and then.
+///
+/// Targets are attached with [`targets`](Self::targets) (standardised there, as in
+/// [`Gp::fit`]); several targets (e.g. ParEGO's scalarisations of one batch) share the factor
+/// and the per-point kernel rows of [`row`](Self::row), so a query point costs one triangular
+/// solve for all of them.
+#[derive(Clone, Debug)]
+pub struct GpFactor {
+    kernel: Kernel,
+    hyper: Hyperparameters,
+    inv_ls2: Vec<f64>,
+    nugget: f64,
+    x: Vec<Vec<f64>>,
+    /// Lower-triangular factor by rows: row `i` holds `L[i][0..=i]`.
+    l: Vec<Vec<f64>>,
+}
+
+/// What the factor needs of one query point: its covariances with the inputs, the solve
+/// `L⁻¹k*` folded into the latent variance (standardised units).
+#[derive(Clone, Debug)]
+pub struct KernelRow {
+    kstar: Vec<f64>,
+    var: f64,
+}
+
+/// Standardised targets attached to a [`GpFactor`]: mean, scale and `α = K⁻¹ y_std`.
+#[derive(Clone, Debug)]
+pub struct Targets {
+    mean: f64,
+    scale: f64,
+    alpha: Vec<f64>,
+}
+
+impl GpFactor {
+    /// A factor of the inputs `x` under `hyper` (an error if the covariance cannot be factorised
+    /// even with escalated jitter).
+    pub fn new(
+        kernel: Kernel,
+        hyper: &Hyperparameters,
+        nugget: f64,
+        x: &[Vec<f64>],
+    ) -> Result<Self, SurrogateError> {
+        let mut f = Self {
+            kernel,
+            inv_ls2: hyper.length_scales.iter().map(|l| 1.0 / (l * l)).collect(),
+            hyper: hyper.clone(),
+            nugget,
+            x: Vec::with_capacity(x.len()),
+            l: Vec::with_capacity(x.len()),
+        };
+        for p in x {
+            f.push(p)?;
+        }
+        Ok(f)
+    }
+
+    /// The hyperparameters the factor was built with.
+    pub fn hyperparameters(&self) -> &Hyperparameters {
+        &self.hyper
+    }
+
+    /// Number of inputs.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether the factor holds no input.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    fn cov(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.hyper.signal_variance * self.kernel.corr(scaled_dist2(a, b, &self.inv_ls2))
+    }
+
+    /// `L⁻¹ b` by forward substitution.
+    fn forward(&self, b: &[f64]) -> Vec<f64> {
+        let mut v = Vec::with_capacity(b.len());
+        for (i, row) in self.l.iter().enumerate() {
+            let s: f64 = row[..i].iter().zip(&v).map(|(a, b)| a * b).sum();
+            v.push((b[i] - s) / row[i]);
+        }
+        v
+    }
+
+    /// `L⁻ᵀ b` by back substitution.
+    fn backward(&self, b: &[f64]) -> Vec<f64> {
+        let n = b.len();
+        let mut x = b.to_vec();
+        for i in (0..n).rev() {
+            x[i] /= self.l[i][i];
+            let xi = x[i];
+            for (xk, lik) in x[..i].iter_mut().zip(&self.l[i][..i]) {
+                *xk -= lik * xi;
+            }
+        }
+        x
+    }
+
+    /// Adds one input: the factor grows by one row (`O(n²)`). A point that duplicates an input
+    /// gets escalated jitter on its diagonal.
+    pub fn push(&mut self, p: &[f64]) -> Result<(), SurrogateError> {
+        if p.iter().any(|v| !v.is_finite()) {
+            return Err(SurrogateError::NonFinite);
+        }
+        if self.x.first().is_some_and(|q| q.len() != p.len()) || p.len() != self.inv_ls2.len() {
+            return Err(SurrogateError::Dimension);
+        }
+        let k: Vec<f64> = self.x.iter().map(|q| self.cov(q, p)).collect();
+        let mut row = self.forward(&k);
+        let diag = self.hyper.signal_variance + self.hyper.noise_variance + self.nugget;
+        let mut d2 = diag - row.iter().map(|v| v * v).sum::<f64>();
+        let floor = 1e-10 * diag.max(f64::MIN_POSITIVE);
+        if d2.is_nan() || d2 <= floor {
+            d2 = floor.max(d2.abs() + floor);
+        }
+        row.push(d2.sqrt());
+        if !row.iter().all(|v| v.is_finite()) {
+            return Err(SurrogateError::FitFailed);
+        }
+        self.l.push(row);
+        self.x.push(p.to_vec());
+        Ok(())
+    }
+
+    /// Attaches targets (one per input, standardised here).
+    pub fn targets(&self, y: &[f64]) -> Result<Targets, SurrogateError> {
+        let n = self.x.len();
+        if y.len() != n || n == 0 {
+            return Err(SurrogateError::TooFewPoints {
+                got: y.len().min(n),
+                need: n.max(1),
+            });
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(SurrogateError::NonFinite);
+        }
+        let mean = y.iter().sum::<f64>() / n as f64;
+        let var = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+        let scale = if var > 0.0 { var.sqrt() } else { 1.0 };
+        let ys: Vec<f64> = y.iter().map(|v| (v - mean) / scale).collect();
+        let alpha = self.backward(&self.forward(&ys));
+        Ok(Targets { mean, scale, alpha })
+    }
+
+    /// The kernel row of a query point (shared by every set of targets).
+    pub fn row(&self, x: &[f64]) -> KernelRow {
+        let kstar: Vec<f64> = self.x.iter().map(|q| self.cov(q, x)).collect();
+        let v = self.forward(&kstar);
+        let var = (self.hyper.signal_variance - v.iter().map(|a| a * a).sum::<f64>()).max(0.0);
+        KernelRow { kstar, var }
+    }
+
+    /// The prediction for targets `t` at a query point's kernel row.
+    pub fn predict(&self, t: &Targets, row: &KernelRow) -> Prediction {
+        let m: f64 = row.kstar.iter().zip(&t.alpha).map(|(a, b)| a * b).sum();
+        Prediction {
+            mean: t.mean + t.scale * m,
+            std: t.scale * row.var.sqrt(),
+        }
+    }
+}
+
 /// One L-BFGS run; `None` if argmin reports an error (the caller falls back to the start).
 fn optimise(lik: &Likelihood<'_>, start: Vec<f64>, max_iters: u64) -> Option<(f64, Vec<f64>)> {
     let line_search = MoreThuenteLineSearch::new();
@@ -534,6 +699,42 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn incremental_factor_matches_the_fitted_gp() {
+        let (x, y) = data(25, 5);
+        let mut rng = SplitMix64::new(1);
+        let gp = Gp::fit(&x, &y, &GpSettings::default(), &mut rng, None).unwrap();
+        // Built from the first 10 points and extended one by one to all 25.
+        let mut f = GpFactor::new(
+            Kernel::Matern52,
+            gp.hyperparameters(),
+            GpSettings::default().nugget,
+            &x[..10],
+        )
+        .unwrap();
+        for p in &x[10..] {
+            f.push(p).unwrap();
+        }
+        assert_eq!(f.len(), 25);
+        let t = f.targets(&y).unwrap();
+        let mut g = SplitMix64::new(77);
+        for _ in 0..20 {
+            let q = vec![g.next_f64(), g.next_f64()];
+            let a = gp.predict(&q);
+            let b = f.predict(&t, &f.row(&q));
+            assert!(
+                (a.mean - b.mean).abs() < 1e-6 * (1.0 + a.mean.abs()),
+                "{a:?} {b:?}"
+            );
+            assert!((a.std - b.std).abs() < 1e-5 * (1.0 + a.std), "{a:?} {b:?}");
+        }
+        // A duplicated input is absorbed by jitter, not an error.
+        f.push(&x[0].clone()).unwrap();
+        assert!(f.targets(&[y.clone(), vec![y[0]]].concat()).is_ok());
+        assert!(f.push(&[f64::NAN, 0.0]).is_err());
+        assert!(f.push(&[0.0]).is_err());
     }
 
     #[test]

@@ -25,17 +25,25 @@
 //! targets, but a [`SuccessModel`] (a kernel-smoothed success rate, see there) multiplies the
 //! acquisition, so candidates near failed designs are less attractive.
 //!
+//! **Spaces too large to list** ([`encoding`]): a problem may describe its space as a
+//! mixed-integer [`Encoding`] (one small integer per variable, e.g. a slot's sprag type or its
+//! Δ on the grid); the search then proposes designs by maximising the acquisition over the
+//! encoding ([`Maximiser`]: a seeded random pool, the neighbours of the incumbent front and
+//! hill climbs from the best of them), never by scoring a list of the whole space.
+//!
 //! **Randomness** comes from [`SplitMix64`](crate::rng::SplitMix64) seeded from the study's
 //! seed; every draw is made in a fixed order, so a search is reproducible.
 
 pub mod acquisition;
+pub mod encoding;
 pub mod gp;
 
 pub use acquisition::{
     Acquisition, SuccessModel, augmented_tchebycheff, ehvi_2d, expected_improvement, hvi_2d,
     simplex_weights,
 };
-pub use gp::{Gp, GpSettings, Hyperparameters, Kernel, Prediction};
+pub use encoding::{Encoding, Maximiser, Point};
+pub use gp::{Gp, GpFactor, GpSettings, Hyperparameters, Kernel, KernelRow, Prediction, Targets};
 
 /// Errors of the surrogate models.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
