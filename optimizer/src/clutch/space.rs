@@ -477,3 +477,86 @@ impl Encoding<Design> for ClutchEncoding {
         self.is_valid(&x).then_some(x)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surrogate::Encoding;
+
+    fn load(file: &str) -> Study {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../studies")
+            .join(file);
+        crate::study::load(&path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn encoding_of_an_enumerable_space_holds_exactly_its_candidates() {
+        let study = load("extended.toml");
+        let enc = ClutchEncoding::new(&study);
+        assert!(enc.enumerable());
+        let list = candidates(&study);
+        // Every listed candidate but the baseline (no long sprag: outside long_per_sector)
+        // encodes, and decodes back to itself.
+        let mut encoded = 0usize;
+        for d in &list {
+            match enc.encode(d) {
+                Some(x) => {
+                    assert!(enc.is_valid(&x));
+                    assert_eq!(&enc.decode(&x), d);
+                    encoded += 1;
+                }
+                None => assert_eq!(d.long_count(), 0, "{d}"),
+            }
+        }
+        assert_eq!(encoded, list.len() - 1);
+        // The encoding's count matches the list (less the baseline).
+        assert_eq!(enc.size().round() as usize, list.len() - 1);
+        // Random points are valid, in the list, and never a third long type.
+        let set: std::collections::HashSet<&Design> = list.iter().collect();
+        let mut rng = SplitMix64::new(9);
+        for _ in 0..300 {
+            let x = enc.sample(&mut rng).unwrap();
+            assert!(set.contains(&enc.decode(&x)));
+            for n in enc.neighbours(&x) {
+                assert!(set.contains(&enc.decode(&n)), "{:?}", enc.decode(&n));
+            }
+        }
+    }
+
+    #[test]
+    fn open_spaces_list_only_their_named_designs_and_encode_the_rest() {
+        let graded = load("graded.toml");
+        assert!(!enumerable(&graded));
+        let list = candidates(&graded);
+        assert_eq!(list.len(), 1 + graded.space.mixed.len());
+        let enc = ClutchEncoding::new(&graded);
+        // 31^5 - 1 patterns (every slot short or one of 30 Δ, at least one long).
+        assert_eq!(enc.size(), 31f64.powi(5) - 1.0);
+        // The named mixes (three levels: short, B, D) are seeds of the search.
+        assert_eq!(enc.seeds().len(), graded.space.mixed.len());
+        let mut rng = SplitMix64::new(3);
+        let many_types = (0..200)
+            .filter_map(|_| enc.sample(&mut rng))
+            .filter(|x| enc.decode(x).long_types().len() >= 3)
+            .count();
+        assert!(many_types > 0);
+
+        let asym = load("asymmetric.toml");
+        let enc = ClutchEncoding::new(&asym);
+        assert_eq!(enc.levels().len(), 12);
+        assert_eq!(enc.size(), 1295f64.powi(3));
+        let mut rng = SplitMix64::new(5);
+        let x = (0..100)
+            .filter_map(|_| enc.sample(&mut rng))
+            .find(|x| x[0..4] != x[4..8])
+            .expect("a point whose sectors differ");
+        let d = enc.decode(&x);
+        assert_eq!(enc.encode(&d), Some(x.clone()));
+        // Slot 0 of every sector stays short; a sector without a long sprag is invalid.
+        assert!((0..3).all(|k| d.slot_types[k * 5] == BASELINE));
+        let mut empty = x.clone();
+        empty[0..4].fill(0);
+        assert!(!enc.is_valid(&empty));
+    }
+}

@@ -1,0 +1,285 @@
+#!/usr/bin/env python3
+"""Side-by-side search efficiency: exhaustive (where feasible), pymoo NSGA-II driven through
+`optimize evaluate` (streaming JSON lines, one design per line), and the surrogate search
+(ParEGO and EHVI, through the `search` example of the optimizer crate), on the studies
+extended, graded and asymmetric. Outside CI; see bench/README.md.
+
+Install (once):  python3 -m pip install -r bench/requirements.txt     (pymoo==0.6.2)
+Build (once):    cargo build --release && cargo build --release -p optimizer --example search
+Run:             python3 bench/nsga2_vs_surrogate.py [--seeds 1-5] [--studies extended,graded,asymmetric]
+
+For every study it prints a table: per strategy, the unique simulations needed to reach 95 % and
+99 % of the reference front's hypervolume (median and range over the seeds; "-" if never
+reached), the final hypervolume share, the wall time and the peak memory (RSS of the searching
+process: the `search` example, or the `optimize evaluate` server for NSGA-II). The reference
+front is the exhaustive one where the space can be enumerated (extended), else the best front
+of every run of the table together with a long NSGA-II run (stated in the output). The
+hypervolume reference point is derived as the optimizer does (worst + 10 % per objective) from
+the feasible designs of the exhaustive run, or of every run together.
+"""
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OPTIMIZE = os.path.join(ROOT, "target", "release", "optimize")
+SEARCH = os.path.join(ROOT, "target", "release", "examples", "search")
+INF = float("inf")
+
+
+# ---------------------------------------------------------------- encodings for NSGA-II
+
+
+def type_name(um):
+    """Name of the long type with Δ = um µm in these studies (A-E keep their names)."""
+    named = {5: "A", 10: "B", 15: "C", 20: "D", 25: "E"}
+    return named.get(um, f"d{um}")
+
+
+def spec(assign):
+    """Explicit SPEC from {type: [slots]}."""
+    parts = [f"{t}@{','.join(str(s) for s in sorted(v))}" for t, v in sorted(assign.items()) if v]
+    return "+".join(parts) if parts else "baseline"
+
+
+def extended_design(x):
+    # x = [ta, tb, s0..s4]: types (Δ = t+1 µm), per slot of a sector 0 short / 1 ta / 2 tb.
+    ta, tb = int(x[0]) + 1, int(x[1]) + 1
+    assign = {}
+    for j in range(5):
+        v = int(x[2 + j])
+        if v:
+            t = type_name(ta if v == 1 else tb)
+            assign.setdefault(t, []).extend(k * 5 + j for k in range(3))
+    return spec(assign), True
+
+
+def graded_design(x):
+    # x = [Δ0..Δ4] in µm per slot of a sector (0 short).
+    assign = {}
+    for j in range(5):
+        if int(x[j]):
+            assign.setdefault(type_name(int(x[j])), []).extend(k * 5 + j for k in range(3))
+    return spec(assign), True
+
+
+def asymmetric_design(x):
+    # x = 12 levels (0 short, 1-5 = A-E) for slots 1-4 of sectors 0-2; 1-4 long per sector.
+    assign, ok = {}, True
+    for k in range(3):
+        levels = [int(v) for v in x[4 * k: 4 * k + 4]]
+        ok &= 1 <= sum(1 for v in levels if v) <= 4
+        for j, v in enumerate(levels):
+            if v:
+                assign.setdefault("ABCDE"[v - 1], []).append(k * 5 + 1 + j)
+    return spec(assign), ok
+
+
+STUDIES = {
+    "extended": ("studies/extended.toml", [0, 0, 0, 0, 0, 0, 0], [29, 29, 2, 2, 2, 2, 2], extended_design, True),
+    "graded": ("studies/graded.toml", [0] * 5, [30] * 5, graded_design, False),
+    "asymmetric": ("studies/asymmetric.toml", [0] * 12, [5] * 12, asymmetric_design, False),
+}
+
+
+# ---------------------------------------------------------------- hypervolume
+
+
+def front(points):
+    pts = sorted(set(points))
+    out, best = [], INF
+    for p in pts:
+        if p[1] < best:
+            out.append(p)
+            best = p[1]
+    return out
+
+
+def hv(points, ref):
+    f = [p for p in front(points) if p[0] < ref[0] and p[1] < ref[1]]
+    total, prev = 0.0, ref[1]
+    for p in f:  # ascending f1, descending f2
+        total += (ref[0] - p[0]) * (prev - p[1])
+        prev = p[1]
+    return total
+
+
+def ref_point(points, margin=0.1):
+    out = []
+    for j in range(2):
+        vals = [p[j] for p in points]
+        w, b = max(vals), min(vals)
+        off = margin * max(abs(w), w - b)
+        out.append(w + off if off > 0 else w + 1.0)
+    return out
+
+
+def sims_to(seq, ref, target):
+    """Simulations until the feasible front of `seq` (ordered (feasible, point) per simulation)
+    reaches `target` hypervolume; None if never."""
+    pts = []
+    for n, (ok, p) in enumerate(seq, 1):
+        if ok:
+            pts.append(p)
+            if hv(pts, ref) >= target:
+                return n
+    return None
+
+
+# ---------------------------------------------------------------- runs
+
+
+def timed(cmd):
+    """Runs cmd under /usr/bin/time; returns (stdout, wall s, peak RSS MB)."""
+    t0 = time.time()
+    p = subprocess.run(["/usr/bin/time", "-f", "%M"] + cmd, capture_output=True, text=True, cwd=ROOT)
+    wall = time.time() - t0
+    if p.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{p.stderr}")
+    return p.stdout, wall, int(p.stderr.strip().splitlines()[-1]) / 1024
+
+
+def rust_search(study, strategy, seed=1, acquisition="parego"):
+    out, wall, mb = timed([SEARCH, study, "--strategy", strategy, "--seed", str(seed), "--acquisition", acquisition])
+    j = json.loads(out)
+    seq = [(e[2], tuple(e[3])) for e in j["evaluations"] if e[3] is not None] + [
+        (False, None) for e in j["evaluations"] if e[3] is None
+    ]
+    return {"seq": seq, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
+
+
+class Evaluate:
+    """A streaming `optimize evaluate` server: one design per line in, one answer per line out."""
+
+    def __init__(self, study):
+        self.p = subprocess.Popen([OPTIMIZE, "evaluate", study, "--no-cache", "--jobs", "1"], cwd=ROOT,
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+
+    def ask(self, design):
+        self.p.stdin.write(json.dumps({"design": design}) + "\n")
+        self.p.stdin.flush()
+        return json.loads(self.p.stdout.readline())
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.wait()
+
+
+def nsga2(study, lo, hi, decode, seed, max_sims):
+    import numpy as np
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+    from pymoo.operators.repair.rounding import RoundingRepair
+    from pymoo.operators.sampling.rnd import IntegerRandomSampling
+
+    problem = Problem(n_var=len(lo), n_obj=2, n_ieq_constr=1, xl=np.array(lo), xu=np.array(hi), vtype=int)
+    algo = NSGA2(pop_size=40, sampling=IntegerRandomSampling(),
+                 crossover=SBX(prob=1.0, eta=3.0, vtype=float, repair=RoundingRepair()),
+                 mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()), eliminate_duplicates=True)
+    algo.setup(problem, termination=("n_gen", 100000), seed=seed, verbose=False)
+    server = Evaluate(study)
+    known, seq = {}, []
+    t0 = time.time()
+    while len(seq) < max_sims:
+        pop = algo.ask()
+        F, G = [], []
+        for x in pop.get("X"):
+            d, in_space = decode(np.round(x).astype(int))
+            if d not in known:
+                if not in_space:
+                    known[d] = (False, None)
+                else:
+                    a = server.ask(d)
+                    o = a.get("objectives")
+                    if a.get("source") != "simulated":  # screened: no simulation
+                        known[d] = (False, None)
+                    else:
+                        pt = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if o else None
+                        known[d] = (bool(a["feasible"]) and pt is not None, pt)
+                        seq.append(known[d])
+            ok, pt = known[d]
+            F.append(pt if pt is not None else (1e12, 1e12))
+            G.append([0.0 if ok else 1.0])
+        pop.set("F", np.array(F, dtype=float))
+        pop.set("G", np.array(G, dtype=float))
+        algo.tell(infills=pop)
+    wall = time.time() - t0
+    server.close()
+    mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"seq": seq, "wall": wall, "mb": mb}
+
+
+# ---------------------------------------------------------------- table
+
+
+def fmt_counts(vals):
+    got = [v for v in vals if v is not None]
+    if not got:
+        return "-"
+    med = statistics.median(got)
+    miss = len(vals) - len(got)
+    s = f"{med:.0f} ({min(got)}-{max(got)})"
+    return s + (f", {miss} of {len(vals)} never" if miss else "")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", default="1-5")
+    ap.add_argument("--studies", default="extended,graded,asymmetric")
+    ap.add_argument("--nsga2-sims", type=int, default=1500, help="NSGA-II simulations per seed")
+    ap.add_argument("--long-nsga2-sims", type=int, default=4000, help="the reference NSGA-II run (non-enumerable studies)")
+    ap.add_argument("--json", default=None, help="also write every run's figures here")
+    a = ap.parse_args()
+    lo_s, _, hi_s = a.seeds.partition("-")
+    seeds = list(range(int(lo_s), int(hi_s or lo_s) + 1))
+    report = {}
+    for name in a.studies.split(","):
+        study, lo, hi, decode, enumerable = STUDIES[name]
+        runs = {}
+        if enumerable:
+            runs["exhaustive"] = [rust_search(study, "exhaustive")]
+        runs["NSGA-II (pop 40)"] = [nsga2(study, lo, hi, decode, s, a.nsga2_sims) for s in seeds]
+        runs["surrogate ParEGO"] = [rust_search(study, "surrogate", s, "parego") for s in seeds]
+        runs["surrogate EHVI"] = [rust_search(study, "surrogate", s, "ehvi") for s in seeds]
+        if enumerable:
+            ref_pts = [p for ok, p in runs["exhaustive"][0]["seq"] if ok]
+            ref_note = "reference front: the exhaustive search (every candidate simulated)"
+        else:
+            long = nsga2(study, lo, hi, decode, 1000, a.long_nsga2_sims)
+            ref_pts = [p for r in sum(runs.values(), []) + [long] for ok, p in r["seq"] if ok]
+            ref_note = (f"reference front: the best front of every run below together with a long NSGA-II run "
+                        f"(seed 1000, {len(long['seq'])} simulations); the space cannot be enumerated")
+        rp = ref_point(ref_pts)
+        hv_ref = hv(ref_pts, rp)
+        print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point {rp[0]:.6g}, {rp[1]:.6g}; "
+              f"seeds {seeds[0]}-{seeds[-1]}\n")
+        print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s (median) | peak MB (median) |")
+        print("|---|---|---|---|---|---|---|")
+        rows = {}
+        for strat, rs in runs.items():
+            t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
+            t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
+            share = [hv([p for ok, p in r["seq"] if ok], rp) / hv_ref for r in rs]
+            sims = [len(r["seq"]) for r in rs]
+            walls = [r["wall"] for r in rs]
+            mbs = [r["mb"] for r in rs]
+            print(f"| {strat} | {len(rs)} | {fmt_counts(t95)} | {fmt_counts(t99)} | "
+                  f"{statistics.median(share) * 100:.2f} % ({min(share) * 100:.2f}-{max(share) * 100:.2f}) | "
+                  f"{statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
+            rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls, "peak_mb": mbs}
+        report[name] = {"reference": ref_note, "reference_point": rp, "hv_ref": hv_ref, "rows": rows}
+        sys.stdout.flush()
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(report, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,135 @@
+//! The design search of a study alone (no statics, report or analyses), timed, with every
+//! evaluated design in evaluation order: the measuring tool of `bench/nsga2_vs_surrogate.py`
+//! (README "Search at scale"). No cache, so every outcome is simulated in this run.
+//!
+//! ```text
+//! cargo run --release -p optimizer --example search -- STUDY [--strategy exhaustive|surrogate]
+//!     [--seed N] [--acquisition parego|ehvi] [--budget N] [--jobs N]
+//! ```
+//!
+//! Prints one JSON object on stdout: the settings, `search_wall_s` (the executor's run, from
+//! the candidate list to the ranked front), the counts, the termination, the hypervolume and
+//! `evaluations`: `[design, iteration, feasible, objectives]` for every simulated design,
+//! ordered by iteration (then candidate order), i.e. the order in which they were simulated up
+//! to the order inside one batch.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use optimizer::clutch::{problem::ClutchProblem, setup, space};
+use optimizer::evaluator::{Evaluator, Source};
+use optimizer::problem::Problem;
+use optimizer::search::{Executor, Strategy, SurrogateSettings};
+use optimizer::surrogate::Acquisition;
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("search: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let mut args = std::env::args().skip(1);
+    let mut study: Option<PathBuf> = None;
+    let (mut strategy, mut seed, mut acquisition, mut budget, mut jobs) = (
+        None::<String>,
+        None::<u64>,
+        None::<String>,
+        None::<usize>,
+        2usize,
+    );
+    while let Some(a) = args.next() {
+        let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
+        match a.as_str() {
+            "--strategy" => strategy = Some(value("--strategy")?),
+            "--seed" => {
+                seed = Some(
+                    value("--seed")?
+                        .parse()
+                        .map_err(|e| format!("--seed: {e}"))?,
+                )
+            }
+            "--acquisition" => acquisition = Some(value("--acquisition")?),
+            "--budget" => {
+                budget = Some(
+                    value("--budget")?
+                        .parse()
+                        .map_err(|e| format!("--budget: {e}"))?,
+                )
+            }
+            "--jobs" => {
+                jobs = value("--jobs")?
+                    .parse()
+                    .map_err(|e| format!("--jobs: {e}"))?
+            }
+            s if s.starts_with("--") => return Err(format!("unknown option {s}")),
+            s => study = Some(PathBuf::from(s)),
+        }
+    }
+    let path = study.ok_or("usage: search STUDY [options]")?;
+    let study = optimizer::study::load(&path).map_err(|e| e.to_string())?;
+    let setup = setup::setup(&study).map_err(|e| e.to_string())?;
+    let problem = ClutchProblem::new(setup).map_err(|e| e.to_string())?;
+    let s = &problem.setup.study.search;
+    let kind = strategy.unwrap_or_else(|| s.strategy.clone());
+    let acquisition = acquisition.unwrap_or_else(|| s.acquisition.clone());
+    let strat = if kind == "exhaustive" {
+        Strategy::Exhaustive
+    } else {
+        Strategy::Surrogate(SurrogateSettings {
+            budget: budget.unwrap_or(s.budget),
+            initial: s.initial,
+            batch: s.batch,
+            seed: seed.unwrap_or(s.seed),
+            acquisition: if acquisition == "ehvi" {
+                Acquisition::Ehvi
+            } else {
+                Acquisition::Parego
+            },
+            ..SurrogateSettings::default()
+        })
+    };
+    let t0 = Instant::now();
+    let candidates = space::candidates(&problem.setup.study);
+    let evaluator = Evaluator::new(&problem, None, jobs).map_err(|e| e.to_string())?;
+    let out = Executor::new(&evaluator, &strat)
+        .map_err(|e| e.to_string())?
+        .run(&candidates)
+        .map_err(|e| e.to_string())?;
+    let wall = t0.elapsed().as_secs_f64();
+    let mut evals: Vec<(usize, usize, serde_json::Value)> = out
+        .records
+        .iter()
+        .filter(|r| r.record.source == Source::Simulated)
+        .map(|r| {
+            (
+                r.iteration.unwrap_or(0),
+                r.candidate,
+                serde_json::json!([
+                    r.record.design.explicit_spec(),
+                    r.iteration,
+                    r.record.outcome.is_feasible(),
+                    r.record.outcome.objectives,
+                ]),
+            )
+        })
+        .collect();
+    evals.sort_by_key(|e| (e.0, e.1));
+    let j = serde_json::json!({
+        "study": problem.setup.study.name,
+        "strategy": kind,
+        "acquisition": acquisition,
+        "seed": seed.unwrap_or(s.seed),
+        "proposal": s.proposal,
+        "objectives": problem.objective_names(),
+        "candidates_listed": candidates.len(),
+        "search_wall_s": wall,
+        "counts": out.counts,
+        "termination": out.termination,
+        "hypervolume": out.hypervolume,
+        "evaluations": evals.into_iter().map(|e| e.2).collect::<Vec<_>>(),
+    });
+    println!("{j}");
+    Ok(())
+}
