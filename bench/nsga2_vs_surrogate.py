@@ -20,7 +20,6 @@ the feasible designs of the exhaustive run, or of every run together.
 import argparse
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -166,8 +165,18 @@ class Evaluate:
         return json.loads(self.p.stdout.readline())
 
     def close(self):
+        """Ends the server; returns its peak RSS in MB (VmHWM, read before it exits)."""
+        peak = 0.0
+        try:
+            with open(f"/proc/{self.p.pid}/status") as f:
+                for line in f:
+                    if line.startswith("VmHWM:"):
+                        peak = int(line.split()[1]) / 1024
+        except OSError:
+            pass
         self.p.stdin.close()
         self.p.wait()
+        return peak
 
 
 def nsga2(study, lo, hi, decode, seed, max_sims):
@@ -211,8 +220,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
         pop.set("G", np.array(G, dtype=float))
         algo.tell(infills=pop)
     wall = time.time() - t0
-    server.close()
-    mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    mb = server.close()
     return {"seq": seq, "wall": wall, "mb": mb}
 
 
@@ -235,7 +243,10 @@ def main():
     ap.add_argument("--studies", default="extended,graded,asymmetric")
     ap.add_argument("--nsga2-sims", type=int, default=1500, help="NSGA-II simulations per seed")
     ap.add_argument("--long-nsga2-sims", type=int, default=4000, help="the reference NSGA-II run (non-enumerable studies)")
-    ap.add_argument("--json", default=None, help="also write every run's figures here")
+    ap.add_argument("--json", default=None, help="also write every run's figures and simulation sequences here")
+    ap.add_argument("--reference", choices=["feasible", "front"], default="feasible",
+                    help="hypervolume reference point: worst + 10 %% over every feasible design of the reference "
+                         "(as the optimizer's summary; default), or over the reference front's points only")
     a = ap.parse_args()
     lo_s, _, hi_s = a.seeds.partition("-")
     seeds = list(range(int(lo_s), int(hi_s or lo_s) + 1))
@@ -256,16 +267,19 @@ def main():
             ref_pts = [p for r in sum(runs.values(), []) + [long] for ok, p in r["seq"] if ok]
             ref_note = (f"reference front: the best front of every run below together with a long NSGA-II run "
                         f"(seed 1000, {len(long['seq'])} simulations); the space cannot be enumerated")
-        rp = ref_point(ref_pts)
+        rp = ref_point(front(ref_pts) if a.reference == "front" else ref_pts)
         hv_ref = hv(ref_pts, rp)
-        print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point {rp[0]:.6g}, {rp[1]:.6g}; "
+        print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point ({a.reference}) {rp[0]:.6g}, {rp[1]:.6g}; "
               f"seeds {seeds[0]}-{seeds[-1]}\n")
         print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s (median) | peak MB (median) |")
         print("|---|---|---|---|---|---|---|")
         rows = {}
         for strat, rs in runs.items():
-            t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
-            t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
+            if strat == "exhaustive":  # one batch: the front is known only once all are simulated
+                t95 = t99 = [len(r["seq"]) for r in rs]
+            else:
+                t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
+                t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
             share = [hv([p for ok, p in r["seq"] if ok], rp) / hv_ref for r in rs]
             sims = [len(r["seq"]) for r in rs]
             walls = [r["wall"] for r in rs]
@@ -273,7 +287,8 @@ def main():
             print(f"| {strat} | {len(rs)} | {fmt_counts(t95)} | {fmt_counts(t99)} | "
                   f"{statistics.median(share) * 100:.2f} % ({min(share) * 100:.2f}-{max(share) * 100:.2f}) | "
                   f"{statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
-            rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls, "peak_mb": mbs}
+            rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls,
+                           "peak_mb": mbs, "sequences": [r["seq"] for r in rs]}
         report[name] = {"reference": ref_note, "reference_point": rp, "hv_ref": hv_ref, "rows": rows}
         sys.stdout.flush()
     if a.json:
