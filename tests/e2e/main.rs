@@ -7,6 +7,7 @@
 //! | `main_job` | the mission: the recommendation is the declared rule's pick, re-derived from `evaluations.csv` |
 //! | `rule_is_real` | the rule with a type removed picks what the rule says |
 //! | `strategies` | exhaustive vs a study whose own strategy is the surrogate |
+//! | `search_scale` | the main job on the studies too large to enumerate (encoding search) |
 //! | `determinism` | outputs identical across `--jobs` |
 //! | `interrupt` | SIGINT and SIGKILL mid-run, then resume |
 //! | `cache` | cache corruption and sharing |
@@ -28,6 +29,7 @@ mod interrupt;
 mod main_job;
 mod report_render;
 mod rule_is_real;
+mod search_scale;
 mod simulate_evaluate;
 mod statics_regression;
 mod strategies;

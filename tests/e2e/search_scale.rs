@@ -7,14 +7,9 @@
 //! bit-identical reruns, exhaustive search refused, and bad `proposal` input named by file,
 //! key and line.
 
-// The helpers of the one e2e binary (tests/e2e/), of which this test uses a subset.
-#[path = "e2e/common.rs"]
-#[allow(dead_code)]
-mod common;
-
 use std::collections::BTreeSet;
 
-use common::*;
+use crate::common::*;
 
 /// The study with a smaller budget (the real one is measured by bench/, not here).
 fn small(dir: &std::path::Path, file: &str, budget: usize) -> std::path::PathBuf {
