@@ -464,24 +464,7 @@ impl SurrogateStrategy {
         b: usize,
     ) -> Option<Step> {
         let k = state.objective_count;
-        let lo: Vec<f64> = (0..k)
-            .map(|j| yf.iter().map(|v| v[j]).fold(f64::INFINITY, f64::min))
-            .collect();
-        let hi: Vec<f64> = (0..k)
-            .map(|j| yf.iter().map(|v| v[j]).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let norm = |v: &[f64]| -> Vec<f64> {
-            (0..k)
-                .map(|j| {
-                    if hi[j] > lo[j] {
-                        (v[j] - lo[j]) / (hi[j] - lo[j])
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        };
-        let normalised: Vec<Vec<f64>> = yf.iter().map(|v| norm(v)).collect();
+        let normalised = normalise_objectives(yf, k);
         let p_ok: Vec<f64> = open
             .iter()
             .map(|&i| success.probability(&state.features[i]))
@@ -1358,26 +1341,7 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         }
         // ParEGO: one factor (hyperparameters fitted on the first slot's scalarisation at a
         // refit), one set of targets per slot.
-        let lo: Vec<f64> = (0..k)
-            .map(|j| yf.iter().map(|v| v[j]).fold(f64::INFINITY, f64::min))
-            .collect();
-        let hi: Vec<f64> = (0..k)
-            .map(|j| yf.iter().map(|v| v[j]).fold(f64::NEG_INFINITY, f64::max))
-            .collect();
-        let normalised: Vec<Vec<f64>> = yf
-            .iter()
-            .map(|v| {
-                (0..k)
-                    .map(|j| {
-                        if hi[j] > lo[j] {
-                            (v[j] - lo[j]) / (hi[j] - lo[j])
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        let normalised = normalise_objectives(&yf, k);
         let mut overall: Option<(f64, f64)> = None;
         let mut factor: Option<GpFactor> = None;
         for slot in 0..b {
@@ -1444,6 +1408,30 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         }
         Some((Step::Evaluate(Vec::new()), picks, best))
     }
+}
+
+/// The first `k` objectives of every point scaled to [0, 1] over the points (0 where an
+/// objective does not vary): ParEGO's normalisation before scalarising.
+fn normalise_objectives(yf: &[Vec<f64>], k: usize) -> Vec<Vec<f64>> {
+    let lo: Vec<f64> = (0..k)
+        .map(|j| yf.iter().map(|v| v[j]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..k)
+        .map(|j| yf.iter().map(|v| v[j]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    yf.iter()
+        .map(|v| {
+            (0..k)
+                .map(|j| {
+                    if hi[j] > lo[j] {
+                        (v[j] - lo[j]) / (hi[j] - lo[j])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
 }
 
 #[cfg(test)]
