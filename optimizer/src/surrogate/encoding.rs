@@ -270,9 +270,8 @@ mod tests {
     fn maximiser_finds_the_optimum_of_a_smooth_score_without_listing_the_space() {
         // Peak at (12, 0, 5, 17); the space has 160 000 points.
         let target = [12.0, 0.0, 5.0, 17.0];
-        let mut scored = 0usize;
-        let mut score = |pts: &[Point]| {
-            scored += pts.len();
+        // Minus the squared distance to the target.
+        let closeness = |pts: &[Point]| -> Vec<f64> {
             pts.iter()
                 .map(|p| {
                     -p.iter()
@@ -281,6 +280,11 @@ mod tests {
                         .sum::<f64>()
                 })
                 .collect()
+        };
+        let mut scored = 0usize;
+        let mut score = |pts: &[Point]| {
+            scored += pts.len();
+            closeness(pts)
         };
         let mut rng = SplitMix64::new(4);
         let pool: Vec<Point> = (0..50).filter_map(|_| Toy.sample(&mut rng)).collect();
@@ -293,14 +297,7 @@ mod tests {
         // Excluding the optimum gives the best of the rest, never the excluded point.
         let (v2, p2) = Maximiser::default()
             .maximise(&Toy, &pool, &[], &|q| q == [12, 0, 5, 17], &mut |pts| {
-                pts.iter()
-                    .map(|p| {
-                        -p.iter()
-                            .zip(&target)
-                            .map(|(&v, t)| (v as f64 - t).powi(2))
-                            .sum::<f64>()
-                    })
-                    .collect()
+                closeness(pts)
             })
             .unwrap();
         assert_ne!(p2, vec![12, 0, 5, 17]);
