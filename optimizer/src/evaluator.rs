@@ -153,6 +153,16 @@ pub fn build_pool(jobs: usize) -> Result<Arc<rayon::ThreadPool>, EvaluatorError>
 /// Sets at least this large show a "screening" progress stage in [`Evaluator::screen`].
 const SCREEN_PROGRESS_MIN: usize = 2000;
 
+/// What [`Evaluator::screen`] found for one design.
+enum Prescreen {
+    /// In the cache: simulated before under its key, so it passed (not screened now).
+    Cached,
+    /// Screened now and passed.
+    Passed,
+    /// Rejected, with the screen's outcome.
+    Rejected(Outcome),
+}
+
 /// Runs designs of one problem: dedup, screening, cache, parallel simulation.
 pub struct Evaluator<'p, P: Problem> {
     problem: &'p P,
@@ -293,8 +303,8 @@ impl<'p, P: Problem> Evaluator<'p, P> {
     /// Screens one design, through the cache's record of earlier rejections: the screen is
     /// deterministic under one key and can cost as much as a simulation, so a rejection by the
     /// constraints is kept as the key's verdict ([`Cache::put_verdict`]) and read back by later
-    /// runs (the
-    /// robustness samples and sensitivity ends of every run re-screen the same designs). A pass
+    /// runs (the robustness samples and sensitivity ends of every run re-screen the same
+    /// designs). A pass
     /// is not kept (the design is simulated next and its result cached), nor a failure (a
     /// panic or a design the problem cannot read: cheap, and worth reporting afresh).
     fn screen_through_cache(&self, key: &CacheKey, design: &P::Design) -> Option<Outcome> {
@@ -353,9 +363,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             self.progress.start("screening", designs.len());
         }
         let (seen, passing) = (AtomicUsize::new(0), AtomicUsize::new(0));
-        // Per design: `None` passed through the cache (not screened), `Some(None)` passed the
-        // screen, `Some(Some(outcome))` rejected.
-        let screened: Vec<(CacheKey, Option<Option<Outcome>>)> = self.pool.install(|| {
+        let screened: Vec<(CacheKey, Prescreen)> = self.pool.install(|| {
             designs
                 .par_iter()
                 .map(|d| {
@@ -363,20 +371,25 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                         // A cached design was simulated under this key, so it passed the
                         // screen; it is not remembered as passed, so that a corrupt entry is
                         // screened again by `evaluate_stage`.
-                        Ok(k) if self.cache.as_ref().is_some_and(|c| c.has_entry(&k)) => (k, None),
+                        Ok(k) if self.cache.as_ref().is_some_and(|c| c.has_entry(&k)) => {
+                            (k, Prescreen::Cached)
+                        }
                         Ok(k) => {
-                            let o = self.screen_through_cache(&k, d);
-                            (k, Some(o))
+                            let verdict = match self.screen_through_cache(&k, d) {
+                                Some(o) => Prescreen::Rejected(o),
+                                None => Prescreen::Passed,
+                            };
+                            (k, verdict)
                         }
                         Err((k, why)) => (
                             k,
-                            Some(Some(Outcome::failed(format!(
+                            Prescreen::Rejected(Outcome::failed(format!(
                                 "design cannot be serialised: {why}"
-                            )))),
+                            ))),
                         ),
                     };
                     let pass = passing.fetch_add(
-                        usize::from(!matches!(r.1, Some(Some(_)))),
+                        usize::from(!matches!(r.1, Prescreen::Rejected(_))),
                         Ordering::Relaxed,
                     );
                     let done = seen.fetch_add(1, Ordering::Relaxed) + 1;
@@ -397,7 +410,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             passed.extend(
                 screened
                     .iter()
-                    .filter(|(_, o)| matches!(o, Some(None)))
+                    .filter(|(_, o)| matches!(o, Prescreen::Passed))
                     .map(|(k, _)| k.clone()),
             );
         }
@@ -405,7 +418,9 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             .iter()
             .zip(screened)
             .map(|(d, (key, outcome))| {
-                let outcome = outcome.flatten()?;
+                let Prescreen::Rejected(outcome) = outcome else {
+                    return None;
+                };
                 self.counters.screened.fetch_add(1, Ordering::Relaxed);
                 self.counters.classify(&outcome);
                 Some(Record {
