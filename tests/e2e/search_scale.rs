@@ -186,3 +186,20 @@ fn bad_proposal_is_named_by_file_key_and_line() {
         );
     }
 }
+
+/// `optimize check` states the size of a space it cannot list instead of calling its starting
+/// designs "candidate designs" (asymmetric: 1295³ ≈ 2.17e9), and still counts the candidate
+/// list of a space it can list.
+#[test]
+fn check_states_the_size_of_a_space_it_cannot_list() {
+    let dir = work_dir("scale-check-size");
+    let text = std::fs::read_to_string(repo().join("studies/asymmetric.toml")).unwrap();
+    let path = write_study(&dir, "asymmetric.toml", &text);
+    let run = optimize(&dir, ["check".to_string(), path.display().to_string()]);
+    assert_eq!(run.code, Some(0), "{}", run.stderr);
+    assert!(run.stdout.contains("2.172e9 designs, too many to list"), "{}", run.stdout);
+    assert!(!run.stdout.contains("candidate designs"), "{}", run.stdout);
+    let run = optimize(&dir, ["check".to_string(), study().display().to_string()]);
+    assert_eq!(run.code, Some(0), "{}", run.stderr);
+    assert!(run.stdout.contains(" candidate designs"), "{}", run.stdout);
+}

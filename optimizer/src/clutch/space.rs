@@ -324,6 +324,48 @@ impl ClutchEncoding {
             .collect()
     }
 
+    /// Where the long sprags sit, for a space without sector symmetry (the sorted Δ list the
+    /// features start with cannot see it): each sector's Δ load (sum of Δ/Δmax over its
+    /// variables, divided by its allowed slots), sorted descending, and the magnitudes of the
+    /// first three circular harmonics of the Δ profile round the ring,
+    /// `|Σ_s w_s e^{i m 2π s/N}| / N` with `w_s = Δ_s/Δmax`. Both are unchanged by turning the
+    /// ring by a sector (the physics is, up to gravity's phase), and the harmonics measure the
+    /// imbalance that the ring's bending couples into the load sharing. Then the mix of
+    /// types: the share of the variables holding each long type, and the spread of Δ/Δmax
+    /// among the long sprags (max − min): a mix of very different Δ engages in stages, which
+    /// the sorted Δ list shows only through an interaction a GP learns slowly. `weights` holds
+    /// one `Δ/Δmax` per variable, in variable order; `x` is the point.
+    fn placement_features(&self, x: &[u16], weights: &[f64]) -> Vec<f64> {
+        let a = self.allowed.len().max(1);
+        let mut loads: Vec<f64> = weights
+            .chunks(a)
+            .map(|c| c.iter().sum::<f64>() / a as f64)
+            .collect();
+        loads.sort_by(|p, q| q.total_cmp(p));
+        let n = self.sprag_count.max(1) as f64;
+        let harmonics = (1..=3).map(|m| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (v, &w) in weights.iter().enumerate() {
+                for s in self.slots_of(v) {
+                    let phase = std::f64::consts::TAU * (m * s) as f64 / n;
+                    re += w * phase.cos();
+                    im += w * phase.sin();
+                }
+            }
+            re.hypot(im) / n
+        });
+        loads.extend(harmonics);
+        let vars = x.len().max(1) as f64;
+        loads.extend((1..=self.types.len() as u16).map(|level| {
+            x.iter().filter(|&&l| l == level).count() as f64 / vars
+        }));
+        let long: Vec<f64> = weights.iter().copied().filter(|&w| w > 0.0).collect();
+        let spread = long.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - long.iter().copied().fold(f64::INFINITY, f64::min);
+        loads.push(if long.is_empty() { 0.0 } else { spread });
+        loads
+    }
+
     /// Global slots holding long sprags, ascending.
     fn long_slots(&self, x: &[u16]) -> Vec<usize> {
         let mut s: Vec<usize> = (0..x.len())
@@ -404,8 +446,12 @@ impl Encoding<Design> for ClutchEncoding {
                 }
             })
             .collect();
+        let by_variable = f.clone();
         f.sort_by(|a, b| b.total_cmp(a));
         f.push(gap_spread(&self.long_slots(x), self.sprag_count) / self.sprag_count.max(1) as f64);
+        if !self.symmetric {
+            f.extend(self.placement_features(x, &by_variable));
+        }
         f
     }
 
