@@ -16,6 +16,8 @@
 //! * [`search`]: strategies (exhaustive, surrogate) and the executor that owns the loop;
 //! * [`robustness`]: does the recommendation survive perturbed unknowns and weights?
 //! * [`rng`]: the small seeded generator all of the above use.
+//!
+//! [`summary`] is the typed content of a run's `summary.json` (written by `reports`).
 
 pub mod cache;
 pub mod clutch;
@@ -29,6 +31,7 @@ pub mod rule;
 pub mod sampling;
 pub mod search;
 pub mod study;
+pub mod summary;
 pub mod surrogate;
 
 #[cfg(test)]

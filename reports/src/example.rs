@@ -6,7 +6,7 @@
 //! baseline and recommended traces with per-sprag forces (long sprags loading first). They
 //! exercise every part of the report; they are not results.
 
-use serde_json::json;
+use optimizer::summary as s;
 
 use crate::input::*;
 
@@ -143,194 +143,19 @@ fn trace(label: &str, long_slots: &[usize], long_type: &str, long_first: bool) -
     }
 }
 
+/// The sprag types of the example and their minimum long counts.
+const TYPES: [&str; 5] = ["A", "B", "C", "D", "E"];
+const MIN_COUNTS: [u32; 5] = [4, 4, 4, 5, 5];
+
 impl ReportInput {
     /// A complete synthetic input exercising every part of the report (see the module
     /// docs). For tests, including the binary's end-to-end tests; not real results.
     #[doc(hidden)]
     pub fn example() -> ReportInput {
-        let types = ["A", "B", "C", "D", "E"];
-        let min_counts = [4u32, 4, 4, 5, 5];
         let unit_reading =
             "rad: the source study's engagement figures are read as rad/s and rad/s^2".to_owned();
-
-        // Statics.
-        let mut statics = vec![StaticsRow {
-            type_name: "baseline".into(),
-            difference_mm: 0.0,
-            inner_wedge_angle_deg: 3.6290,
-            outer_wedge_angle_deg: 2.0751,
-            inner_normal_force_n: 5897.0,
-            outer_normal_force_n: 5903.2,
-            p0_inner_mpa: 2210.0,
-            p0_outer_mpa: 1820.0,
-            ring_hoop_stress_mpa: 148.2,
-            lift_needed_mm: 0.0412,
-            lift_available_mm: 0.0655,
-            pce_margin: 0.37,
-            min_long_count: None,
-            liftoff_rad_s_min: 1268.32,
-            liftoff_rad_s_max: 1340.54,
-            constraints: ["angle", "lift", "pce", "strength"]
-                .iter()
-                .zip([0.21, 0.37, 0.37, 0.16])
-                .map(|(n, m)| ConstraintCheck {
-                    name: (*n).into(),
-                    ok: true,
-                    margin: m,
-                })
-                .collect(),
-        }];
-        for (k, (name, min)) in types.iter().zip(min_counts).enumerate() {
-            let kf = (k + 1) as f64;
-            let rise = 1.0 + 0.022 * kf;
-            statics.push(StaticsRow {
-                type_name: (*name).into(),
-                difference_mm: 0.005 * kf,
-                inner_wedge_angle_deg: 3.6290 - 0.031 * kf,
-                outer_wedge_angle_deg: 2.0751 - 0.017 * kf,
-                inner_normal_force_n: 5897.0 + 21.0 * kf,
-                outer_normal_force_n: 5903.2 + 21.5 * kf,
-                p0_inner_mpa: 2210.0 + 12.0 * kf,
-                p0_outer_mpa: 1820.0 + 10.0 * kf,
-                ring_hoop_stress_mpa: 148.2 + 0.6 * kf,
-                lift_needed_mm: 0.0412 + 0.0011 * kf,
-                lift_available_mm: 0.0655 - 0.0009 * kf,
-                pce_margin: 0.37 - 0.03 * kf,
-                min_long_count: Some(min),
-                liftoff_rad_s_min: 1268.32 * rise,
-                liftoff_rad_s_max: 1340.54 * rise,
-                constraints: ["angle", "lift", "pce", "strength"]
-                    .iter()
-                    .zip([
-                        0.21 + 0.01 * kf,
-                        0.32 - 0.02 * kf,
-                        0.37 - 0.03 * kf,
-                        0.15 - 0.01 * kf,
-                    ])
-                    .map(|(n, m)| ConstraintCheck {
-                        name: (*n).into(),
-                        ok: m >= 0.0,
-                        margin: m,
-                    })
-                    .collect(),
-            });
-        }
-
-        // Evaluations: five types x counts 3, 6, 9, 12 in the default layout.
-        let mut evaluations = Vec::new();
-        for (k, (name, min)) in types.iter().zip(min_counts).enumerate() {
-            let kf = (k + 1) as f64;
-            for n in [3u32, 6, 9, 12] {
-                let slots = default_slots(n as usize / 3, 1);
-                let strength_hit = if *name == "A" && n == 12 { 0.21 } else { 0.0 };
-                let wear_hit = if *name == "A" && n == 6 { 0.27 } else { 0.0 };
-                let m = margins(kf, n, min, strength_hit, wear_hit);
-                let failed = n < min;
-                let infeasible = m.iter().any(|x| x.margin < 0.0);
-                evaluations.push(EvaluationRow {
-                    design: format!("{n}{name}"),
-                    types: (*name).into(),
-                    slots: slots_text(&slots),
-                    long_count: n,
-                    difference_mm: 0.005 * kf,
-                    feasible: !infeasible && !failed,
-                    failed,
-                    reason: if failed {
-                        Some(format!(
-                            "simulation failed: {n} long sprags cannot carry the torque alone; \
-                             they pass the limit attitude (PCE) and slip"
-                        ))
-                    } else if infeasible {
-                        Some(format!(
-                            "constraint violated: {}",
-                            binding(&m).unwrap_or_default()
-                        ))
-                    } else {
-                        None
-                    },
-                    binding_constraint: binding(&m),
-                    source: if *name == "A" {
-                        EvaluationSource::Cache
-                    } else {
-                        EvaluationSource::Simulated
-                    },
-                    on_front: false,
-                    objectives: (!failed).then(|| objectives(kf, n)),
-                    max_speed_difference_rad_s: (!failed).then_some(74.52 * (1.0 - 0.06 * kf)),
-                    margins: m,
-                });
-            }
-        }
-        // Mixed B+D designs.
-        for (_name, b, d) in [
-            ("G", vec![1], vec![2]),
-            ("H", vec![1, 2], vec![3]),
-            ("I", vec![1], vec![2, 3]),
-            ("J", vec![1, 3], vec![2, 4]),
-        ] {
-            let bs: Vec<usize> = (0..3)
-                .flat_map(|s| b.iter().map(move |j| s * 5 + j))
-                .collect();
-            let ds: Vec<usize> = (0..3)
-                .flat_map(|s| d.iter().map(move |j| s * 5 + j))
-                .collect();
-            let n = (bs.len() + ds.len()) as u32;
-            let keff = (2.0 * bs.len() as f64 + 4.0 * ds.len() as f64) / f64::from(n);
-            let m = margins(keff, n, 4, 0.0, 0.0);
-            let mut all: Vec<usize> = bs.iter().chain(&ds).copied().collect();
-            all.sort_unstable();
-            evaluations.push(EvaluationRow {
-                design: format!("B@{}+D@{}", slots_text(&bs), slots_text(&ds)),
-                types: "B+D".into(),
-                slots: slots_text(&all),
-                long_count: n,
-                difference_mm: 0.020,
-                feasible: true,
-                failed: false,
-                reason: None,
-                binding_constraint: binding(&m),
-                source: EvaluationSource::Simulated,
-                on_front: false,
-                objectives: Some(objectives(keff, n)),
-                max_speed_difference_rad_s: Some(74.52 * (1.0 - 0.06 * keff)),
-                margins: m,
-            });
-        }
-        // A design the surrogate screened out (never simulated, no objectives).
-        let m = margins(5.0, 6, 5, 0.0, 0.0);
-        evaluations.push(EvaluationRow {
-            design: "E@1,3,6,8,11,13".into(),
-            types: "E".into(),
-            slots: "1,3,6,8,11,13".into(),
-            long_count: 6,
-            difference_mm: 0.025,
-            feasible: true,
-            failed: false,
-            reason: Some("screened out by the surrogate: predicted to be dominated".into()),
-            binding_constraint: binding(&m),
-            source: EvaluationSource::Screened,
-            on_front: false,
-            objectives: None,
-            max_speed_difference_rad_s: None,
-            margins: m,
-        });
-
-        // Pareto front among feasible simulated designs.
-        let candidates: Vec<(usize, Objectives)> = evaluations
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.feasible && !r.failed && r.source != EvaluationSource::Screened)
-            .filter_map(|(i, r)| r.objectives.map(|o| (i, o)))
-            .collect();
-        let pareto: Vec<usize> = candidates
-            .iter()
-            .filter(|(_, o)| !candidates.iter().any(|(_, p)| dominates(p, o)))
-            .map(|(i, _)| *i)
-            .collect();
-        for &i in &pareto {
-            evaluations[i].on_front = true;
-        }
-
+        let mut evaluations = evaluations();
+        let pareto = mark_front(&mut evaluations);
         let rec_row = evaluations
             .iter()
             .find(|r| r.design == "6E")
@@ -359,280 +184,555 @@ impl ReportInput {
             trace("baseline", &[], "baseline", false),
             trace("6E", &rec_slots, "E", true),
         ];
-
-        let counts = EvaluationCounts {
-            simulated: evaluations
-                .iter()
-                .filter(|r| r.source == EvaluationSource::Simulated)
-                .count() as u64,
-            from_cache: evaluations
-                .iter()
-                .filter(|r| r.source == EvaluationSource::Cache)
-                .count() as u64,
-            screened_by_surrogate: evaluations
-                .iter()
-                .filter(|r| r.source == EvaluationSource::Screened)
-                .count() as u64,
-            infeasible: evaluations.iter().filter(|r| !r.feasible).count() as u64,
-        };
+        let counts = counts(&evaluations);
         let rule = "among feasible designs on the front, minimise peak_accel_rad_s2; \
                     ties within 2 % broken by engagement_time_s"
             .to_owned();
         let rec_obj = rec_row.objectives.expect("6E is simulated");
-        let summary_json = json!({
-            "study": "slow_connect (example)",
-            "units": unit_reading,
-            "rule": rule,
-            "recommended": {
-                "design": rec_row.design,
-                "types": rec_row.types,
-                "slots": rec_row.slots,
-                "objectives": {
-                    "peak_accel_rad_s2": rec_obj.peak_accel_rad_s2,
-                    "engagement_time_s": rec_obj.engagement_time_s,
-                    "response_time_s": rec_obj.response_time_s,
-                },
-                "margins": rec_row
-                    .margins
-                    .iter()
-                    .map(|m| (m.constraint.clone(), json!(m.margin)))
-                    .collect::<serde_json::Map<_, _>>(),
-                "why": ["lowest peak outer-ring acceleration on the front"],
-            },
-            "baseline": {
-                "design": "baseline",
-                "objectives": {
-                    "peak_accel_rad_s2": 7512.3,
-                    "engagement_time_s": 0.0379,
-                    "response_time_s": 0.0195,
-                },
-            },
-            "pareto": pareto.iter().map(|&i| evaluations[i].design.clone()).collect::<Vec<_>>(),
-            "evaluations": {
-                "simulated": counts.simulated,
-                "from_cache": counts.from_cache,
-                "screened_by_surrogate": counts.screened_by_surrogate,
-                "infeasible": counts.infeasible,
-            },
-        });
-
+        let summary = summary(&rec_row, &pareto, &evaluations, &unit_reading, &rule);
         ReportInput {
             liftoff_tests: Vec::new(),
             study_designs: Vec::new(),
-            study: StudyInfo {
-                name: "slow_connect".into(),
-                description: "Unequal-length (slow-connect) sprag clutch, 15 sprags in 3 \
-                              sectors: choose the long-sprag type, count and layout that cut \
-                              the engagement impact without overloading the long sprags. \
-                              (Synthetic example data.)"
-                    .into(),
-                file: "studies/slow_connect.toml".into(),
-                unit_reading,
-                strategy: "exhaustive".into(),
-                seed: 42,
-                rule,
-                assumptions: vec![
-                    "Rings and cage are rigid bodies; sprags are rigid with compliant line \
-                     contacts (force = k·δ^e + damping)."
-                        .into(),
-                    "Constant resistance torque on the outer ring after release.".into(),
-                    "Ring bore radii, sprag mass and spring moment as calibrated; see \
-                     Calibration."
-                        .into(),
-                ],
-                calibration: Some(CalibrationInfo {
-                    objective: "least squares on the relative errors of the baseline run's \
-                                t_r, t_e, peak acceleration and Δω_max"
-                        .into(),
-                    optimiser: "Nelder–Mead (argmin), at most 400 iterations".into(),
-                    parameters: vec![
-                        CalibrationParameter {
-                            name: "contact_stiffness".into(),
-                            value: 2.1e9,
-                            unit: "N/m^1.1".into(),
-                        },
-                        CalibrationParameter {
-                            name: "contact_damping".into(),
-                            value: 1.2e4,
-                            unit: "N·s/m".into(),
-                        },
-                        CalibrationParameter {
-                            name: "friction_coefficient".into(),
-                            value: 0.08,
-                            unit: "1".into(),
-                        },
-                        CalibrationParameter {
-                            name: "load_torque".into(),
-                            value: 850.0,
-                            unit: "N·m".into(),
-                        },
-                    ],
-                    residuals: [
-                        ("response time", BASE_TR, 0.0195, "s"),
-                        ("engagement time", BASE_TE, 0.0379, "s"),
-                        ("peak outer-ring acceleration", BASE_PEAK, 7512.3, "rad/s^2"),
-                        ("max speed difference", 74.52, 71.8, "rad/s"),
-                    ]
-                    .into_iter()
-                    .map(|(n, target, model, unit)| Residual {
-                        name: n.into(),
-                        target,
-                        model,
-                        unit: unit.into(),
-                        relative: (model - target) / target,
-                    })
-                    .collect(),
-                }),
-            },
-            statics,
+            study: study_info(unit_reading, rule),
+            statics: statics(),
             rated_overrun_speed_rad_s: 1300.0,
             evaluations,
             pareto,
             baseline: Some(baseline),
             recommended: Some(recommended),
             runner_up: Some("9E".into()),
-            recommendation: Some(Recommendation {
-                design: "6E".into(),
-                why: vec![
-                    format!(
-                        "lowest peak outer-ring acceleration on the front: {:.0} rad/s^2 \
-                         (baseline 7512 rad/s^2)",
-                        rec_obj.peak_accel_rad_s2
-                    ),
-                    "every constraint holds with margin >= 0.1".into(),
-                    "6 long sprags, above the computed minimum of 5 for type E".into(),
-                ],
-                margins: rec_row.margins.clone(),
-                robustness: Some(Robustness {
-                    samples: 200,
-                    same_share: 0.87,
-                    alternatives: vec![
-                        Alternative {
-                            design: "9E".into(),
-                            count: 21,
-                        },
-                        Alternative {
-                            design: "6D".into(),
-                            count: 5,
-                        },
-                    ],
-                    resampled: 3,
-                    inputs: vec![
-                        "constraints.friction_coefficient".into(),
-                        "constraints.hertz_limit_mpa".into(),
-                    ],
-                }),
-            }),
+            recommendation: recommendation(&rec_row, &rec_obj),
             traces,
-            reference: vec![
-                ReferenceComparison {
-                    quantity: "baseline inner wedge angle".into(),
-                    study_value: 3.6308,
-                    model_value: Some(3.6290),
-                    unit: "deg".into(),
-                    note: "study Table 3".into(),
-                },
-                ReferenceComparison {
-                    quantity: "baseline outer normal force".into(),
-                    study_value: 5908.69,
-                    model_value: Some(5903.2),
-                    unit: "N".into(),
-                    note: "study Table 3".into(),
-                },
-                ReferenceComparison {
-                    quantity: "baseline response time".into(),
-                    study_value: BASE_TR,
-                    model_value: Some(0.0195),
-                    unit: "s".into(),
-                    note: "study Table 4; includes the overload/slip episode".into(),
-                },
-                ReferenceComparison {
-                    quantity: "baseline engagement time".into(),
-                    study_value: BASE_TE,
-                    model_value: Some(0.0379),
-                    unit: "s".into(),
-                    note: "study Table 4".into(),
-                },
-                ReferenceComparison {
-                    quantity: "baseline peak outer-ring acceleration".into(),
-                    study_value: BASE_PEAK,
-                    model_value: Some(7512.3),
-                    unit: "rad/s^2".into(),
-                    note: "printed rad/s^2; may be deg/s^2 (PHYSICS.md §6)".into(),
-                },
-                ReferenceComparison {
-                    quantity: "lift-off test value".into(),
-                    study_value: 1325.0,
-                    model_value: None,
-                    unit: "rad/s".into(),
-                    note: "printed rpm, really rad/s; not modelled here".into(),
-                },
-            ],
+            reference: reference(),
             hypervolume: Some(Hypervolume {
                 value: 1.234e-3,
                 reference_point: vec![8000.0, 0.045, 0.025],
             }),
             evaluation_counts: counts,
-            sensitivity: vec![
-                SensitivityRow {
-                    parameter: "constraints.hertz_limit_mpa".into(),
-                    unit: "MPa".into(),
-                    source: "4200 nominal, 4600 maximum".into(),
-                    nominal: 4600.0,
-                    low: 4200.0,
-                    high: 4600.0,
-                    recommended_at_low: "9E".into(),
-                    recommended_at_high: "6E".into(),
-                    flips_low: true,
-                    flips_high: false,
-                    flips_at: Some(4410.0),
-                    flips_to: Some("9E".into()),
-                    objective_change_low_percent: 0.0,
-                    objective_change_high_percent: 0.0,
-                },
-                SensitivityRow {
-                    parameter: "engine.load_torque_n_m".into(),
-                    unit: "N·m".into(),
-                    source: "calibrated; ±10 %".into(),
-                    nominal: 15.8,
-                    low: 14.2,
-                    high: 17.4,
-                    recommended_at_low: "6E".into(),
-                    recommended_at_high: "6E".into(),
-                    flips_low: false,
-                    flips_high: false,
-                    flips_at: None,
-                    flips_to: None,
-                    objective_change_low_percent: -3.1,
-                    objective_change_high_percent: 2.9,
-                },
-            ],
+            sensitivity: sensitivity(),
             sensitivity_objective: "peak outer-ring acceleration".into(),
-            scatter: ["6E", "9E"]
+            scatter: scatter(),
+            summary,
+        }
+    }
+}
+
+/// The statics table: the baseline type, then the long types.
+fn statics() -> Vec<StaticsRow> {
+    let mut statics = vec![StaticsRow {
+        type_name: "baseline".into(),
+        difference_mm: 0.0,
+        inner_wedge_angle_deg: 3.6290,
+        outer_wedge_angle_deg: 2.0751,
+        inner_normal_force_n: 5897.0,
+        outer_normal_force_n: 5903.2,
+        p0_inner_mpa: 2210.0,
+        p0_outer_mpa: 1820.0,
+        ring_hoop_stress_mpa: 148.2,
+        lift_needed_mm: 0.0412,
+        lift_available_mm: 0.0655,
+        pce_margin: 0.37,
+        min_long_count: None,
+        liftoff_rad_s_min: 1268.32,
+        liftoff_rad_s_max: 1340.54,
+        constraints: ["angle", "lift", "pce", "strength"]
+            .iter()
+            .zip([0.21, 0.37, 0.37, 0.16])
+            .map(|(n, m)| ConstraintCheck {
+                name: (*n).into(),
+                ok: true,
+                margin: m,
+            })
+            .collect(),
+    }];
+    for (k, (name, min)) in TYPES.iter().zip(MIN_COUNTS).enumerate() {
+        let kf = (k + 1) as f64;
+        let rise = 1.0 + 0.022 * kf;
+        statics.push(StaticsRow {
+            type_name: (*name).into(),
+            difference_mm: 0.005 * kf,
+            inner_wedge_angle_deg: 3.6290 - 0.031 * kf,
+            outer_wedge_angle_deg: 2.0751 - 0.017 * kf,
+            inner_normal_force_n: 5897.0 + 21.0 * kf,
+            outer_normal_force_n: 5903.2 + 21.5 * kf,
+            p0_inner_mpa: 2210.0 + 12.0 * kf,
+            p0_outer_mpa: 1820.0 + 10.0 * kf,
+            ring_hoop_stress_mpa: 148.2 + 0.6 * kf,
+            lift_needed_mm: 0.0412 + 0.0011 * kf,
+            lift_available_mm: 0.0655 - 0.0009 * kf,
+            pce_margin: 0.37 - 0.03 * kf,
+            min_long_count: Some(min),
+            liftoff_rad_s_min: 1268.32 * rise,
+            liftoff_rad_s_max: 1340.54 * rise,
+            constraints: ["angle", "lift", "pce", "strength"]
                 .iter()
-                .enumerate()
-                .map(|(k, d)| {
-                    let values: Vec<f64> = (0..40)
-                        .map(|i| 6500.0 + 30.0 * k as f64 + ((i * 37) % 40) as f64)
-                        .collect();
-                    ScatterSummary {
-                        design: (*d).into(),
-                        builds: 40,
-                        pass_share: 0.95,
-                        tolerance_mm: 0.0025,
-                        objectives: vec![ScatterObjective {
-                            name: "peak outer-ring acceleration".into(),
-                            unit: "rad/s²".into(),
-                            p5: values[2],
-                            p50: values[20],
-                            p95: values[37],
-                            values,
-                        }],
-                        failures: vec!["limit attitude (PCE): 2".into()],
-                    }
+                .zip([
+                    0.21 + 0.01 * kf,
+                    0.32 - 0.02 * kf,
+                    0.37 - 0.03 * kf,
+                    0.15 - 0.01 * kf,
+                ])
+                .map(|(n, m)| ConstraintCheck {
+                    name: (*n).into(),
+                    ok: m >= 0.0,
+                    margin: m,
                 })
                 .collect(),
-            summary_json,
+        });
+    }
+    statics
+}
+
+/// Every evaluated design: five types x counts 3, 6, 9, 12 in the default layout, mixed B+D
+/// designs and one the surrogate screened out.
+fn evaluations() -> Vec<EvaluationRow> {
+    let mut evaluations = Vec::new();
+    for (k, (name, min)) in TYPES.iter().zip(MIN_COUNTS).enumerate() {
+        let kf = (k + 1) as f64;
+        for n in [3u32, 6, 9, 12] {
+            let slots = default_slots(n as usize / 3, 1);
+            let strength_hit = if *name == "A" && n == 12 { 0.21 } else { 0.0 };
+            let wear_hit = if *name == "A" && n == 6 { 0.27 } else { 0.0 };
+            let m = margins(kf, n, min, strength_hit, wear_hit);
+            let failed = n < min;
+            let infeasible = m.iter().any(|x| x.margin < 0.0);
+            evaluations.push(EvaluationRow {
+                design: format!("{n}{name}"),
+                types: (*name).into(),
+                slots: slots_text(&slots),
+                long_count: n,
+                difference_mm: 0.005 * kf,
+                feasible: !infeasible && !failed,
+                failed,
+                reason: if failed {
+                    Some(format!(
+                        "simulation failed: {n} long sprags cannot carry the torque alone; \
+                             they pass the limit attitude (PCE) and slip"
+                    ))
+                } else if infeasible {
+                    Some(format!(
+                        "constraint violated: {}",
+                        binding(&m).unwrap_or_default()
+                    ))
+                } else {
+                    None
+                },
+                binding_constraint: binding(&m),
+                source: if *name == "A" {
+                    EvaluationSource::Cache
+                } else {
+                    EvaluationSource::Simulated
+                },
+                on_front: false,
+                objectives: (!failed).then(|| objectives(kf, n)),
+                max_speed_difference_rad_s: (!failed).then_some(74.52 * (1.0 - 0.06 * kf)),
+                margins: m,
+            });
         }
+    }
+    // Mixed B+D designs.
+    for (_name, b, d) in [
+        ("G", vec![1], vec![2]),
+        ("H", vec![1, 2], vec![3]),
+        ("I", vec![1], vec![2, 3]),
+        ("J", vec![1, 3], vec![2, 4]),
+    ] {
+        let bs: Vec<usize> = (0..3)
+            .flat_map(|s| b.iter().map(move |j| s * 5 + j))
+            .collect();
+        let ds: Vec<usize> = (0..3)
+            .flat_map(|s| d.iter().map(move |j| s * 5 + j))
+            .collect();
+        let n = (bs.len() + ds.len()) as u32;
+        let keff = (2.0 * bs.len() as f64 + 4.0 * ds.len() as f64) / f64::from(n);
+        let m = margins(keff, n, 4, 0.0, 0.0);
+        let mut all: Vec<usize> = bs.iter().chain(&ds).copied().collect();
+        all.sort_unstable();
+        evaluations.push(EvaluationRow {
+            design: format!("B@{}+D@{}", slots_text(&bs), slots_text(&ds)),
+            types: "B+D".into(),
+            slots: slots_text(&all),
+            long_count: n,
+            difference_mm: 0.020,
+            feasible: true,
+            failed: false,
+            reason: None,
+            binding_constraint: binding(&m),
+            source: EvaluationSource::Simulated,
+            on_front: false,
+            objectives: Some(objectives(keff, n)),
+            max_speed_difference_rad_s: Some(74.52 * (1.0 - 0.06 * keff)),
+            margins: m,
+        });
+    }
+    // A design the surrogate screened out (never simulated, no objectives).
+    let m = margins(5.0, 6, 5, 0.0, 0.0);
+    evaluations.push(EvaluationRow {
+        design: "E@1,3,6,8,11,13".into(),
+        types: "E".into(),
+        slots: "1,3,6,8,11,13".into(),
+        long_count: 6,
+        difference_mm: 0.025,
+        feasible: true,
+        failed: false,
+        reason: Some("screened out by the surrogate: predicted to be dominated".into()),
+        binding_constraint: binding(&m),
+        source: EvaluationSource::Screened,
+        on_front: false,
+        objectives: None,
+        max_speed_difference_rad_s: None,
+        margins: m,
+    });
+    evaluations
+}
+
+/// Marks the Pareto front among the feasible simulated designs and returns its indices.
+fn mark_front(evaluations: &mut [EvaluationRow]) -> Vec<usize> {
+    let candidates: Vec<(usize, Objectives)> = evaluations
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.feasible && !r.failed && r.source != EvaluationSource::Screened)
+        .filter_map(|(i, r)| r.objectives.map(|o| (i, o)))
+        .collect();
+    let pareto: Vec<usize> = candidates
+        .iter()
+        .filter(|(_, o)| !candidates.iter().any(|(_, p)| dominates(p, o)))
+        .map(|(i, _)| *i)
+        .collect();
+    for &i in &pareto {
+        evaluations[i].on_front = true;
+    }
+    pareto
+}
+
+/// The evaluation counts of the example's designs.
+fn counts(evaluations: &[EvaluationRow]) -> EvaluationCounts {
+    EvaluationCounts {
+        simulated: evaluations
+            .iter()
+            .filter(|r| r.source == EvaluationSource::Simulated)
+            .count() as u64,
+        from_cache: evaluations
+            .iter()
+            .filter(|r| r.source == EvaluationSource::Cache)
+            .count() as u64,
+        screened_by_surrogate: evaluations
+            .iter()
+            .filter(|r| r.source == EvaluationSource::Screened)
+            .count() as u64,
+        infeasible: evaluations.iter().filter(|r| !r.feasible).count() as u64,
+    }
+}
+
+/// The study block.
+fn study_info(unit_reading: String, rule: String) -> StudyInfo {
+    StudyInfo {
+        name: "slow_connect".into(),
+        description: "Unequal-length (slow-connect) sprag clutch, 15 sprags in 3 \
+                              sectors: choose the long-sprag type, count and layout that cut \
+                              the engagement impact without overloading the long sprags. \
+                              (Synthetic example data.)"
+            .into(),
+        file: "studies/slow_connect.toml".into(),
+        unit_reading,
+        strategy: "exhaustive".into(),
+        seed: 42,
+        rule,
+        assumptions: vec![
+            "Rings and cage are rigid bodies; sprags are rigid with compliant line \
+                     contacts (force = k·δ^e + damping)."
+                .into(),
+            "Constant resistance torque on the outer ring after release.".into(),
+            "Ring bore radii, sprag mass and spring moment as calibrated; see \
+                     Calibration."
+                .into(),
+        ],
+        calibration: calibration(),
+    }
+}
+
+/// The calibration of the example's parameters.
+fn calibration() -> Option<CalibrationInfo> {
+    Some(CalibrationInfo {
+        objective: "least squares on the relative errors of the baseline run's \
+                                t_r, t_e, peak acceleration and Δω_max"
+            .into(),
+        optimiser: "Nelder–Mead (argmin), at most 400 iterations".into(),
+        parameters: vec![
+            CalibrationParameter {
+                name: "contact_stiffness".into(),
+                value: 2.1e9,
+                unit: "N/m^1.1".into(),
+            },
+            CalibrationParameter {
+                name: "contact_damping".into(),
+                value: 1.2e4,
+                unit: "N·s/m".into(),
+            },
+            CalibrationParameter {
+                name: "friction_coefficient".into(),
+                value: 0.08,
+                unit: "1".into(),
+            },
+            CalibrationParameter {
+                name: "load_torque".into(),
+                value: 850.0,
+                unit: "N·m".into(),
+            },
+        ],
+        residuals: [
+            ("response time", BASE_TR, 0.0195, "s"),
+            ("engagement time", BASE_TE, 0.0379, "s"),
+            ("peak outer-ring acceleration", BASE_PEAK, 7512.3, "rad/s^2"),
+            ("max speed difference", 74.52, 71.8, "rad/s"),
+        ]
+        .into_iter()
+        .map(|(n, target, model, unit)| Residual {
+            name: n.into(),
+            target,
+            model,
+            unit: unit.into(),
+            relative: (model - target) / target,
+        })
+        .collect(),
+    })
+}
+
+/// The recommendation of 6E and its reasons (always present).
+fn recommendation(rec_row: &EvaluationRow, rec_obj: &Objectives) -> Option<Recommendation> {
+    Some(Recommendation {
+        design: "6E".into(),
+        why: vec![
+            format!(
+                "lowest peak outer-ring acceleration on the front: {:.0} rad/s^2 \
+                         (baseline 7512 rad/s^2)",
+                rec_obj.peak_accel_rad_s2
+            ),
+            "every constraint holds with margin >= 0.1".into(),
+            "6 long sprags, above the computed minimum of 5 for type E".into(),
+        ],
+        margins: rec_row.margins.clone(),
+        robustness: Some(Robustness {
+            samples: 200,
+            same_share: 0.87,
+            alternatives: vec![
+                Alternative {
+                    design: "9E".into(),
+                    count: 21,
+                },
+                Alternative {
+                    design: "6D".into(),
+                    count: 5,
+                },
+            ],
+            resampled: 3,
+            inputs: vec![
+                "constraints.friction_coefficient".into(),
+                "constraints.hertz_limit_mpa".into(),
+            ],
+        }),
+    })
+}
+
+/// The model against the source study's reference values.
+fn reference() -> Vec<ReferenceComparison> {
+    vec![
+        ReferenceComparison {
+            quantity: "baseline inner wedge angle".into(),
+            study_value: 3.6308,
+            model_value: Some(3.6290),
+            unit: "deg".into(),
+            note: "study Table 3".into(),
+        },
+        ReferenceComparison {
+            quantity: "baseline outer normal force".into(),
+            study_value: 5908.69,
+            model_value: Some(5903.2),
+            unit: "N".into(),
+            note: "study Table 3".into(),
+        },
+        ReferenceComparison {
+            quantity: "baseline response time".into(),
+            study_value: BASE_TR,
+            model_value: Some(0.0195),
+            unit: "s".into(),
+            note: "study Table 4; includes the overload/slip episode".into(),
+        },
+        ReferenceComparison {
+            quantity: "baseline engagement time".into(),
+            study_value: BASE_TE,
+            model_value: Some(0.0379),
+            unit: "s".into(),
+            note: "study Table 4".into(),
+        },
+        ReferenceComparison {
+            quantity: "baseline peak outer-ring acceleration".into(),
+            study_value: BASE_PEAK,
+            model_value: Some(7512.3),
+            unit: "rad/s^2".into(),
+            note: "printed rad/s^2; may be deg/s^2 (PHYSICS.md §6)".into(),
+        },
+        ReferenceComparison {
+            quantity: "lift-off test value".into(),
+            study_value: 1325.0,
+            model_value: None,
+            unit: "rad/s".into(),
+            note: "printed rpm, really rad/s; not modelled here".into(),
+        },
+    ]
+}
+
+/// The one-at-a-time sensitivity rows.
+fn sensitivity() -> Vec<SensitivityRow> {
+    vec![
+        SensitivityRow {
+            parameter: "constraints.hertz_limit_mpa".into(),
+            unit: "MPa".into(),
+            source: "4200 nominal, 4600 maximum".into(),
+            nominal: 4600.0,
+            low: 4200.0,
+            high: 4600.0,
+            recommended_at_low: "9E".into(),
+            recommended_at_high: "6E".into(),
+            flips_low: true,
+            flips_high: false,
+            flips_at: Some(4410.0),
+            flips_to: Some("9E".into()),
+            objective_change_low_percent: 0.0,
+            objective_change_high_percent: 0.0,
+        },
+        SensitivityRow {
+            parameter: "engine.load_torque_n_m".into(),
+            unit: "N·m".into(),
+            source: "calibrated; ±10 %".into(),
+            nominal: 15.8,
+            low: 14.2,
+            high: 17.4,
+            recommended_at_low: "6E".into(),
+            recommended_at_high: "6E".into(),
+            flips_low: false,
+            flips_high: false,
+            flips_at: None,
+            flips_to: None,
+            objective_change_low_percent: -3.1,
+            objective_change_high_percent: 2.9,
+        },
+    ]
+}
+
+/// Manufacturing scatter of 6E and 9E.
+fn scatter() -> Vec<ScatterSummary> {
+    ["6E", "9E"]
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let values: Vec<f64> = (0..40)
+                .map(|i| 6500.0 + 30.0 * k as f64 + ((i * 37) % 40) as f64)
+                .collect();
+            ScatterSummary {
+                design: (*d).into(),
+                builds: 40,
+                pass_share: 0.95,
+                tolerance_mm: 0.0025,
+                objectives: vec![ScatterObjective {
+                    name: "peak outer-ring acceleration".into(),
+                    unit: "rad/s²".into(),
+                    p5: values[2],
+                    p50: values[20],
+                    p95: values[37],
+                    values,
+                }],
+                failures: vec!["limit attitude (PCE): 2".into()],
+            }
+        })
+        .collect()
+}
+
+/// The example's summary.json: the typed summary, shaped like a run's.
+fn summary(
+    rec_row: &EvaluationRow,
+    pareto: &[usize],
+    evaluations: &[EvaluationRow],
+    unit_reading: &str,
+    rule: &str,
+) -> s::Summary {
+    let objectives = |o: Option<Objectives>| s::Objectives {
+        peak_accel_rad_s2: o.map(|o| o.peak_accel_rad_s2),
+        engagement_time_s: o.map(|o| o.engagement_time_s),
+        response_time_s: o.map(|o| o.response_time_s),
+    };
+    let slots =
+        |text: &str| -> Vec<usize> { text.split(',').filter_map(|s| s.parse().ok()).collect() };
+    let count =
+        |source: EvaluationSource| evaluations.iter().filter(|r| r.source == source).count();
+    let mut rule_table = toml::Table::new();
+    rule_table.insert("text".into(), toml::Value::String(rule.to_owned()));
+    s::Summary {
+        study: "slow_connect (example)".into(),
+        study_file: "studies/slow_connect.toml".into(),
+        units: unit_reading.to_owned(),
+        unit_reading: "rad".into(),
+        engine_version: "example".into(),
+        strategy: s::StrategySummary::Exhaustive,
+        recommended: Some(s::Recommended {
+            design: rec_row.design.clone(),
+            explicit: format!("{}@{}", rec_row.types, rec_row.slots),
+            types: vec![rec_row.types.clone()],
+            slots: slots(&rec_row.slots),
+            long_count: rec_row.long_count as usize,
+            objectives: objectives(rec_row.objectives),
+            margins: rec_row
+                .margins
+                .iter()
+                .map(|m| (m.constraint.clone(), s::finite(m.margin)))
+                .collect(),
+            why: vec!["lowest peak outer-ring acceleration on the front".into()],
+            runner_up: Some("9E".into()),
+            equivalents: Vec::new(),
+            on_strict_front: rec_row.on_front,
+            strict_front_pick: None,
+        }),
+        baseline: Some(s::Baseline {
+            design: "baseline".into(),
+            objectives: objectives(Some(Objectives {
+                peak_accel_rad_s2: 7512.3,
+                engagement_time_s: 0.0379,
+                response_time_s: 0.0195,
+            })),
+            feasible: true,
+        }),
+        pareto: pareto
+            .iter()
+            .map(|&i| {
+                let r = &evaluations[i];
+                s::ParetoEntry {
+                    design: r.design.clone(),
+                    types: r.types.split('+').map(str::to_owned).collect(),
+                    slots: slots(&r.slots),
+                    objectives: objectives(r.objectives),
+                }
+            })
+            .collect(),
+        hypervolume: None,
+        evaluations: s::EvaluationCounts {
+            candidates: evaluations.len(),
+            simulated: count(EvaluationSource::Simulated),
+            from_cache: count(EvaluationSource::Cache),
+            screened_by_surrogate: count(EvaluationSource::Screened),
+            screened_by_constraints: 0,
+            infeasible: evaluations.iter().filter(|r| !r.feasible).count(),
+            failed: evaluations.iter().filter(|r| r.failed).count(),
+        },
+        termination: "Exhausted".into(),
+        rule: rule_table,
+        robustness: None,
+        sensitivity: Vec::new(),
+        scatter: None,
+        analysis_searches: s::AnalysisSearches {
+            searches: 0,
+            simulated: 0,
+            from_cache: 0,
+            scatter_builds_simulated: 0,
+        },
     }
 }

@@ -62,8 +62,9 @@ pub struct ReportInput {
     /// The source study's own designs as the model predicts them (empty: not run).
     #[serde(default)]
     pub study_designs: Vec<StudyDesignRow>,
-    /// Written verbatim (pretty-printed) as `summary.json`.
-    pub summary_json: serde_json::Value,
+    /// The run's machine-readable result, written (pretty-printed, keys sorted) as
+    /// `summary.json`.
+    pub summary: optimizer::summary::Summary,
 }
 
 /// The lift-off test of one design: the release speed of each slot.

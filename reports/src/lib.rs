@@ -1,7 +1,10 @@
 //! Design-review reports for the sprag-clutch optimiser.
 //!
 //! The crate takes one plain-data [`ReportInput`] (filled by the optimiser, or by a test)
-//! and writes everything an engineer hands to a design review into one directory:
+//! and writes everything an engineer hands to a design review into one directory. It knows
+//! nothing of how the numbers were produced, with one exception: `summary.json` is the
+//! optimiser's own [`optimizer::summary::Summary`] type, which this crate serialises (so the
+//! writer and the type that reads the file back are one):
 //!
 //! | file | content |
 //! | --- | --- |
@@ -12,15 +15,16 @@
 //! | `plots/sprag_forces.svg` | per-sprag normal force of the recommended design |
 //! | `plots/liftoff.svg` | lift-off band per sprag type vs the rated overrun speed |
 //! | `report.md`, `report.html` | the review document (same content; HTML self-contained) |
-//! | `summary.json` | [`ReportInput::summary_json`], pretty-printed, written last |
+//! | `summary.json` | [`ReportInput::summary`] (the optimiser's typed [`optimizer::summary::Summary`]), pretty-printed with sorted keys, written last |
 //!
 //! Every file is written atomically (temporary file + rename, see [`atomic`]): an
 //! interrupted run leaves old or complete files, never half a file. `summary.json` is
 //! written last, so its presence means the whole set is complete. A plot without data is
 //! skipped (its stale SVG, if any, removed) and the report says why.
 //!
-//! Crates used: polars (CSV + Parquet; only the `csv` and `parquet` features), plotters (SVG
-//! backend only), serde/serde_json, thiserror. The HTML and Markdown are written by hand
+//! Crates used: optimizer (the `Summary` type only), polars (CSV + Parquet; only the `csv` and
+//! `parquet` features), plotters (SVG backend only), serde/serde_json, tempfile (the atomic
+//! writer's temporary files), thiserror. The HTML and Markdown are written by hand
 //! ([`doc`]): a template engine would cost more compile time than the few hundred lines it
 //! saves.
 //!
@@ -127,8 +131,10 @@ pub fn write_all(input: &ReportInput, out_dir: &Path) -> Result<Written, ReportE
 
     // Summary last: its presence marks a complete set.
     let summary_path = out_dir.join("summary.json");
-    let mut json =
-        serde_json::to_string_pretty(&input.summary_json).map_err(|source| ReportError::Json {
+    let mut json = input
+        .summary
+        .to_json_pretty()
+        .map_err(|source| ReportError::Json {
             path: summary_path.clone(),
             source,
         })?;

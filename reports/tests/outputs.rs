@@ -229,12 +229,13 @@ fn html_is_self_contained_and_md_links_plots() {
         assert!(html.contains(needle), "report.html lacks {needle}");
     }
 
-    // Verbatim: byte-equal to serde_json's pretty form. (Comparing parsed values would trip
-    // over serde_json's default float parsing, which may be off by one ULP.)
+    // Verbatim: byte-equal to the summary's pretty form, and it reads back as the same type.
     let summary = fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert_eq!(summary, input.summary.to_json_pretty().unwrap() + "\n");
+    let back: optimizer::summary::Summary = serde_json::from_str(&summary).unwrap();
     assert_eq!(
-        summary,
-        serde_json::to_string_pretty(&input.summary_json).unwrap() + "\n"
+        back.to_json_pretty().unwrap(),
+        input.summary.to_json_pretty().unwrap()
     );
 
     // Every file listed was written, and no temporary file is left.

@@ -6,11 +6,12 @@ use std::collections::BTreeSet;
 
 use optimizer::clutch::design::Design;
 use optimizer::problem::Outcome;
+use optimizer::summary::{self as summary_types, ResidualMax, StrictFrontPick, finite};
 use reports::input as ri;
 
 use super::Results;
 use super::report::run_summary;
-use super::summary::objectives_json;
+use super::summary::objectives;
 use super::text::{
     answer_short, capitalise, constraint_label, decision_sentence, fmt_value, metric_label, pct,
     rule_text, share_text, value_text,
@@ -22,8 +23,8 @@ pub(super) struct Recommended {
     pub why: Vec<String>,
     /// The recommended design's run summary for the report.
     pub summary: Option<ri::RunSummary>,
-    /// summary.json's `recommended` (null without a feasible design).
-    pub json: serde_json::Value,
+    /// summary.json's `recommended` (`None` without a feasible design).
+    pub entry: Option<summary_types::Recommended>,
     /// The runner-up's short SPEC.
     pub runner_up_spec: Option<String>,
 }
@@ -57,7 +58,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
     });
     let mut why = Vec::new();
     let mut rec_summary = None;
-    let mut rec_json = serde_json::Value::Null;
+    let mut entry = None;
     let mut runner_up_spec = None;
     if let (Some(sel), Some(ci)) = (&selection, chosen_idx) {
         let rec = &outcome.records[ci].record;
@@ -114,7 +115,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
                 o.detail["reasons"][&bc.name].as_str().unwrap_or("")
             ));
         }
-        let strict_json = strict_front(r, o, ci, residual_max.as_ref(), &mut why);
+        let strict_pick = strict_front(r, o, ci, residual_max.as_ref(), &mut why);
         if let Some(ri_) = runner_idx {
             let ru = &outcome.records[ri_].record;
             let rs = problem.short_spec(&ru.design);
@@ -132,25 +133,29 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
         }
         analysis_sentences(r, &spec, &rec.design, &mut why);
         rec_summary = Some(run_summary(problem, &rec.design, o));
-        rec_json = serde_json::json!({
-            "design": spec,
-            "explicit": rec.design.explicit_spec(),
-            "types": rec.design.long_types(),
-            "slots": rec.design.long_slots(),
-            "long_count": rec.design.long_count(),
-            "objectives": objectives_json(o),
-            "margins": o.constraints.iter().map(|c| (c.name.clone(), serde_json::json!(c.margin))).collect::<serde_json::Map<_, _>>(),
-            "why": why,
-            "runner_up": runner_up_spec,
-            "equivalents": equivalents.iter().map(|&i| spec_of(i)).collect::<Vec<_>>(),
-            "on_strict_front": front_set.contains(&ci),
-            "strict_front_pick": strict_json,
+        entry = Some(summary_types::Recommended {
+            design: spec,
+            explicit: rec.design.explicit_spec(),
+            types: rec.design.long_types(),
+            slots: rec.design.long_slots(),
+            long_count: rec.design.long_count(),
+            objectives: objectives(o),
+            margins: o
+                .constraints
+                .iter()
+                .map(|c| (c.name.clone(), finite(c.margin)))
+                .collect(),
+            why: why.clone(),
+            runner_up: runner_up_spec.clone(),
+            equivalents: equivalents.iter().map(|&i| spec_of(i)).collect(),
+            on_strict_front: front_set.contains(&ci),
+            strict_front_pick: strict_pick,
         });
     }
     Recommended {
         why,
         summary: rec_summary,
-        json: rec_json,
+        entry,
         runner_up_spec,
     }
 }
@@ -163,59 +168,57 @@ fn strict_front(
     ci: usize,
     residual_max: Option<&(f64, String)>,
     why: &mut Vec<String>,
-) -> serde_json::Value {
+) -> Option<StrictFrontPick> {
     let problem = r.job.problem;
     let outcome = r.outcome;
     let names = &r.choice.names;
     let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
-    // The strict-front pick beside the rule's pick, against the model's resolution.
-    let mut strict_json = serde_json::Value::Null;
-    if let Some(si) = r.choice.strict_pick {
-        let so = &outcome.records[si].record.outcome;
-        let diffs: Vec<(String, f64)> = names
-            .iter()
-            .filter_map(|n| {
-                let (x, y) = (o.metrics.get(n)?, so.metrics.get(n)?);
-                Some((n.clone(), 100.0 * (x / y - 1.0)))
-            })
-            .collect();
-        if si == ci {
-            why.push(
-                "The same rule applied to the strict Pareto front picks the same design."
-                    .to_string(),
-            );
-        } else {
-            let resolution = format!(
-                "the engine's relative integration tolerance is {:.0e}{}",
-                problem.solver.rtol,
-                residual_max
-                    .map(|(r, n)| format!(
-                        " and the calibration residuals reach {:.1} % ({})",
-                        100.0 * r,
-                        metric_label(n)
-                    ))
-                    .unwrap_or_default()
-            );
-            why.push(format!(
-                "The same rule applied to the strict Pareto front picks {} ({} long sprags); the recommendation differs from it by {} — {resolution}.",
-                spec_of(si),
-                outcome.records[si].record.design.long_count(),
-                diffs
-                    .iter()
-                    .map(|(n, d)| format!("{d:+.2} % in {}", metric_label(n)))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            ));
-        }
-        strict_json = serde_json::json!({
-            "design": spec_of(si),
-            "objectives": objectives_json(so),
-            "difference_percent": diffs.iter().map(|(n, d)| (n.clone(), serde_json::json!(d))).collect::<serde_json::Map<_, _>>(),
-            "engine_rtol": problem.solver.rtol,
-            "calibration_residual_max": residual_max.as_ref().map(|(r, n)| serde_json::json!({"relative": r, "quantity": n})),
-        });
+    let si = r.choice.strict_pick?;
+    let so = &outcome.records[si].record.outcome;
+    let diffs: Vec<(String, f64)> = names
+        .iter()
+        .filter_map(|n| {
+            let (x, y) = (o.metrics.get(n)?, so.metrics.get(n)?);
+            Some((n.clone(), 100.0 * (x / y - 1.0)))
+        })
+        .collect();
+    if si == ci {
+        why.push(
+            "The same rule applied to the strict Pareto front picks the same design.".to_string(),
+        );
+    } else {
+        let resolution = format!(
+            "the engine's relative integration tolerance is {:.0e}{}",
+            problem.solver.rtol,
+            residual_max
+                .map(|(r, n)| format!(
+                    " and the calibration residuals reach {:.1} % ({})",
+                    100.0 * r,
+                    metric_label(n)
+                ))
+                .unwrap_or_default()
+        );
+        why.push(format!(
+            "The same rule applied to the strict Pareto front picks {} ({} long sprags); the recommendation differs from it by {} — {resolution}.",
+            spec_of(si),
+            outcome.records[si].record.design.long_count(),
+            diffs
+                .iter()
+                .map(|(n, d)| format!("{d:+.2} % in {}", metric_label(n)))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ));
     }
-    strict_json
+    Some(StrictFrontPick {
+        design: spec_of(si),
+        objectives: objectives(so),
+        difference_percent: diffs.iter().map(|(n, d)| (n.clone(), finite(*d))).collect(),
+        engine_rtol: problem.solver.rtol,
+        calibration_residual_max: residual_max.map(|(r, n)| ResidualMax {
+            relative: *r,
+            quantity: n.clone(),
+        }),
+    })
 }
 
 /// The robustness and sensitivity sentences of the recommendation `spec` (`design`).

@@ -14,7 +14,7 @@ use reports::input as ri;
 
 use super::Results;
 use super::recommendation::recommend;
-use super::summary::summary_json;
+use super::summary::summary;
 use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
 use crate::cmd::statics::{StaticsReport, TypeStaticsRow};
 
@@ -22,24 +22,24 @@ use crate::cmd::statics::{StaticsReport, TypeStaticsRow};
 /// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
 pub(super) fn write(r: &Results<'_>, out_dir: &Path) -> Result<u8> {
     let outcome = r.outcome;
-    let rec = recommend(r);
-    let summary = summary_json(r, &rec.json);
-    let rec_json = rec.json.clone();
+    let mut rec = recommend(r);
+    let summary = summary(r, rec.entry.take());
     let input = report_input(r, rec, summary)?;
     let written = reports::write_all(&input, out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
     for s in &written.skipped_plots {
         eprintln!("optimize: plot {} skipped: {}", s.file_name, s.reason);
     }
-    match &rec_json["design"] {
-        serde_json::Value::String(d) => {
+    match &input.summary.recommended {
+        Some(rec) => {
             println!(
-                "recommended design: {d} ({}); report: {}",
-                rec_json["explicit"].as_str().unwrap_or(""),
+                "recommended design: {} ({}); report: {}",
+                rec.design,
+                rec.explicit,
                 out_dir.join("report.html").display()
             );
             Ok(0)
         }
-        _ => {
+        None => {
             println!("no feasible design. Binding constraints of the evaluated designs:");
             let mut worst: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
             for r in &outcome.records {
@@ -214,7 +214,7 @@ fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
 fn report_input(
     r: &Results<'_>,
     rec: super::recommendation::Recommended,
-    summary: serde_json::Value,
+    summary: optimizer::summary::Summary,
 ) -> Result<ri::ReportInput> {
     let job = &r.job;
     let (problem, study, rule, seed) = (job.problem, job.study, job.rule, job.seed);
@@ -226,8 +226,8 @@ fn report_input(
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
     let a = &r.analyses;
-    let (robustness, sensitivity, scatter, nominal_design) =
-        (&a.robustness, &a.sensitivity, &a.scatter, &a.nominal_design);
+    let (robustness, scatter, nominal_design) =
+        (&a.robustness, &a.scatter, &a.nominal_design);
     let calibration = &r.calibration;
     let c = &outcome.counts;
     let statics_v = crate::cmd::statics::statics_report(&problem.setup)?;
@@ -243,7 +243,8 @@ fn report_input(
             description: study.description.clone(),
             file: study.file.display().to_string(),
             unit_reading: crate::shared::units_note(study.unit_reading),
-            strategy: summary["strategy"].to_string(),
+            // Compact JSON with sorted keys, as summary.json writes it.
+            strategy: serde_json::to_value(&summary.strategy)?.to_string(),
             seed,
             rule: rule_text(rule),
             assumptions: assumptions(problem),
@@ -293,38 +294,7 @@ fn report_input(
             screened_by_surrogate: c.screened_by_surrogate as u64,
             infeasible: c.infeasible as u64,
         },
-        sensitivity: sensitivity
-            .iter()
-            .map(|row| {
-                let nominal_obj = chosen_idx
-                    .and_then(|ci| outcome.records[ci].record.outcome.objectives.as_ref())
-                    .and_then(|v| v.first().copied());
-                let change = |a: &crate::decision::Answered| match (
-                    a.nominal_objectives.as_ref().and_then(|v| v.first()),
-                    nominal_obj,
-                ) {
-                    (Some(x), Some(y)) => 100.0 * (x / y - 1.0),
-                    _ => f64::NAN,
-                };
-                let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
-                ri::SensitivityRow {
-                    parameter: row.input.key.clone(),
-                    unit: row.input.unit.clone(),
-                    source: row.input.source.clone(),
-                    nominal: row.input.nominal,
-                    low: row.input.low,
-                    high: row.input.high,
-                    recommended_at_low: answer_short(problem, &row.at_low.answer),
-                    recommended_at_high: answer_short(problem, &row.at_high.answer),
-                    flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
-                    flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
-                    flips_at: row.flips_at().map(|(v, _)| v),
-                    flips_to: row.flips_at().map(|(_, a)| answer_short(problem, a)),
-                    objective_change_low_percent: change(&row.at_low),
-                    objective_change_high_percent: change(&row.at_high),
-                }
-            })
-            .collect(),
+        sensitivity: sensitivity_rows(r),
         sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
         scatter: scatter
             .iter()
@@ -355,8 +325,49 @@ fn report_input(
             .collect(),
         liftoff_tests: liftoff_tests(problem, baseline_design, nominal_design.as_ref()),
         study_designs: study_designs(problem, outcome),
-        summary_json: summary,
+        summary,
     })
+}
+
+/// The report's sensitivity rows: each input's answers at both ends and the change of the
+/// recommended design's first objective there, %.
+fn sensitivity_rows(r: &Results<'_>) -> Vec<ri::SensitivityRow> {
+    let problem = r.job.problem;
+    let outcome = r.outcome;
+    let chosen_idx = r.choice.chosen_idx;
+    let (sensitivity, nominal_design) = (&r.analyses.sensitivity, &r.analyses.nominal_design);
+    sensitivity
+        .iter()
+        .map(|row| {
+            let nominal_obj = chosen_idx
+                .and_then(|ci| outcome.records[ci].record.outcome.objectives.as_ref())
+                .and_then(|v| v.first().copied());
+            let change = |a: &crate::decision::Answered| match (
+                a.nominal_objectives.as_ref().and_then(|v| v.first()),
+                nominal_obj,
+            ) {
+                (Some(x), Some(y)) => 100.0 * (x / y - 1.0),
+                _ => f64::NAN,
+            };
+            let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
+            ri::SensitivityRow {
+                parameter: row.input.key.clone(),
+                unit: row.input.unit.clone(),
+                source: row.input.source.clone(),
+                nominal: row.input.nominal,
+                low: row.input.low,
+                high: row.input.high,
+                recommended_at_low: answer_short(problem, &row.at_low.answer),
+                recommended_at_high: answer_short(problem, &row.at_high.answer),
+                flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
+                flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
+                flips_at: row.flips_at().map(|(v, _)| v),
+                flips_to: row.flips_at().map(|(_, a)| answer_short(problem, a)),
+                objective_change_low_percent: change(&row.at_low),
+                objective_change_high_percent: change(&row.at_high),
+            }
+        })
+        .collect()
 }
 
 /// The report's objective columns of an outcome (`None` without peak and engagement time).

@@ -134,15 +134,6 @@ pub(super) fn share_text(n: usize, of: usize) -> String {
     }
 }
 
-/// `v` as a JSON number, `null` when it is not finite.
-pub(super) fn finite_json(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        serde_json::json!(v)
-    } else {
-        serde_json::Value::Null
-    }
-}
-
 /// What settled the rule's choice, as a sentence.
 pub(super) fn decision_sentence(d: &optimizer::rule::Decision, next: Option<&str>) -> String {
     use optimizer::rule::{Decision, Prefer};

@@ -7,6 +7,8 @@
 //! tables. The study's published choice (6 long sprags of type E) is printed beside the
 //! model's, not asserted: with engine v3 the model recommends otherwise (README "What the
 //! bundled study gives"), and tuning toward the published answer is not allowed.
+//! `summary.json` must also read back as the typed `optimizer::summary::Summary` and write
+//! back to the same bytes.
 
 use std::collections::BTreeSet;
 use std::fs;
@@ -64,6 +66,18 @@ fn main_job_recommends_the_declared_rules_pick() {
     // The study as declared (read, not assumed).
     let declared: toml::Table = study_text().parse().expect("the study parses as TOML");
     let s = summary(&out);
+
+    // summary.json is the typed `Summary`: it reads back into the type and writes back to the
+    // same bytes, so a field the writer adds, drops or renames without the type fails here.
+    let text = fs::read_to_string(out.join("summary.json")).unwrap();
+    let typed: optimizer::summary::Summary =
+        serde_json::from_str(&text).expect("summary.json reads back as optimizer::summary::Summary");
+    assert_eq!(
+        typed.to_json_pretty().unwrap() + "\n",
+        text,
+        "summary.json re-serialised from its type"
+    );
+    assert_eq!(typed.study, declared["study"]["name"].as_str().unwrap());
 
     // Top-level shape.
     for key in [

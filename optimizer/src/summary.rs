@@ -1,0 +1,515 @@
+//! `Summary`: the typed content of a run's `summary.json` (study, strategy, recommendation,
+//! baseline, Pareto front, hypervolume, evaluation counts, rule, robustness, sensitivity,
+//! manufacturing scatter and the analyses' search counts).
+//!
+//! The main job builds it, `reports` writes it, and anyone reading `summary.json` can
+//! deserialise it back. Units are SI unless a field's name or doc says otherwise; objectives
+//! carry their unit in their name (`peak_accel_rad_s2`, `engagement_time_s`, …). A value that
+//! is absent or not finite is `None` and written as `null`. The file's keys come out sorted
+//! alphabetically ([`Summary::to_json_pretty`] goes through a `serde_json::Value`, whose maps
+//! are sorted), whatever the order of the fields here.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// `Some(v)` for a finite `v`, else `None` (written as `null`).
+pub fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The whole of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The study's name.
+    pub study: String,
+    /// The study file, as given on the command line.
+    pub study_file: String,
+    /// The unit convention in words (SI inside, printed units per key).
+    pub units: String,
+    /// The study's unit reading tag (how speeds in the file are read, e.g. `rad`).
+    pub unit_reading: String,
+    /// The engine version of every simulation (part of the cache key).
+    pub engine_version: String,
+    /// The search strategy and its settings.
+    pub strategy: StrategySummary,
+    /// The recommendation (`None`: no feasible design).
+    pub recommended: Option<Recommended>,
+    /// The baseline design's result (`None`: the search did not hold it).
+    pub baseline: Option<Baseline>,
+    /// The strict Pareto front, in the search's order.
+    pub pareto: Vec<ParetoEntry>,
+    /// The front's hypervolume (`None`: no feasible design).
+    pub hypervolume: Option<Hypervolume>,
+    /// What the search did with its candidates.
+    pub evaluations: EvaluationCounts,
+    /// Why the search stopped (the `Debug` text of its termination, e.g. `Exhausted`).
+    pub termination: String,
+    /// The study's `[rule]` table as declared.
+    pub rule: toml::Table,
+    /// Global robustness of the recommendation (`None`: not run).
+    pub robustness: Option<Robustness>,
+    /// One-at-a-time sensitivity, one row per uncertain input (empty: not run).
+    pub sensitivity: Vec<Sensitivity>,
+    /// Manufacturing scatter of the recommendation and the runner-up (`None`: not run).
+    pub scatter: Option<Scatter>,
+    /// Searches and simulations of the analyses (robustness, sensitivity, scatter).
+    pub analysis_searches: AnalysisSearches,
+}
+
+impl Summary {
+    /// The summary as `summary.json` holds it: pretty-printed, keys sorted, no trailing newline.
+    pub fn to_json_pretty(&self) -> serde_json::Result<String> {
+        serde_json::to_string_pretty(&serde_json::to_value(self)?)
+    }
+}
+
+/// The search strategy: its kind and, for the surrogate, its settings.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StrategySummary {
+    /// Every candidate evaluated.
+    Exhaustive,
+    /// Surrogate-guided search.
+    Surrogate {
+        /// Evaluation budget (designs simulated at most).
+        budget: usize,
+        /// Designs of the initial batch.
+        initial: usize,
+        /// Designs proposed per iteration.
+        batch: usize,
+        /// Seed of the strategy's random choices.
+        seed: u64,
+    },
+}
+
+/// The three objective values of one outcome (`None`: the metric was not produced).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Objectives {
+    /// Peak outer-ring angular acceleration, rad/s².
+    pub peak_accel_rad_s2: Option<f64>,
+    /// Engagement time, s.
+    pub engagement_time_s: Option<f64>,
+    /// Response time, s.
+    pub response_time_s: Option<f64>,
+}
+
+/// The recommended design and its reasons.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recommended {
+    /// Short SPEC ("9A").
+    pub design: String,
+    /// Explicit SPEC, every long slot named ("A@1,2,4,…").
+    pub explicit: String,
+    /// Long sprag types, in order.
+    pub types: Vec<String>,
+    /// Long slots (1-based).
+    pub slots: Vec<usize>,
+    /// Number of long sprags.
+    pub long_count: usize,
+    /// Objective values.
+    pub objectives: Objectives,
+    /// Every constraint's relative margin (≥ 0 ok; `None`: not finite), by constraint name.
+    pub margins: BTreeMap<String, Option<f64>>,
+    /// The `why` sentences.
+    pub why: Vec<String>,
+    /// The runner-up's short SPEC (the rule's pick among other types or counts).
+    pub runner_up: Option<String>,
+    /// Layout twins: same types and counts, identical results (short SPECs).
+    pub equivalents: Vec<String>,
+    /// Whether the recommendation lies on the strict Pareto front.
+    pub on_strict_front: bool,
+    /// The same rule applied to the strict front (`None`: it picks nothing).
+    pub strict_front_pick: Option<StrictFrontPick>,
+}
+
+/// The rule's pick on the strict Pareto front, against the model's resolution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrictFrontPick {
+    /// Short SPEC.
+    pub design: String,
+    /// Objective values.
+    pub objectives: Objectives,
+    /// The recommendation's difference from it per objective, % (`None`: not finite).
+    pub difference_percent: BTreeMap<String, Option<f64>>,
+    /// The engine's relative integration tolerance (dimensionless).
+    pub engine_rtol: f64,
+    /// The largest calibration residual (`None`: no calibration sidecar).
+    pub calibration_residual_max: Option<ResidualMax>,
+}
+
+/// The largest relative residual of the calibration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResidualMax {
+    /// |model / target − 1| (dimensionless).
+    pub relative: f64,
+    /// The calibrated quantity it belongs to.
+    pub quantity: String,
+}
+
+/// The baseline design's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Baseline {
+    /// Always "baseline".
+    pub design: String,
+    /// Objective values.
+    pub objectives: Objectives,
+    /// Whether it passes every constraint.
+    pub feasible: bool,
+}
+
+/// One design of the strict Pareto front.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParetoEntry {
+    /// Short SPEC.
+    pub design: String,
+    /// Long sprag types, in order.
+    pub types: Vec<String>,
+    /// Long slots (1-based).
+    pub slots: Vec<usize>,
+    /// Objective values.
+    pub objectives: Objectives,
+}
+
+/// The hypervolume of the front.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hypervolume {
+    /// Hypervolume, in the product of the objectives' units.
+    pub value: f64,
+    /// The reference point, in the objectives' units and order.
+    pub reference_point: Vec<f64>,
+    /// Whether the study declared the reference point (otherwise derived from the results).
+    pub declared: bool,
+}
+
+/// What the search did with its candidates (numbers of designs).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EvaluationCounts {
+    /// Candidates of the design space.
+    pub candidates: usize,
+    /// Simulated in this run.
+    pub simulated: usize,
+    /// Read from the cache.
+    pub from_cache: usize,
+    /// Skipped by the surrogate's screening.
+    pub screened_by_surrogate: usize,
+    /// Rejected by the static constraint screen.
+    pub screened_by_constraints: usize,
+    /// Simulated but violating a constraint.
+    pub infeasible: usize,
+    /// Simulations that failed.
+    pub failed: usize,
+}
+
+/// Global robustness: the whole search re-run with the uncertain inputs drawn together.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Robustness {
+    /// The nominal recommendation's short SPEC.
+    pub nominal: Option<String>,
+    /// Valid samples (each a whole search).
+    pub samples: usize,
+    /// Samples asked for.
+    pub requested: usize,
+    /// Draws describing no valid clutch, drawn again.
+    pub resampled: usize,
+    /// Reasons of the resampled draws, with how often each came up.
+    pub resample_reasons: BTreeMap<String, usize>,
+    /// Share of samples recommending the nominal design (0–1; `None`: no samples).
+    pub same_share: Option<f64>,
+    /// The inputs drawn (dotted study keys).
+    pub inputs: Vec<String>,
+    /// Other answers, most frequent first.
+    pub alternatives: Vec<RobustnessAlternative>,
+    /// How the samples were drawn, in words.
+    pub method: String,
+}
+
+/// Another answer of the robustness samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustnessAlternative {
+    /// Short SPEC (`None`: no feasible design).
+    pub design: Option<String>,
+    /// Share of the samples (0–1; `None`: no samples).
+    pub share: Option<f64>,
+    /// Number of samples.
+    pub count: usize,
+    /// Another layout of the recommendation's sprag types and count (`None`: no design).
+    pub same_types_and_count: Option<bool>,
+}
+
+/// One uncertain input at both ends of its range, the rest nominal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sensitivity {
+    /// Dotted study key.
+    pub parameter: String,
+    /// Unit of the values below (file units, from the key's suffix; empty: dimensionless).
+    pub unit: String,
+    /// Nominal value, in `unit`.
+    pub nominal: f64,
+    /// Low end of the range, in `unit`.
+    pub low: f64,
+    /// High end of the range, in `unit`.
+    pub high: f64,
+    /// Where the range comes from.
+    pub source: String,
+    /// A calibrated unknown (range = nominal ± spread) rather than an assumed input.
+    pub calibrated: bool,
+    /// Recommendation at the low end (`None`: no design, see `note_at_low`).
+    pub recommended_at_low: Option<String>,
+    /// Recommendation at the high end (`None`: no design, see `note_at_high`).
+    pub recommended_at_high: Option<String>,
+    /// Why there is no design at the low end (`None`: there is one).
+    pub note_at_low: Option<String>,
+    /// Why there is no design at the high end (`None`: there is one).
+    pub note_at_high: Option<String>,
+    /// The value nearest the nominal where the answer changes, in `unit` (`None`: none found).
+    pub flips_at: Option<f64>,
+    /// The answer beyond `flips_at`, in words.
+    pub flips_to: Option<String>,
+    /// The nominal recommendation's objectives at the low end, in the study's order.
+    pub objectives_at_low: Option<Vec<f64>>,
+    /// The nominal recommendation's objectives at the high end, in the study's order.
+    pub objectives_at_high: Option<Vec<f64>>,
+}
+
+/// Manufacturing scatter of the recommendation, with the runner-up's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scatter {
+    /// The recommendation's scatter (its fields sit at the top level of `scatter`).
+    #[serde(flatten)]
+    pub recommended: ScatterEntry,
+    /// Half-width of each long sprag's Δ scatter, mm.
+    pub tolerance_mm: f64,
+    /// How the builds were drawn, in words.
+    pub distribution: String,
+    /// The runner-up's scatter (`None`: no runner-up).
+    pub runner_up: Option<ScatterEntry>,
+}
+
+/// The scatter of one design's builds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScatterEntry {
+    /// Short SPEC.
+    pub design: String,
+    /// Builds simulated or attempted.
+    pub builds: usize,
+    /// Share of builds passing every constraint (0–1; `None`: no builds).
+    pub pass_share: Option<f64>,
+    /// Per objective name: percentiles of the builds' values.
+    pub objectives: BTreeMap<String, Percentiles>,
+    /// Constraints failed, with how many builds failed each.
+    pub failures: BTreeMap<String, usize>,
+}
+
+/// Percentiles of one objective over the builds, in the objective's unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Percentiles {
+    /// 5th percentile (`None`: not finite).
+    pub p5: Option<f64>,
+    /// Median (`None`: not finite).
+    pub p50: Option<f64>,
+    /// 95th percentile (`None`: not finite).
+    pub p95: Option<f64>,
+    /// Number of builds that produced a value.
+    pub values: usize,
+}
+
+/// Searches and simulations of the analyses.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AnalysisSearches {
+    /// Whole searches run.
+    pub searches: usize,
+    /// Designs simulated by them.
+    pub simulated: usize,
+    /// Designs they read from the cache.
+    pub from_cache: usize,
+    /// Scatter builds simulated (buildable ones).
+    pub scatter_builds_simulated: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn objectives(k: f64) -> Objectives {
+        Objectives {
+            peak_accel_rad_s2: Some(1400.0 + k),
+            engagement_time_s: Some(0.02 * k),
+            response_time_s: None,
+        }
+    }
+
+    fn entry(design: &str) -> ScatterEntry {
+        ScatterEntry {
+            design: design.into(),
+            builds: 16,
+            pass_share: Some(0.75),
+            objectives: [(
+                "peak_accel_rad_s2".to_string(),
+                Percentiles {
+                    p5: Some(1.0),
+                    p50: None,
+                    p95: Some(3.0),
+                    values: 12,
+                },
+            )]
+            .into(),
+            failures: [("wear".to_string(), 4)].into(),
+        }
+    }
+
+    fn sample() -> Summary {
+        let rule: toml::Table = toml::from_str(
+            "kind = \"lexicographic\"\norder = [\"peak_accel_rad_s2\"]\ntolerance_rel = 0.02",
+        )
+        .expect("valid TOML");
+        Summary {
+            study: "s".into(),
+            study_file: "studies/s.toml".into(),
+            units: "SI".into(),
+            unit_reading: "rad".into(),
+            engine_version: "engine-3".into(),
+            strategy: StrategySummary::Surrogate {
+                budget: 40,
+                initial: 8,
+                batch: 4,
+                seed: 7,
+            },
+            recommended: Some(Recommended {
+                design: "9A".into(),
+                explicit: "A@1,2".into(),
+                types: vec!["A".into()],
+                slots: vec![1, 2],
+                long_count: 2,
+                objectives: objectives(1.0),
+                margins: [("wear".to_string(), Some(0.1)), ("pce".to_string(), None)].into(),
+                why: vec!["because".into()],
+                runner_up: None,
+                equivalents: vec!["A@2,3".into()],
+                on_strict_front: false,
+                strict_front_pick: Some(StrictFrontPick {
+                    design: "A@2,3".into(),
+                    objectives: objectives(2.0),
+                    difference_percent: [("engagement_time_s".to_string(), Some(-0.5))].into(),
+                    engine_rtol: 1e-6,
+                    calibration_residual_max: Some(ResidualMax {
+                        relative: 2e-4,
+                        quantity: "response_time_s".into(),
+                    }),
+                }),
+            }),
+            baseline: Some(Baseline {
+                design: "baseline".into(),
+                objectives: objectives(3.0),
+                feasible: true,
+            }),
+            pareto: vec![ParetoEntry {
+                design: "9A".into(),
+                types: vec!["A".into()],
+                slots: vec![1, 2],
+                objectives: objectives(1.0),
+            }],
+            hypervolume: Some(Hypervolume {
+                value: 4.5,
+                reference_point: vec![1.0, 2.0],
+                declared: false,
+            }),
+            evaluations: EvaluationCounts {
+                candidates: 10,
+                simulated: 6,
+                from_cache: 1,
+                screened_by_surrogate: 1,
+                screened_by_constraints: 2,
+                infeasible: 1,
+                failed: 0,
+            },
+            termination: "Exhausted".into(),
+            rule,
+            robustness: Some(Robustness {
+                nominal: Some("9A".into()),
+                samples: 8,
+                requested: 9,
+                resampled: 1,
+                resample_reasons: [("no clutch".to_string(), 1)].into(),
+                same_share: Some(0.5),
+                inputs: vec!["constraints.friction_coefficient".into()],
+                alternatives: vec![RobustnessAlternative {
+                    design: None,
+                    share: Some(0.5),
+                    count: 4,
+                    same_types_and_count: None,
+                }],
+                method: "m".into(),
+            }),
+            sensitivity: vec![Sensitivity {
+                parameter: "constraints.friction_coefficient".into(),
+                unit: String::new(),
+                nominal: 0.1,
+                low: 0.08,
+                high: 0.11,
+                source: "handbook".into(),
+                calibrated: false,
+                recommended_at_low: Some("9A".into()),
+                recommended_at_high: None,
+                note_at_low: None,
+                note_at_high: Some("no feasible design".into()),
+                flips_at: Some(0.105),
+                flips_to: Some("no feasible design".into()),
+                objectives_at_low: Some(vec![1.0, 2.0]),
+                objectives_at_high: None,
+            }],
+            scatter: Some(Scatter {
+                recommended: entry("9A"),
+                tolerance_mm: 0.0025,
+                distribution: "uniform".into(),
+                runner_up: Some(entry("9B")),
+            }),
+            analysis_searches: AnalysisSearches {
+                searches: 3,
+                simulated: 20,
+                from_cache: 4,
+                scatter_builds_simulated: 32,
+            },
+        }
+    }
+
+    #[test]
+    fn round_trips_through_its_json() {
+        let s = sample();
+        let text = s.to_json_pretty().expect("serialisable");
+        let back: Summary = serde_json::from_str(&text).expect("reads back");
+        assert_eq!(back, s);
+        // The exhaustive strategy and absent parts read back too.
+        let mut s = s;
+        s.strategy = StrategySummary::Exhaustive;
+        (s.recommended, s.robustness, s.scatter) = (None, None, None);
+        let back: Summary = serde_json::from_str(&s.to_json_pretty().unwrap()).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn keys_are_sorted_and_absent_values_null() {
+        let text = sample().to_json_pretty().unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
+        let mut sorted = keys.clone();
+        sorted.sort();
+        assert_eq!(keys, sorted);
+        // Top-level keys in the text's order are sorted too (not only in the parsed map).
+        let first = text.find("\"analysis_searches\"").unwrap();
+        let last = text.find("\"unit_reading\"").unwrap();
+        assert!(first < last);
+        assert_eq!(v["strategy"]["kind"], "surrogate");
+        assert!(v["recommended"]["objectives"]["response_time_s"].is_null());
+        assert!(v["recommended"]["margins"]["pce"].is_null());
+        assert_eq!(v["scatter"]["design"], "9A");
+        assert_eq!(v["scatter"]["runner_up"]["design"], "9B");
+    }
+
+    #[test]
+    fn finite_drops_non_finite() {
+        assert_eq!(finite(1.5), Some(1.5));
+        assert_eq!(finite(f64::NAN), None);
+        assert_eq!(finite(f64::INFINITY), None);
+    }
+}
