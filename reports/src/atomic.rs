@@ -1,15 +1,14 @@
-//! Atomic file writes: the bytes go to a temporary file in the target's directory, which is
-//! flushed to disk and then renamed over the target. A reader (or an interrupted run) sees
-//! either the old file or the complete new one, never half a file.
+//! Atomic file writes: the bytes go to a temporary file in the target's directory
+//! (`tempfile::NamedTempFile`), which is flushed to disk and then renamed over the target. A
+//! reader (or an interrupted run) sees either the old file or the complete new one, never half
+//! a file. This is the one atomic writer of the reports and the binary (`optimize calibrate`
+//! writes through it too); the optimiser's cache keeps its own (no fsync, under a shard lock).
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::ReportError;
-
-static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// Create `dir` and its parents if needed.
 pub fn create_dir(dir: &Path) -> Result<(), ReportError> {
@@ -20,37 +19,26 @@ pub fn create_dir(dir: &Path) -> Result<(), ReportError> {
 }
 
 /// Write `bytes` to `path` atomically (temporary file + fsync + rename), creating the
-/// parent directory if needed. On error the temporary file is removed.
+/// parent directory if needed. On error the temporary file is removed (`NamedTempFile`
+/// deletes itself when dropped unpersisted).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
     create_dir(&dir)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".to_owned());
-    let tmp = dir.join(format!(
-        ".{name}.tmp-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut file = fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)
-    })();
-    result.map_err(|source| {
-        // Best effort: the temporary file may not exist if creating it failed.
-        let _ = fs::remove_file(&tmp);
-        ReportError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
-    })
+    let io_err = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = tempfile::Builder::new()
+        .prefix(".tmp-")
+        .tempfile_in(&dir)
+        .map_err(io_err)?;
+    file.write_all(bytes).map_err(io_err)?;
+    file.as_file().sync_all().map_err(io_err)?;
+    file.persist(path).map_err(|e| io_err(e.error))?;
+    Ok(())
 }
 
 #[cfg(test)]
