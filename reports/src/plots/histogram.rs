@@ -1,0 +1,109 @@
+//! The manufacturing-scatter histogram: the first objective over the scattered builds of the
+//! recommended design and the runner-up, with their 5th, 50th and 95th percentiles.
+
+use super::*;
+
+pub(super) fn scatter_plot(input: &ReportInput) -> PlotOutcome {
+    let title = "Manufacturing scatter: Monte Carlo builds".to_owned();
+    let (name, unit) = input
+        .scatter
+        .first()
+        .and_then(|s| s.objectives.first())
+        .map(|o| (o.name.clone(), o.unit.clone()))
+        .unwrap_or_default();
+    let caption = format!(
+        "Histogram of the {name} ({unit}) over the Monte Carlo builds of each design, every \
+         long sprag's wedge difference Δ drawn uniformly within ±{} mm of its nominal value. \
+         Legend: share of the builds that pass every constraint.",
+        input
+            .scatter
+            .first()
+            .map_or_else(|| "?".to_owned(), |s| crate::fmt::sig(s.tolerance_mm))
+    );
+    PlotOutcome {
+        file_name: "scatter.svg",
+        html_id: "scatter-plot",
+        title: title.clone(),
+        caption,
+        rendered: draw_scatter(input, &title),
+    }
+}
+
+fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
+    let sets: Vec<(String, Vec<f64>, f64)> = input
+        .scatter
+        .iter()
+        .filter_map(|s| {
+            let o = s.objectives.first()?;
+            let v: Vec<f64> = o.values.iter().copied().filter(|x| x.is_finite()).collect();
+            (!v.is_empty()).then(|| (s.design.clone(), v, s.pass_share))
+        })
+        .collect();
+    if sets.is_empty() {
+        return Err("no manufacturing-scatter build produced an objective value".into());
+    }
+    let unit = input
+        .scatter
+        .first()
+        .and_then(|s| s.objectives.first())
+        .map(|o| format!("{} [{}]", o.name, o.unit))
+        .unwrap_or_default();
+    let mut xb = Bounds::new();
+    for (_, v, _) in &sets {
+        for x in v {
+            xb.add(*x);
+        }
+    }
+    if xb.hi - xb.lo < 1e-12 * xb.hi.abs().max(1.0) {
+        let d = 1e-3 * xb.hi.abs().max(1.0);
+        xb.add(xb.lo - d);
+        xb.add(xb.hi + d);
+    }
+    const BINS: usize = 24;
+    let w = (xb.hi - xb.lo) / BINS as f64;
+    let counts: Vec<Vec<usize>> = sets
+        .iter()
+        .map(|(_, v, _)| {
+            let mut c = vec![0usize; BINS];
+            for x in v {
+                let b = (((x - xb.lo) / w).floor() as usize).min(BINS - 1);
+                c[b] += 1;
+            }
+            c
+        })
+        .collect();
+    let ymax = counts.iter().flatten().copied().max().unwrap_or(1) as f64;
+    let xr = xb.padded(0.05);
+    let yr = 0.0..ymax * 1.3 + 1.0;
+    render(|root| {
+        let mut chart = chart_frame(root, title, (&xr, &yr), (&unit, "builds"), XAxis::Numeric)?;
+        let colours = [BLUE_, ORANGE, GREEN_, PURPLE];
+        for (k, ((design, v, pass), c)) in sets.iter().zip(&counts).enumerate() {
+            let colour = colours[k % colours.len()];
+            let fill = colour.mix(0.45).filled();
+            chart
+                .draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
+                    let x0 = xb.lo + b as f64 * w;
+                    Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], fill)
+                }))?
+                .label(format!(
+                    "{design}: {} builds, {:.0} % pass",
+                    v.len(),
+                    100.0 * pass
+                ))
+                .legend(move |(x, y)| Rectangle::new([(x + 2, y - 7), (x + 20, y + 7)], fill));
+            chart.draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
+                let x0 = xb.lo + b as f64 * w;
+                Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], colour.stroke_width(1))
+            }))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(text_style(LEGEND_PX))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK_)
+            .draw()?;
+        Ok(())
+    })
+}
