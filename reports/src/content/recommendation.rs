@@ -1,0 +1,252 @@
+//! The recommendation section (rule, reasons, margins, runner-up, robustness), the
+//! sensitivity of the recommendation to each assumption, and the manufacturing scatter.
+
+use super::*;
+use crate::doc::strong;
+use crate::doc::Span;
+
+pub(super) fn recommendation_section(input: &ReportInput) -> Block {
+    let rule = &input.study.rule;
+    let Some(rec) = &input.recommendation else {
+        return section(
+            "recommendation",
+            "Recommendation",
+            vec![
+                Block::Notice(vec![
+                    strong("No design is recommended: "),
+                    t("the selection rule found no feasible design on the Pareto front."),
+                ]),
+                Block::Para(vec![strong("Selection rule: "), t(rule.clone())]),
+            ],
+        );
+    };
+    let row = input.evaluations.iter().find(|r| r.design == rec.design);
+    let mut head: Vec<Span> = vec![t("Recommended design: "), strong(rec.design.clone())];
+    if let Some(r) = row {
+        head.push(t(format!(
+            " — {} long sprag(s) of type {} in slots {} (largest Δ {} mm).",
+            r.long_count,
+            r.types,
+            r.slots,
+            fmt::num(r.difference_mm, 3)
+        )));
+    }
+    let mut blocks = vec![
+        Block::Para(head),
+        Block::Para(vec![
+            strong("Selection rule (declared in the study before the run): "),
+            t(rule.clone()),
+        ]),
+    ];
+    if let Some(o) = row.and_then(|r| r.objectives) {
+        blocks.push(Block::Para(vec![t(format!(
+            "Objectives: peak outer-ring acceleration {} rad/s², engagement time {} ms, \
+             response time {} ms.",
+            fmt::num(o.peak_accel_rad_s2, 1),
+            ms(o.engagement_time_s),
+            ms(o.response_time_s)
+        ))]));
+    }
+    if rec.why.is_empty() {
+        blocks.push(Block::Para(vec![t("The rule gave no reasons.")]));
+    } else {
+        blocks.push(Block::Para(vec![strong("Why:")]));
+        blocks.push(Block::List(
+            rec.why.iter().map(|w| vec![t(w.clone())]).collect(),
+        ));
+    }
+    if !rec.margins.is_empty() {
+        blocks.push(table(
+            Some("Constraint margins of the recommended design (dimensionless, ≥ 0 holds)"),
+            &["constraint", "margin", "status"],
+            rec.margins
+                .iter()
+                .map(|m| {
+                    let ok = m.margin.is_finite() && m.margin >= 0.0;
+                    vec![
+                        m.constraint.clone().into(),
+                        fmt::num(m.margin, 3).into(),
+                        Cell::check(if ok { "holds" } else { "VIOLATED" }, ok),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    blocks.push(Block::Para(match &input.runner_up {
+        Some(r) => vec![strong("Runner-up: "), t(r.clone())],
+        None => vec![
+            strong("Runner-up: "),
+            t("none (the front holds one design)."),
+        ],
+    }));
+    match &rec.robustness {
+        Some(rb) => {
+            blocks.push(Block::Para(vec![
+                strong("Robustness: "),
+                t(format!(
+                    "in {} of {} samples — each a whole search, static screening included, with \
+                     {} inputs drawn within their stated ranges — the rule recommends {} again{}.",
+                    fmt::pct(rb.same_share),
+                    rb.samples,
+                    rb.inputs.len(),
+                    rec.design,
+                    if rb.resampled > 0 {
+                        format!(
+                            "; {} draws described no valid clutch and were drawn again",
+                            rb.resampled
+                        )
+                    } else {
+                        String::new()
+                    }
+                )),
+            ]));
+            if !rb.alternatives.is_empty() {
+                blocks.push(table(
+                    Some("Other designs the rule chose under perturbation"),
+                    &["design", "samples", "share"],
+                    rb.alternatives
+                        .iter()
+                        .map(|a| {
+                            let share = if rb.samples > 0 {
+                                fmt::pct(f64::from(a.count) / f64::from(rb.samples))
+                            } else {
+                                NA.to_owned()
+                            };
+                            vec![
+                                a.design.clone().into(),
+                                a.count.to_string().into(),
+                                share.into(),
+                            ]
+                        })
+                        .collect(),
+                ));
+            }
+        }
+        None => blocks.push(Block::Para(vec![
+            strong("Robustness: "),
+            t("not assessed."),
+        ])),
+    }
+    section("recommendation", "Recommendation", blocks)
+}
+
+pub(super) fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
+    let mut blocks = Vec::new();
+    if input.sensitivity.is_empty() {
+        blocks.push(Block::Para(vec![t(
+            "Not run: the study states no ranges for its assumptions ([uncertainty]).",
+        )]));
+        return section("sensitivity", "Sensitivity to each assumption", blocks);
+    }
+    let changes = input
+        .sensitivity
+        .iter()
+        .filter(|r| r.flips_at.is_some() || r.flips_low || r.flips_high)
+        .count();
+    let located = input
+        .sensitivity
+        .iter()
+        .filter(|r| r.flips_at.is_some())
+        .count();
+    blocks.push(Block::Para(vec![t(format!(
+        "Each assumption alone at the low and the high end of its stated range, every other \
+         input nominal; the whole search and the declared rule are re-run at each end. {changes} \
+         of {} give another answer at one end or both (another design, no feasible design, or \
+         no valid clutch: inputs the model cannot build); for {located} the value where the \
+         answer changes was located by bisection (where the other end is a valid clutch).",
+        input.sensitivity.len()
+    ))]));
+    if let Some(p) = find_plot(plots, "tornado.svg") {
+        blocks.push(figure(p));
+    }
+    let rows = input
+        .sensitivity
+        .iter()
+        .map(|r| {
+            vec![
+                r.parameter.clone().into(),
+                r.unit.clone().into(),
+                fmt::sig_trim(r.nominal, 5).into(),
+                format!("{} – {}", fmt::sig_trim(r.low, 5), fmt::sig_trim(r.high, 5)).into(),
+                Cell::check(r.recommended_at_low.clone(), !r.flips_low),
+                Cell::check(r.recommended_at_high.clone(), !r.flips_high),
+                match (r.flips_at, &r.flips_to) {
+                    (Some(v), Some(to)) => format!("{} (to {to})", fmt::sig_trim(v, 5)).into(),
+                    (Some(v), None) => fmt::sig_trim(v, 5).into(),
+                    _ => "—".to_owned().into(),
+                },
+                r.source.clone().into(),
+            ]
+        })
+        .collect();
+    blocks.push(table(
+        Some("Recommendation at the ends of each assumption's range"),
+        &[
+            "assumption",
+            "unit",
+            "nominal",
+            "range",
+            "at low",
+            "at high",
+            "flips at",
+            "range source",
+        ],
+        rows,
+    ));
+    section("sensitivity", "Sensitivity to each assumption", blocks)
+}
+
+pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
+    let mut blocks = Vec::new();
+    let Some(first) = input.scatter.first() else {
+        blocks.push(Block::Para(vec![t(
+            "Not run (uncertainty.scatter_builds = 0 or no recommendation).",
+        )]));
+        return section("scatter", "Manufacturing scatter", blocks);
+    };
+    blocks.push(Block::Para(vec![t(format!(
+        "Monte Carlo of the recommended design and the runner-up: in each build every long \
+         sprag's wedge difference Δ is drawn uniformly within ±{} mm of its nominal value \
+         (independently, seeded; the baseline sprags are the reference the Δ are measured \
+         against), and the build is checked and simulated like a design.",
+        fmt::sig(first.tolerance_mm)
+    ))]));
+    if let Some(p) = find_plot(plots, "scatter.svg") {
+        blocks.push(figure(p));
+    }
+    let mut rows = Vec::new();
+    for s in &input.scatter {
+        for o in &s.objectives {
+            rows.push(vec![
+                s.design.clone().into(),
+                s.builds.to_string().into(),
+                fmt::pct(s.pass_share).into(),
+                format!("{} [{}]", o.name, o.unit).into(),
+                fmt::sig_trim(o.p5, 5).into(),
+                fmt::sig_trim(o.p50, 5).into(),
+                fmt::sig_trim(o.p95, 5).into(),
+                if s.failures.is_empty() {
+                    "—".to_owned()
+                } else {
+                    s.failures.join(", ")
+                }
+                .into(),
+            ]);
+        }
+    }
+    blocks.push(table(
+        Some("Spread of each objective over the builds"),
+        &[
+            "design",
+            "builds",
+            "pass every constraint",
+            "objective",
+            "p5",
+            "p50",
+            "p95",
+            "failed constraints (builds)",
+        ],
+        rows,
+    ));
+    section("scatter", "Manufacturing scatter", blocks)
+}
