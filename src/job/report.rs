@@ -226,8 +226,7 @@ fn report_input(
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
     let a = &r.analyses;
-    let (robustness, scatter, nominal_design) =
-        (&a.robustness, &a.scatter, &a.nominal_design);
+    let (robustness, scatter, nominal_design) = (&a.robustness, &a.scatter, &a.nominal_design);
     let calibration = &r.calibration;
     let c = &outcome.counts;
     let statics_v = crate::cmd::statics::statics_report(&problem.setup)?;

@@ -70,8 +70,8 @@ fn main_job_recommends_the_declared_rules_pick() {
     // summary.json is the typed `Summary`: it reads back into the type and writes back to the
     // same bytes, so a field the writer adds, drops or renames without the type fails here.
     let text = fs::read_to_string(out.join("summary.json")).unwrap();
-    let typed: optimizer::summary::Summary =
-        serde_json::from_str(&text).expect("summary.json reads back as optimizer::summary::Summary");
+    let typed: optimizer::summary::Summary = serde_json::from_str(&text)
+        .expect("summary.json reads back as optimizer::summary::Summary");
     assert_eq!(
         typed.to_json_pretty().unwrap() + "\n",
         text,

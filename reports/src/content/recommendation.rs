@@ -2,8 +2,8 @@
 //! sensitivity of the recommendation to each assumption, and the manufacturing scatter.
 
 use super::*;
-use crate::doc::strong;
 use crate::doc::Span;
+use crate::doc::strong;
 
 pub(super) fn recommendation_section(input: &ReportInput) -> Block {
     let rule = &input.study.rule;

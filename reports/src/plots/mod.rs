@@ -32,8 +32,8 @@ mod pareto;
 mod tornado;
 mod traces;
 
-pub use forces::{LOAD_ONSET_FRACTION, SpragLoad, force_trace, sprag_loads};
 use forces::sprag_forces_plot;
+pub use forces::{LOAD_ONSET_FRACTION, SpragLoad, force_trace, sprag_loads};
 use histogram::scatter_plot;
 use liftoff::liftoff_plot;
 use pareto::pareto_plot;

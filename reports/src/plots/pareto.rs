@@ -105,7 +105,12 @@ fn points(input: &ReportInput) -> Points {
 /// The legend corner that hides the fewest points and labels.
 fn legend_position(pts: &Points, xr: &Range<f64>, yr: &Range<f64>) -> SeriesLabelPosition {
     let xs = xr.end - xr.start;
-    let mut covered: Vec<(f64, f64)> = pts.infeasible.iter().chain(&pts.feasible).copied().collect();
+    let mut covered: Vec<(f64, f64)> = pts
+        .infeasible
+        .iter()
+        .chain(&pts.feasible)
+        .copied()
+        .collect();
     // Labelled points also occupy their label, to the right.
     for (p, _) in &pts.on_front {
         covered.extend(along(*p, (p.0 + 0.06 * xs, p.1), 4));
