@@ -338,7 +338,7 @@ fn sector_symmetric_layouts_give_sector_symmetric_histories() {
 fn never_locking_run_is_a_failed_result_not_an_error() {
     let (inst, comp) = setup();
     let clutch = ClutchModel::from_installed(&inst, &comp);
-    // Motor torque far above what the sprags carry at their limit: saturated for good.
+    // Motor torque far above the load: the run never locks (the rings never synchronise).
     let p = EngineParams {
         motor_torque_n_m: 400.0,
         ..EngineParams::default()
@@ -354,6 +354,125 @@ fn never_locking_run_is_a_failed_result_not_an_error() {
     .unwrap();
     assert!(r.failed && !r.engaged);
     assert!(r.reason.is_some());
+    assert_status_agrees(&r);
+    let kind = r.status.failure();
+    assert!(kind.is_some_and(|k| !k.is_numerical()), "{kind:?}");
+}
+
+/// `status` agrees with the older `failed` / `reason` / `engaged` fields.
+fn assert_status_agrees(r: &RunResult) {
+    assert_eq!(
+        r.status.is_failed(),
+        r.failed,
+        "{:?} {:?}",
+        r.status,
+        r.reason
+    );
+    let has_reason = matches!(
+        r.status,
+        RunStatus::Failed { .. } | RunStatus::EngagedCutShort { .. }
+    );
+    assert_eq!(
+        has_reason,
+        r.reason.is_some(),
+        "{:?} {:?}",
+        r.status,
+        r.reason
+    );
+    let engaged = matches!(
+        r.status,
+        RunStatus::Engaged | RunStatus::EngagedCutShort { .. }
+    );
+    assert_eq!(engaged, r.engaged, "{:?}", r.status);
+}
+
+#[test]
+fn the_baseline_run_reports_engaged() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    for lay in [Layout::uniform(inst.baseline().clone(), 15), six_e(&inst)] {
+        let r = simulate(
+            &clutch,
+            &lay,
+            &EngineParams::default(),
+            &Scenario::default(),
+            &SolverSettings::default(),
+            false,
+        )
+        .unwrap();
+        assert_eq!(r.status, RunStatus::Engaged, "{:?}", r.reason);
+        assert_status_agrees(&r);
+    }
+}
+
+#[test]
+fn known_failures_report_their_kind() {
+    let (inst, comp) = setup();
+    let clutch = ClutchModel::from_installed(&inst, &comp);
+    let lay = six_e(&inst);
+    let (p, sc, ss) = (
+        EngineParams::default(),
+        Scenario::default(),
+        SolverSettings::default(),
+    );
+    let cases = [
+        (
+            "a step budget far below a run's steps",
+            p,
+            sc,
+            SolverSettings {
+                max_steps: 10,
+                ..ss
+            },
+            FailureKind::StepBudgetExhausted,
+        ),
+        (
+            "a minimum step the first contact cannot step across",
+            p,
+            sc,
+            SolverSettings {
+                min_step_s: 0.5 * ss.max_step_s,
+                ..ss
+            },
+            FailureKind::StepSizeUnderflow,
+        ),
+        (
+            "a run time too short to reach the release speed",
+            p,
+            Scenario {
+                max_time_s: 1e-3,
+                ..sc
+            },
+            ss,
+            FailureKind::NeverReleased,
+        ),
+        (
+            "a load torque far above what the sprags carry at their limit",
+            EngineParams {
+                load_torque_n_m: 20.0 * p.load_torque_n_m,
+                ..p
+            },
+            sc,
+            ss,
+            FailureKind::TorqueSaturated,
+        ),
+    ];
+    for (what, p, sc, ss, kind) in cases {
+        let r = simulate(&clutch, &lay, &p, &sc, &ss, false).unwrap();
+        assert_eq!(
+            r.status,
+            RunStatus::Failed { kind },
+            "{what}: {:?}",
+            r.reason
+        );
+        assert_status_agrees(&r);
+        // The integrator's failures, and only they, carry its message.
+        let integrator = r
+            .reason
+            .as_deref()
+            .is_some_and(|m| m.starts_with("integrator:"));
+        assert_eq!(kind.is_numerical(), integrator, "{what}: {:?}", r.reason);
+    }
 }
 
 #[test]

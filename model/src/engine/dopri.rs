@@ -13,6 +13,8 @@
 //! `Down` when `g` goes from `≥ 0` to `< 0`; an inactive event returns NaN. Roots are found
 //! with the Illinois variant of regula falsi on the dense output of the accepted step.
 
+use super::status::FailureKind;
+
 /// The ODE system with its event functions. Implementations may cache evaluations.
 pub(crate) trait OdeSystem {
     /// Right-hand side `dy = f(t, y)`.
@@ -72,7 +74,17 @@ pub(crate) enum StepOutcome {
     /// The requested stop time was reached exactly.
     Stop,
     /// Step size underflow or step budget exhausted.
-    Failed(String),
+    Failed(StepFailure),
+}
+
+/// Why the integrator gave up: the kind and the message (it names the time) for the run's
+/// reason. The solver state stays at the last accepted step.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct StepFailure {
+    /// [`FailureKind::StepBudgetExhausted`] or [`FailureKind::StepSizeUnderflow`].
+    pub kind: FailureKind,
+    /// The human reason (the run's `reason`).
+    pub message: String,
 }
 
 /// Counters of one integration.
@@ -263,10 +275,13 @@ impl Dopri5 {
         let n = self.n;
         loop {
             if self.stats.steps + self.stats.rejected >= self.s.max_steps {
-                return StepOutcome::Failed(format!(
-                    "integrator: step budget of {} steps exhausted at t = {:.6e} s",
-                    self.s.max_steps, self.t
-                ));
+                return StepOutcome::Failed(StepFailure {
+                    kind: FailureKind::StepBudgetExhausted,
+                    message: format!(
+                        "integrator: step budget of {} steps exhausted at t = {:.6e} s",
+                        self.s.max_steps, self.t
+                    ),
+                });
             }
             let remaining = t_stop - self.t;
             if remaining <= 0.0 {
@@ -284,10 +299,13 @@ impl Dopri5 {
                     self.t = t_stop;
                     return StepOutcome::Stop;
                 }
-                return StepOutcome::Failed(format!(
-                    "integrator: step size {h:.3e} s below the minimum at t = {:.9e} s",
-                    self.t
-                ));
+                return StepOutcome::Failed(StepFailure {
+                    kind: FailureKind::StepSizeUnderflow,
+                    message: format!(
+                        "integrator: step size {h:.3e} s below the minimum at t = {:.9e} s",
+                        self.t
+                    ),
+                });
             }
             let (t, y) = (self.t, &self.y);
             let f = &self.f;

@@ -112,6 +112,7 @@ mod params;
 mod result;
 mod run;
 pub mod scenarios;
+mod status;
 mod system;
 
 pub use chain::ChainCompliance;
@@ -123,6 +124,7 @@ pub use result::{
 };
 pub use run::simulate;
 pub use scenarios::{LiftoffResult, LiftoffTest, ReleaseStage, SlotRelease, impact, liftoff_test};
+pub use status::{FailureKind, RunStatus};
 
 use crate::geometry::{ClutchGeometry, SpragGeometry};
 use params::Problems;

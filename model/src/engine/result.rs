@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::status::RunStatus;
+
 /// Ring-level metrics of one run (definitions in the module docs of [`super`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
@@ -283,8 +285,11 @@ pub struct RunResult {
     pub engaged: bool,
     /// The run failed physically or numerically (never locked up, etc.).
     pub failed: bool,
-    /// Why it failed.
+    /// Why it failed (or, for a run whose settle time after lock-up was cut short, why it
+    /// ended early).
     pub reason: Option<String>,
+    /// How the run ended, typed: agrees with `failed` and `reason` (see [`RunStatus`]).
+    pub status: RunStatus,
     /// Ring-level metrics.
     pub metrics: Metrics,
     /// Per-slot results.

@@ -2,9 +2,10 @@
 //! (mode changes), records episodes and collects the metrics.
 
 use super::compliance::SpragCompliance;
-use super::dopri::{Dopri5, DopriSettings, StepOutcome};
+use super::dopri::{Dopri5, DopriSettings, StepFailure, StepOutcome};
 use super::params::{EngineError, EngineParams, Problems, Scenario, SolverSettings};
 use super::result::*;
+use super::status::{FailureKind, RunStatus};
 use super::system::*;
 use super::{ClutchModel, ENGINE_VERSION, Layout};
 
@@ -285,7 +286,7 @@ pub(crate) fn run(
         let y = st.y.clone();
         push_trace(tc, &mut eng, st.t, &y);
     }
-    let mut failure: Option<String> = None;
+    let mut failure: Option<StepFailure> = None;
     let mut ybuf = vec![0.0; N_STATE];
     loop {
         let t_stop = stop_time(&tr, &eng.mode, scenario);
@@ -373,42 +374,15 @@ pub(crate) fn run(
     let energy = energy_balance(&tr, &mut eng, &y_end);
 
     let engaged = matches!(eng.mode.window, Window::Locked { .. });
-    let reason = if start == Start::Liftoff || engaged {
-        failure.clone()
-    } else if let Some(f) = failure.clone() {
-        Some(f)
-    } else if tr.release.is_none() {
-        Some(format!(
-            "the inner ring never reached the release speed within {} s",
-            scenario.max_time_s
-        ))
-    } else if tr.sync.is_none() {
-        Some(format!(
-            "the ring speeds never synchronised within {} s",
-            scenario.max_time_s
-        ))
-    } else if !eng.mode.contact_seen {
-        Some(format!(
-            "no sprag took load within {:.4} s after synchronisation (every sprag stayed lifted)",
-            t_end - tr.sync.unwrap_or(0.0)
-        ))
-    } else if saturated_at_end {
-        Some(
-            "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
-                .to_string(),
-        )
-    } else {
-        Some(format!(
-            "did not lock up within {:.4} s after synchronisation (|Δω| = {:.3} rad/s at the end{})",
-            t_end - tr.sync.unwrap_or(0.0),
-            y_end[DW].abs(),
-            if tr.sat_eps > 0 {
-                format!(", after {} pop-over episode(s)", tr.sat_eps)
-            } else {
-                String::new()
-            }
-        ))
+    let end = RunEnd {
+        start,
+        engaged,
+        contact_seen: eng.mode.contact_seen,
+        saturated: saturated_at_end,
+        t_end,
+        dw_end: y_end[DW],
     };
+    let (status, reason) = end.status(failure, &tr, scenario);
     let sync = tr.sync;
     let metrics = Metrics {
         release_time_s: tr.release,
@@ -472,17 +446,13 @@ pub(crate) fn run(
         },
         max_step_s: st.stats.max_step,
     };
-    let failed = if start == Start::Liftoff {
-        failure.is_some()
-    } else {
-        !engaged
-    };
     Ok(RunResult {
         unit_reading: "rad".to_string(),
         engine_version: ENGINE_VERSION.to_string(),
         engaged,
-        failed,
+        failed: status.is_failed(),
         reason,
+        status,
         metrics,
         sprags,
         solver,
@@ -490,6 +460,98 @@ pub(crate) fn run(
         episodes: tr.episodes,
         trace,
     })
+}
+
+/// The state of a run at its end that decides its status.
+struct RunEnd {
+    start: Start,
+    engaged: bool,
+    /// Some sprag took load after the first synchronisation.
+    contact_seen: bool,
+    /// Every loaded sprag at its limit at the end.
+    saturated: bool,
+    t_end: f64,
+    /// Δω at the end (rad/s).
+    dw_end: f64,
+}
+
+impl RunEnd {
+    /// The run's status and its human reason. The lift-off test has no lock-up goal: only an
+    /// integrator failure fails it. An engaged run is never failed, but keeps the integrator's
+    /// message if the settle time after lock-up was cut short. Otherwise the first thing the
+    /// run never reached names the failure.
+    fn status(
+        &self,
+        failure: Option<StepFailure>,
+        tr: &Track,
+        scenario: &Scenario,
+    ) -> (RunStatus, Option<String>) {
+        if self.start == Start::Liftoff {
+            return match failure {
+                Some(f) => (RunStatus::Failed { kind: f.kind }, Some(f.message)),
+                None => (RunStatus::Completed, None),
+            };
+        }
+        if self.engaged {
+            return match failure {
+                Some(f) => (RunStatus::EngagedCutShort { kind: f.kind }, Some(f.message)),
+                None => (RunStatus::Engaged, None),
+            };
+        }
+        let (kind, message) = match failure {
+            Some(f) => (f.kind, f.message),
+            None => self.physical_failure(tr, scenario),
+        };
+        (RunStatus::Failed { kind }, Some(message))
+    }
+
+    /// Why a run that the integrator finished did not lock up.
+    fn physical_failure(&self, tr: &Track, scenario: &Scenario) -> (FailureKind, String) {
+        let since_sync = self.t_end - tr.sync.unwrap_or(0.0);
+        if tr.release.is_none() {
+            (
+                FailureKind::NeverReleased,
+                format!(
+                    "the inner ring never reached the release speed within {} s",
+                    scenario.max_time_s
+                ),
+            )
+        } else if tr.sync.is_none() {
+            (
+                FailureKind::NeverSynchronised,
+                format!(
+                    "the ring speeds never synchronised within {} s",
+                    scenario.max_time_s
+                ),
+            )
+        } else if !self.contact_seen {
+            (
+                FailureKind::NoSpragLoaded,
+                format!(
+                    "no sprag took load within {since_sync:.4} s after synchronisation (every sprag stayed lifted)"
+                ),
+            )
+        } else if self.saturated {
+            (
+                FailureKind::TorqueSaturated,
+                "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
+                    .to_string(),
+            )
+        } else {
+            (
+                FailureKind::NoLockUp,
+                format!(
+                    "did not lock up within {since_sync:.4} s after synchronisation (|Δω| = {:.3} rad/s at the end{})",
+                    self.dw_end.abs(),
+                    if tr.sat_eps > 0 {
+                        format!(", after {} pop-over episode(s)", tr.sat_eps)
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        }
+    }
 }
 
 fn stop_time(tr: &Track, mode: &Mode, sc: &Scenario) -> f64 {
