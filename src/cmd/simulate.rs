@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use model::engine::RunResult;
+use model::engine::{RunResult, RunStatus};
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::problem::Outcome;
@@ -68,6 +68,10 @@ pub fn run_json(
         "units": units_note(problem.setup.study.unit_reading),
         "engaged": run.map(|r| r.engaged).unwrap_or(false),
         "run_failed": run.map(|r| r.failed).unwrap_or(true),
+        // The engine's typed end of the run (`{"outcome": "failed", "kind": "no_lock_up"}`,
+        // …), so scripts need not parse `reason`; null when no run was made (screened out or
+        // rejected inputs).
+        "run_status": run.map(|r| r.status),
         "feasible": outcome.is_feasible(),
         "failed": !outcome.is_feasible(),
         "reason": reason,
@@ -208,8 +212,14 @@ pub fn simulate(path: &Path, spec: &str, json: bool, trace: Option<&Path>) -> Re
             v["explicit"].as_str().unwrap_or(""),
             v["unit_reading"].as_str().unwrap_or("")
         );
+        // The run's typed status only where it says more than `engaged` (a failure kind).
+        let status = run
+            .as_ref()
+            .filter(|r| r.status != RunStatus::Engaged)
+            .map(|r| format!(", run {}", r.status.label()))
+            .unwrap_or_default();
         println!(
-            "  engaged {}, feasible {}{}",
+            "  engaged {}, feasible {}{status}{}",
             v["engaged"],
             v["feasible"],
             v["reason"]

@@ -56,6 +56,7 @@ fn simulate_json_has_the_documented_keys() {
     assert_eq!(v["engaged"], serde_json::json!(true));
     assert_eq!(v["failed"], serde_json::json!(false), "{}", v["reason"]);
     assert!(v["reason"].is_null());
+    assert_eq!(v["run_status"]["outcome"].as_str(), Some("engaged"));
     for k in [
         "response_time_s",
         "engagement_time_s",
