@@ -64,6 +64,57 @@ impl Track {
     }
 }
 
+impl Track {
+    /// Closes the limit, rubbing and saturation spans still open at the end of the run.
+    fn close_open_spans(&mut self, t_end: f64) {
+        for s in self.sprags.iter_mut() {
+            if let Some(a) = s.limit_since.take() {
+                s.limit_time += t_end - a;
+            }
+            if let Some(a) = s.rub_since.take() {
+                s.rub_time += t_end - a;
+            }
+        }
+        if let Some(s) = self.sat_since.take() {
+            self.sat_time += t_end - s;
+        }
+    }
+
+    /// A fresh track of a run with `n` slots.
+    fn new(n: usize) -> Self {
+        Track {
+            release: None,
+            sync: None,
+            sync_speed: None,
+            rebond_speed: None,
+            lifted_at_sync: 0,
+            dw_max: 0.0,
+            dw_max_t: None,
+            peak_accel: 0.0,
+            peak_torque: 0.0,
+            sat_eps: 0,
+            sat_time: 0.0,
+            sat_since: None,
+            lock_entry: None,
+            events: EventCounts::default(),
+            sprags: vec![
+                SpragTrack {
+                    min_margin: 1.0,
+                    ..SpragTrack::default()
+                };
+                n
+            ],
+            episodes: Vec::new(),
+            first_stage_open: false,
+            first_stage_margin: None,
+            e0_kin: 0.0,
+            e0_el: 0.0,
+            y0: [0.0; N_STATE],
+            peak_elastic: 0.0,
+        }
+    }
+}
+
 /// How a run starts (the scenarios share one state machine).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Start {
@@ -173,96 +224,11 @@ pub(crate) fn run(
         .iter()
         .map(|s| s.geom.difference_m <= min_diff)
         .collect();
-    let mut y0 = vec![0.0; N_STATE];
-    match start {
-        Start::Engagement => {
-            y0[WI] = scenario.initial_inner_speed_rad_s;
-            y0[DW] = scenario.initial_inner_speed_rad_s - scenario.initial_outer_speed_rad_s;
-            eng.mode.phase = if scenario.initial_outer_speed_rad_s < scenario.outer_speed_rad_s {
-                Phase::Ramp
-            } else {
-                Phase::Driven
-            };
-        }
-        Start::Liftoff => {
-            y0[WI] = 0.0;
-            y0[DW] = -scenario.initial_outer_speed_rad_s;
-            eng.mode.phase = Phase::Ramp;
-            eng.mode.inner_held = true;
-        }
-        Start::Impact { dw0, omega } => {
-            y0[WI] = omega + dw0;
-            y0[DW] = dw0;
-            eng.mode.phase = Phase::Engaged;
-        }
-    }
-    // Initial contact states from the moment balance (installed: on the inner race unless
-    // the balance lifts the sprag already).
-    // The cage moves each type's unloaded sprags as a set: start them all rubbing, then let
-    // the set's mean balance decide.
-    for k in 0..n {
-        eng.mode.sprags[k].contact = Contact::Rubbing;
-    }
-    eng.invalidate();
-    eng.evaluate(0.0, &y0);
-    for k in 0..n {
-        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].group_moment >= 0.0;
-        eng.mode.sprags[k].contact = if on {
-            Contact::Rubbing
-        } else {
-            Contact::Lifted
-        };
-        if on && matches!(start, Start::Impact { .. }) {
-            eng.start_wedge(k, 0.0, y0[WI], w_outer(&y0));
-        }
-    }
-    eng.invalidate();
+    let y0 = initial_state(&mut eng, start, scenario);
 
-    let dopri_settings = DopriSettings {
-        rtol: settings.rtol,
-        atol: vec![
-            settings.atol_angle_rad,
-            settings.atol_speed_rad_s,
-            settings.atol_speed_rad_s,
-            settings.atol_angle_rad,
-        ],
-        h_init: settings.initial_step_s,
-        h_max: settings.max_step_s,
-        h_min: settings.min_step_s,
-        max_steps: settings.max_steps,
-        event_rtol: settings.event_time_rtol,
-    };
+    let dopri_settings = dopri_settings(settings);
     let mut st = Dopri5::new(&mut eng, 0.0, y0, dopri_settings);
-    let mut tr = Track {
-        release: None,
-        sync: None,
-        sync_speed: None,
-        rebond_speed: None,
-        lifted_at_sync: 0,
-        dw_max: 0.0,
-        dw_max_t: None,
-        peak_accel: 0.0,
-        peak_torque: 0.0,
-        sat_eps: 0,
-        sat_time: 0.0,
-        sat_since: None,
-        lock_entry: None,
-        events: EventCounts::default(),
-        sprags: vec![
-            SpragTrack {
-                min_margin: 1.0,
-                ..SpragTrack::default()
-            };
-            n
-        ],
-        episodes: Vec::new(),
-        first_stage_open: false,
-        first_stage_margin: None,
-        e0_kin: 0.0,
-        e0_el: 0.0,
-        y0: [0.0; N_STATE],
-        peak_elastic: 0.0,
-    };
+    let mut tr = Track::new(n);
     for k in 0..n {
         if eng.mode.sprags[k].contact == Contact::Rubbing {
             tr.sprags[k].rub_since = Some(0.0);
@@ -326,30 +292,8 @@ pub(crate) fn run(
                 if let Some(tc) = trace.as_mut() {
                     push_trace(tc, &mut eng, t, &y);
                 }
-                let mut hard = scenario.max_time_s;
-                if let Some(s) = tr.sync {
-                    hard = hard.min(s + scenario.max_engagement_s);
-                }
-                match eng.mode.window {
-                    Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
-                        eng.mode.window = Window::Locked {
-                            since,
-                            confirmed: t,
-                        };
-                        tr.lock_entry = Some(since);
-                        tr.events.lock_up += 1;
-                        tr.episode(EpisodeKind::LockUp, since, None, &y);
-                        eng.invalidate();
-                        st.restart(&mut eng);
-                        if scenario.settle_s <= 0.0 {
-                            break;
-                        }
-                    }
-                    Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => {
-                        break;
-                    }
-                    _ if t >= hard => break,
-                    _ => {}
+                if at_stop(&mut tr, &mut eng, &mut st, t, &y, scenario) {
+                    break;
                 }
             }
             StepOutcome::Failed(_) => unreachable!(),
@@ -357,18 +301,8 @@ pub(crate) fn run(
     }
     let t_end = st.t;
     let y_end = st.y.clone();
-    for s in tr.sprags.iter_mut() {
-        if let Some(a) = s.limit_since.take() {
-            s.limit_time += t_end - a;
-        }
-        if let Some(a) = s.rub_since.take() {
-            s.rub_time += t_end - a;
-        }
-    }
+    tr.close_open_spans(t_end);
     let saturated_at_end = eng.mode.saturated;
-    if let Some(s) = tr.sat_since.take() {
-        tr.sat_time += t_end - s;
-    }
     eng.invalidate();
     eng.evaluate(t_end, &y_end);
     let energy = energy_balance(&tr, &mut eng, &y_end);
@@ -383,8 +317,81 @@ pub(crate) fn run(
         dw_end: y_end[DW],
     };
     let (status, reason) = end.status(failure, &tr, scenario);
+    let metrics = run_metrics(&tr, mixed, engaged, t_end);
+    let sprags = sprag_results(&eng, &tr);
+    let solver = solver_stats(&st, &eng, &tr);
+    Ok(RunResult {
+        unit_reading: "rad".to_string(),
+        engine_version: ENGINE_VERSION.to_string(),
+        engaged,
+        failed: status.is_failed(),
+        reason,
+        status,
+        metrics,
+        sprags,
+        solver,
+        energy,
+        episodes: tr.episodes,
+        trace,
+    })
+}
+
+/// The state at t = 0 for `start`, with the engine's phase and every sprag's initial contact
+/// set.
+fn initial_state(eng: &mut Engine<'_>, start: Start, scenario: &Scenario) -> Vec<f64> {
+    let n = eng.sprags.len();
+    let mut y0 = vec![0.0; N_STATE];
+    match start {
+        Start::Engagement => {
+            y0[WI] = scenario.initial_inner_speed_rad_s;
+            y0[DW] = scenario.initial_inner_speed_rad_s - scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = if scenario.initial_outer_speed_rad_s < scenario.outer_speed_rad_s {
+                Phase::Ramp
+            } else {
+                Phase::Driven
+            };
+        }
+        Start::Liftoff => {
+            y0[WI] = 0.0;
+            y0[DW] = -scenario.initial_outer_speed_rad_s;
+            eng.mode.phase = Phase::Ramp;
+            eng.mode.inner_held = true;
+        }
+        Start::Impact { dw0, omega } => {
+            y0[WI] = omega + dw0;
+            y0[DW] = dw0;
+            eng.mode.phase = Phase::Engaged;
+        }
+    }
+    // Initial contact states from the moment balance (installed: on the inner race unless
+    // the balance lifts the sprag already).
+    // The cage moves each type's unloaded sprags as a set: start them all rubbing, then let
+    // the set's mean balance decide.
+    for k in 0..n {
+        eng.mode.sprags[k].contact = Contact::Rubbing;
+    }
+    eng.invalidate();
+    eng.evaluate(0.0, &y0);
+    for k in 0..n {
+        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].group_moment >= 0.0;
+        eng.mode.sprags[k].contact = if on {
+            Contact::Rubbing
+        } else {
+            Contact::Lifted
+        };
+        if on && matches!(start, Start::Impact { .. }) {
+            eng.start_wedge(k, 0.0, y0[WI], w_outer(&y0));
+        }
+    }
+    eng.invalidate();
+    y0
+}
+
+/// The ring-level metrics of a run that ended at `t_end` (`mixed`: a layout of several
+/// types).
+fn run_metrics(tr: &Track, mixed: bool, engaged: bool, t_end: f64) -> Metrics {
     let sync = tr.sync;
-    let metrics = Metrics {
+    Metrics {
         release_time_s: tr.release,
         sync_time_s: sync,
         sync_speed_rad_s: tr.sync_speed,
@@ -409,7 +416,12 @@ pub(crate) fn run(
         saturation_episodes: tr.sat_eps,
         saturation_time_s: tr.sat_time,
         end_time_s: t_end,
-    };
+    }
+}
+
+/// The per-slot results.
+fn sprag_results(eng: &Engine<'_>, tr: &Track) -> Vec<SpragResult> {
+    let n = eng.sprags.len();
     let mut sprags = Vec::with_capacity(n);
     for (k, s) in eng.sprags.iter().enumerate() {
         let tt = &tr.sprags[k];
@@ -431,7 +443,12 @@ pub(crate) fn run(
             limit_time_s: tt.limit_time,
         });
     }
-    let solver = SolverStats {
+    sprags
+}
+
+/// The solver statistics.
+fn solver_stats(st: &Dopri5, eng: &Engine<'_>, tr: &Track) -> SolverStats {
+    SolverStats {
         steps: st.stats.steps,
         rejected_steps: st.stats.rejected,
         rhs_evaluations: st.stats.rhs,
@@ -445,21 +462,25 @@ pub(crate) fn run(
             0.0
         },
         max_step_s: st.stats.max_step,
-    };
-    Ok(RunResult {
-        unit_reading: "rad".to_string(),
-        engine_version: ENGINE_VERSION.to_string(),
-        engaged,
-        failed: status.is_failed(),
-        reason,
-        status,
-        metrics,
-        sprags,
-        solver,
-        energy,
-        episodes: tr.episodes,
-        trace,
-    })
+    }
+}
+
+/// The integrator's settings from the run's solver settings.
+fn dopri_settings(settings: &SolverSettings) -> DopriSettings {
+    DopriSettings {
+        rtol: settings.rtol,
+        atol: vec![
+            settings.atol_angle_rad,
+            settings.atol_speed_rad_s,
+            settings.atol_speed_rad_s,
+            settings.atol_angle_rad,
+        ],
+        h_init: settings.initial_step_s,
+        h_max: settings.max_step_s,
+        h_min: settings.min_step_s,
+        max_steps: settings.max_steps,
+        event_rtol: settings.event_time_rtol,
+    }
 }
 
 /// The state of a run at its end that decides its status.
@@ -551,6 +572,39 @@ impl RunEnd {
                 ),
             )
         }
+    }
+}
+
+/// At a requested stop time `t`: confirms a lock-up whose window was held for
+/// `lockup_hold_s`; returns whether the run is over (lock-up confirmed without a settle time,
+/// settled after it, or the hard time limit reached).
+fn at_stop(
+    tr: &mut Track,
+    eng: &mut Engine<'_>,
+    st: &mut Dopri5,
+    t: f64,
+    y: &[f64],
+    scenario: &Scenario,
+) -> bool {
+    let mut hard = scenario.max_time_s;
+    if let Some(s) = tr.sync {
+        hard = hard.min(s + scenario.max_engagement_s);
+    }
+    match eng.mode.window {
+        Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
+            eng.mode.window = Window::Locked {
+                since,
+                confirmed: t,
+            };
+            tr.lock_entry = Some(since);
+            tr.events.lock_up += 1;
+            tr.episode(EpisodeKind::LockUp, since, None, y);
+            eng.invalidate();
+            st.restart(eng);
+            scenario.settle_s <= 0.0
+        }
+        Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => true,
+        _ => t >= hard,
     }
 }
 
