@@ -2,9 +2,10 @@
 //! (mode changes), records episodes and collects the metrics.
 
 use super::compliance::SpragCompliance;
-use super::dopri::{Dopri5, DopriSettings, StepOutcome};
+use super::dopri::{Dopri5, DopriSettings, StepFailure, StepOutcome};
 use super::params::{EngineError, EngineParams, Problems, Scenario, SolverSettings};
 use super::result::*;
+use super::status::{FailureKind, RunStatus};
 use super::system::*;
 use super::{ClutchModel, ENGINE_VERSION, Layout};
 
@@ -60,6 +61,57 @@ impl Track {
             omega_inner_rad_s: y[WI],
             omega_outer_rad_s: w_outer(y),
         });
+    }
+}
+
+impl Track {
+    /// Closes the limit, rubbing and saturation spans still open at the end of the run.
+    fn close_open_spans(&mut self, t_end: f64) {
+        for s in self.sprags.iter_mut() {
+            if let Some(a) = s.limit_since.take() {
+                s.limit_time += t_end - a;
+            }
+            if let Some(a) = s.rub_since.take() {
+                s.rub_time += t_end - a;
+            }
+        }
+        if let Some(s) = self.sat_since.take() {
+            self.sat_time += t_end - s;
+        }
+    }
+
+    /// A fresh track of a run with `n` slots.
+    fn new(n: usize) -> Self {
+        Track {
+            release: None,
+            sync: None,
+            sync_speed: None,
+            rebond_speed: None,
+            lifted_at_sync: 0,
+            dw_max: 0.0,
+            dw_max_t: None,
+            peak_accel: 0.0,
+            peak_torque: 0.0,
+            sat_eps: 0,
+            sat_time: 0.0,
+            sat_since: None,
+            lock_entry: None,
+            events: EventCounts::default(),
+            sprags: vec![
+                SpragTrack {
+                    min_margin: 1.0,
+                    ..SpragTrack::default()
+                };
+                n
+            ],
+            episodes: Vec::new(),
+            first_stage_open: false,
+            first_stage_margin: None,
+            e0_kin: 0.0,
+            e0_el: 0.0,
+            y0: [0.0; N_STATE],
+            peak_elastic: 0.0,
+        }
     }
 }
 
@@ -172,6 +224,122 @@ pub(crate) fn run(
         .iter()
         .map(|s| s.geom.difference_m <= min_diff)
         .collect();
+    let y0 = initial_state(&mut eng, start, scenario);
+
+    let dopri_settings = dopri_settings(settings);
+    let mut st = Dopri5::new(&mut eng, 0.0, y0, dopri_settings);
+    let mut tr = Track::new(n);
+    for k in 0..n {
+        if eng.mode.sprags[k].contact == Contact::Rubbing {
+            tr.sprags[k].rub_since = Some(0.0);
+        }
+    }
+    if let Start::Impact { .. } = start {
+        tr.sync = Some(0.0);
+        tr.sync_speed = Some(w_outer(&st.y));
+        tr.dw_max = st.y[DW].max(0.0);
+        tr.dw_max_t = Some(0.0);
+        eng.mode.contact_seen = true;
+        for s in tr.sprags.iter_mut() {
+            s.first_load = Some(0.0);
+            s.rub_since = None;
+        }
+        tr.first_stage_open = mixed;
+    }
+    set_energy_origin(&mut tr, &mut eng, st.t, &st.y);
+    let mut trace = record_trace.then(Trace::default);
+    if let Some(tc) = trace.as_mut() {
+        let y = st.y.clone();
+        push_trace(tc, &mut eng, st.t, &y);
+    }
+    let mut failure: Option<StepFailure> = None;
+    let mut ybuf = vec![0.0; N_STATE];
+    loop {
+        let t_stop = stop_time(&tr, &eng.mode, scenario);
+        let was_engaged = eng.mode.phase == Phase::Engaged;
+        let outcome = st.step(&mut eng, t_stop);
+        if let StepOutcome::Failed(m) = outcome {
+            failure = Some(m);
+            break;
+        }
+        if was_engaged {
+            observe_step(&mut tr, &mut eng, &st, &mut ybuf);
+            window_recheck(&mut tr, &mut eng, &st, &mut ybuf);
+        }
+        let (t, y) = (st.t, st.y.clone());
+        match outcome {
+            StepOutcome::Step => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+            }
+            StepOutcome::Event(i) => {
+                handle_event(i, t, &mut st, &mut eng, &mut tr, &shortest);
+                eng.invalidate();
+                st.restart(&mut eng);
+                let y = st.y.clone();
+                if eng.mode.phase == Phase::Engaged {
+                    observe_point(&mut tr, &mut eng, t, &y);
+                }
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
+                    break;
+                }
+            }
+            StepOutcome::Stop => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, &mut eng, t, &y);
+                }
+                if at_stop(&mut tr, &mut eng, &mut st, t, &y, scenario) {
+                    break;
+                }
+            }
+            StepOutcome::Failed(_) => unreachable!(),
+        }
+    }
+    let t_end = st.t;
+    let y_end = st.y.clone();
+    tr.close_open_spans(t_end);
+    let saturated_at_end = eng.mode.saturated;
+    eng.invalidate();
+    eng.evaluate(t_end, &y_end);
+    let energy = energy_balance(&tr, &mut eng, &y_end);
+
+    let engaged = matches!(eng.mode.window, Window::Locked { .. });
+    let end = RunEnd {
+        start,
+        engaged,
+        contact_seen: eng.mode.contact_seen,
+        saturated: saturated_at_end,
+        t_end,
+        dw_end: y_end[DW],
+    };
+    let (status, reason) = end.status(failure, &tr, scenario);
+    let metrics = run_metrics(&tr, mixed, engaged, t_end);
+    let sprags = sprag_results(&eng, &tr);
+    let solver = solver_stats(&st, &eng, &tr);
+    Ok(RunResult {
+        unit_reading: "rad".to_string(),
+        engine_version: ENGINE_VERSION.to_string(),
+        engaged,
+        failed: status.is_failed(),
+        reason,
+        status,
+        metrics,
+        sprags,
+        solver,
+        energy,
+        episodes: tr.episodes,
+        trace,
+    })
+}
+
+/// The state at t = 0 for `start`, with the engine's phase and every sprag's initial contact
+/// set.
+fn initial_state(eng: &mut Engine<'_>, start: Start, scenario: &Scenario) -> Vec<f64> {
+    let n = eng.sprags.len();
     let mut y0 = vec![0.0; N_STATE];
     match start {
         Start::Engagement => {
@@ -216,201 +384,14 @@ pub(crate) fn run(
         }
     }
     eng.invalidate();
+    y0
+}
 
-    let dopri_settings = DopriSettings {
-        rtol: settings.rtol,
-        atol: vec![
-            settings.atol_angle_rad,
-            settings.atol_speed_rad_s,
-            settings.atol_speed_rad_s,
-            settings.atol_angle_rad,
-        ],
-        h_init: settings.initial_step_s,
-        h_max: settings.max_step_s,
-        h_min: settings.min_step_s,
-        max_steps: settings.max_steps,
-        event_rtol: settings.event_time_rtol,
-    };
-    let mut st = Dopri5::new(&mut eng, 0.0, y0, dopri_settings);
-    let mut tr = Track {
-        release: None,
-        sync: None,
-        sync_speed: None,
-        rebond_speed: None,
-        lifted_at_sync: 0,
-        dw_max: 0.0,
-        dw_max_t: None,
-        peak_accel: 0.0,
-        peak_torque: 0.0,
-        sat_eps: 0,
-        sat_time: 0.0,
-        sat_since: None,
-        lock_entry: None,
-        events: EventCounts::default(),
-        sprags: vec![
-            SpragTrack {
-                min_margin: 1.0,
-                ..SpragTrack::default()
-            };
-            n
-        ],
-        episodes: Vec::new(),
-        first_stage_open: false,
-        first_stage_margin: None,
-        e0_kin: 0.0,
-        e0_el: 0.0,
-        y0: [0.0; N_STATE],
-        peak_elastic: 0.0,
-    };
-    for k in 0..n {
-        if eng.mode.sprags[k].contact == Contact::Rubbing {
-            tr.sprags[k].rub_since = Some(0.0);
-        }
-    }
-    if let Start::Impact { .. } = start {
-        tr.sync = Some(0.0);
-        tr.sync_speed = Some(w_outer(&st.y));
-        tr.dw_max = st.y[DW].max(0.0);
-        tr.dw_max_t = Some(0.0);
-        eng.mode.contact_seen = true;
-        for s in tr.sprags.iter_mut() {
-            s.first_load = Some(0.0);
-            s.rub_since = None;
-        }
-        tr.first_stage_open = mixed;
-    }
-    set_energy_origin(&mut tr, &mut eng, st.t, &st.y);
-    let mut trace = record_trace.then(Trace::default);
-    if let Some(tc) = trace.as_mut() {
-        let y = st.y.clone();
-        push_trace(tc, &mut eng, st.t, &y);
-    }
-    let mut failure: Option<String> = None;
-    let mut ybuf = vec![0.0; N_STATE];
-    loop {
-        let t_stop = stop_time(&tr, &eng.mode, scenario);
-        let was_engaged = eng.mode.phase == Phase::Engaged;
-        let outcome = st.step(&mut eng, t_stop);
-        if let StepOutcome::Failed(m) = outcome {
-            failure = Some(m);
-            break;
-        }
-        if was_engaged {
-            observe_step(&mut tr, &mut eng, &st, &mut ybuf);
-            window_recheck(&mut tr, &mut eng, &st, &mut ybuf);
-        }
-        let (t, y) = (st.t, st.y.clone());
-        match outcome {
-            StepOutcome::Step => {
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-            }
-            StepOutcome::Event(i) => {
-                handle_event(i, t, &mut st, &mut eng, &mut tr, &shortest);
-                eng.invalidate();
-                st.restart(&mut eng);
-                let y = st.y.clone();
-                if eng.mode.phase == Phase::Engaged {
-                    observe_point(&mut tr, &mut eng, t, &y);
-                }
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
-                    break;
-                }
-            }
-            StepOutcome::Stop => {
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-                let mut hard = scenario.max_time_s;
-                if let Some(s) = tr.sync {
-                    hard = hard.min(s + scenario.max_engagement_s);
-                }
-                match eng.mode.window {
-                    Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
-                        eng.mode.window = Window::Locked {
-                            since,
-                            confirmed: t,
-                        };
-                        tr.lock_entry = Some(since);
-                        tr.events.lock_up += 1;
-                        tr.episode(EpisodeKind::LockUp, since, None, &y);
-                        eng.invalidate();
-                        st.restart(&mut eng);
-                        if scenario.settle_s <= 0.0 {
-                            break;
-                        }
-                    }
-                    Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => {
-                        break;
-                    }
-                    _ if t >= hard => break,
-                    _ => {}
-                }
-            }
-            StepOutcome::Failed(_) => unreachable!(),
-        }
-    }
-    let t_end = st.t;
-    let y_end = st.y.clone();
-    for s in tr.sprags.iter_mut() {
-        if let Some(a) = s.limit_since.take() {
-            s.limit_time += t_end - a;
-        }
-        if let Some(a) = s.rub_since.take() {
-            s.rub_time += t_end - a;
-        }
-    }
-    let saturated_at_end = eng.mode.saturated;
-    if let Some(s) = tr.sat_since.take() {
-        tr.sat_time += t_end - s;
-    }
-    eng.invalidate();
-    eng.evaluate(t_end, &y_end);
-    let energy = energy_balance(&tr, &mut eng, &y_end);
-
-    let engaged = matches!(eng.mode.window, Window::Locked { .. });
-    let reason = if start == Start::Liftoff || engaged {
-        failure.clone()
-    } else if let Some(f) = failure.clone() {
-        Some(f)
-    } else if tr.release.is_none() {
-        Some(format!(
-            "the inner ring never reached the release speed within {} s",
-            scenario.max_time_s
-        ))
-    } else if tr.sync.is_none() {
-        Some(format!(
-            "the ring speeds never synchronised within {} s",
-            scenario.max_time_s
-        ))
-    } else if !eng.mode.contact_seen {
-        Some(format!(
-            "no sprag took load within {:.4} s after synchronisation (every sprag stayed lifted)",
-            t_end - tr.sync.unwrap_or(0.0)
-        ))
-    } else if saturated_at_end {
-        Some(
-            "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
-                .to_string(),
-        )
-    } else {
-        Some(format!(
-            "did not lock up within {:.4} s after synchronisation (|Δω| = {:.3} rad/s at the end{})",
-            t_end - tr.sync.unwrap_or(0.0),
-            y_end[DW].abs(),
-            if tr.sat_eps > 0 {
-                format!(", after {} pop-over episode(s)", tr.sat_eps)
-            } else {
-                String::new()
-            }
-        ))
-    };
+/// The ring-level metrics of a run that ended at `t_end` (`mixed`: a layout of several
+/// types).
+fn run_metrics(tr: &Track, mixed: bool, engaged: bool, t_end: f64) -> Metrics {
     let sync = tr.sync;
-    let metrics = Metrics {
+    Metrics {
         release_time_s: tr.release,
         sync_time_s: sync,
         sync_speed_rad_s: tr.sync_speed,
@@ -435,7 +416,12 @@ pub(crate) fn run(
         saturation_episodes: tr.sat_eps,
         saturation_time_s: tr.sat_time,
         end_time_s: t_end,
-    };
+    }
+}
+
+/// The per-slot results.
+fn sprag_results(eng: &Engine<'_>, tr: &Track) -> Vec<SpragResult> {
+    let n = eng.sprags.len();
     let mut sprags = Vec::with_capacity(n);
     for (k, s) in eng.sprags.iter().enumerate() {
         let tt = &tr.sprags[k];
@@ -457,7 +443,12 @@ pub(crate) fn run(
             limit_time_s: tt.limit_time,
         });
     }
-    let solver = SolverStats {
+    sprags
+}
+
+/// The solver statistics.
+fn solver_stats(st: &Dopri5, eng: &Engine<'_>, tr: &Track) -> SolverStats {
+    SolverStats {
         steps: st.stats.steps,
         rejected_steps: st.stats.rejected,
         rhs_evaluations: st.stats.rhs,
@@ -471,25 +462,150 @@ pub(crate) fn run(
             0.0
         },
         max_step_s: st.stats.max_step,
-    };
-    let failed = if start == Start::Liftoff {
-        failure.is_some()
-    } else {
-        !engaged
-    };
-    Ok(RunResult {
-        unit_reading: "rad".to_string(),
-        engine_version: ENGINE_VERSION.to_string(),
-        engaged,
-        failed,
-        reason,
-        metrics,
-        sprags,
-        solver,
-        energy,
-        episodes: tr.episodes,
-        trace,
-    })
+    }
+}
+
+/// The integrator's settings from the run's solver settings.
+fn dopri_settings(settings: &SolverSettings) -> DopriSettings {
+    DopriSettings {
+        rtol: settings.rtol,
+        atol: vec![
+            settings.atol_angle_rad,
+            settings.atol_speed_rad_s,
+            settings.atol_speed_rad_s,
+            settings.atol_angle_rad,
+        ],
+        h_init: settings.initial_step_s,
+        h_max: settings.max_step_s,
+        h_min: settings.min_step_s,
+        max_steps: settings.max_steps,
+        event_rtol: settings.event_time_rtol,
+    }
+}
+
+/// The state of a run at its end that decides its status.
+struct RunEnd {
+    start: Start,
+    engaged: bool,
+    /// Some sprag took load after the first synchronisation.
+    contact_seen: bool,
+    /// Every loaded sprag at its limit at the end.
+    saturated: bool,
+    t_end: f64,
+    /// Δω at the end (rad/s).
+    dw_end: f64,
+}
+
+impl RunEnd {
+    /// The run's status and its human reason. The lift-off test has no lock-up goal: only an
+    /// integrator failure fails it. An engaged run is never failed, but keeps the integrator's
+    /// message if the settle time after lock-up was cut short. Otherwise the first thing the
+    /// run never reached names the failure.
+    fn status(
+        &self,
+        failure: Option<StepFailure>,
+        tr: &Track,
+        scenario: &Scenario,
+    ) -> (RunStatus, Option<String>) {
+        if self.start == Start::Liftoff {
+            return match failure {
+                Some(f) => (RunStatus::Failed { kind: f.kind }, Some(f.message)),
+                None => (RunStatus::Completed, None),
+            };
+        }
+        if self.engaged {
+            return match failure {
+                Some(f) => (RunStatus::EngagedCutShort { kind: f.kind }, Some(f.message)),
+                None => (RunStatus::Engaged, None),
+            };
+        }
+        let (kind, message) = match failure {
+            Some(f) => (f.kind, f.message),
+            None => self.physical_failure(tr, scenario),
+        };
+        (RunStatus::Failed { kind }, Some(message))
+    }
+
+    /// Why a run that the integrator finished did not lock up.
+    fn physical_failure(&self, tr: &Track, scenario: &Scenario) -> (FailureKind, String) {
+        let since_sync = self.t_end - tr.sync.unwrap_or(0.0);
+        if tr.release.is_none() {
+            (
+                FailureKind::NeverReleased,
+                format!(
+                    "the inner ring never reached the release speed within {} s",
+                    scenario.max_time_s
+                ),
+            )
+        } else if tr.sync.is_none() {
+            (
+                FailureKind::NeverSynchronised,
+                format!(
+                    "the ring speeds never synchronised within {} s",
+                    scenario.max_time_s
+                ),
+            )
+        } else if !self.contact_seen {
+            (
+                FailureKind::NoSpragLoaded,
+                format!(
+                    "no sprag took load within {since_sync:.4} s after synchronisation (every sprag stayed lifted)"
+                ),
+            )
+        } else if self.saturated {
+            (
+                FailureKind::TorqueSaturated,
+                "torque saturated: every loaded sprag slipped at its limit attitude and never locked"
+                    .to_string(),
+            )
+        } else {
+            (
+                FailureKind::NoLockUp,
+                format!(
+                    "did not lock up within {since_sync:.4} s after synchronisation (|Δω| = {:.3} rad/s at the end{})",
+                    self.dw_end.abs(),
+                    if tr.sat_eps > 0 {
+                        format!(", after {} pop-over episode(s)", tr.sat_eps)
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        }
+    }
+}
+
+/// At a requested stop time `t`: confirms a lock-up whose window was held for
+/// `lockup_hold_s`; returns whether the run is over (lock-up confirmed without a settle time,
+/// settled after it, or the hard time limit reached).
+fn at_stop(
+    tr: &mut Track,
+    eng: &mut Engine<'_>,
+    st: &mut Dopri5,
+    t: f64,
+    y: &[f64],
+    scenario: &Scenario,
+) -> bool {
+    let mut hard = scenario.max_time_s;
+    if let Some(s) = tr.sync {
+        hard = hard.min(s + scenario.max_engagement_s);
+    }
+    match eng.mode.window {
+        Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
+            eng.mode.window = Window::Locked {
+                since,
+                confirmed: t,
+            };
+            tr.lock_entry = Some(since);
+            tr.events.lock_up += 1;
+            tr.episode(EpisodeKind::LockUp, since, None, y);
+            eng.invalidate();
+            st.restart(eng);
+            scenario.settle_s <= 0.0
+        }
+        Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => true,
+        _ => t >= hard,
+    }
 }
 
 fn stop_time(tr: &Track, mode: &Mode, sc: &Scenario) -> f64 {
