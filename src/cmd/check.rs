@@ -3,8 +3,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use optimizer::clutch::space::{self, ClutchEncoding};
-use optimizer::surrogate::Encoding as _;
+use optimizer::clutch::space;
 
 use crate::shared;
 
@@ -14,18 +13,7 @@ pub fn check(path: &Path) -> Result<u8> {
     let problem = shared::problem(path)?;
     let s = &problem.setup.study;
     crate::selection::rule(&problem)?;
-    let encoding = ClutchEncoding::new(s);
-    // A space too large to list yields only its starting designs as candidates (the
-    // baseline and the named mixes); count the space itself then, not that list.
-    let designs = if encoding.enumerable() {
-        format!("{} candidate designs", space::candidates(s).len())
-    } else {
-        format!(
-            "{:.3e} designs, too many to list: the surrogate searches its encoding from {} starting designs",
-            encoding.size(),
-            space::candidates(s).len()
-        )
-    };
+    let designs = space::size_in_words(s);
     println!(
         "{}: study `{}` is valid ({} sprag types, {designs}, unit reading: {})",
         path.display(),

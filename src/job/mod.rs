@@ -158,9 +158,9 @@ fn search(
 ) -> Result<SearchOutcome<Design>> {
     let study = &problem.setup.study;
     log(&format!(
-        "study `{}`: {} candidate designs, strategy {}, unit reading {}",
+        "study `{}`: {}, strategy {}, unit reading {}",
         study.name,
-        candidates.len(),
+        optimizer::clutch::space::size_in_words(study),
         match strategy {
             Strategy::Exhaustive => "exhaustive".to_string(),
             Strategy::Surrogate(s) => format!("surrogate (budget {}, seed {})", s.budget, s.seed),

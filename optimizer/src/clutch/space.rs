@@ -20,6 +20,22 @@ use crate::surrogate::{Encoding, Point};
 
 use super::design::{BASELINE, Design, gap_spread};
 
+/// The size of a study's space in words: the length of its candidate list when the space can
+/// be listed, else the number of designs it holds and the starting designs the surrogate's
+/// encoding search begins from (the only candidates such a space lists).
+pub fn size_in_words(study: &Study) -> String {
+    let encoding = ClutchEncoding::new(study);
+    let listed = candidates(study).len();
+    if encoding.enumerable() {
+        format!("{listed} candidate designs")
+    } else {
+        format!(
+            "{:.3e} designs, too many to list: the surrogate searches its encoding from {listed} starting designs",
+            encoding.size()
+        )
+    }
+}
+
 /// A long type available to the space: its name and Δ (m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LongType {
