@@ -44,7 +44,7 @@ impl std::error::Error for Interrupted {}
 
 /// The search strategy the study declares, with the command line's overrides.
 pub fn strategy(problem: &ClutchProblem, args: &RunArgs) -> Strategy {
-    optimizer::clutch::plan::strategy(&problem.setup.study, args.strategy.as_deref(), args.seed)
+    optimizer::clutch::plan::strategy(&problem.setup.study, args.strategy, args.seed)
 }
 
 /// The study's declared rule, checked against the problem's objectives.

@@ -59,6 +59,7 @@ fuzz_target!(|data: &[u8]| {
             assert_eq!(back.objectives, s.objectives);
             assert_eq!(back.search, s.search);
             assert_eq!(back.rule, s.rule);
+            assert_eq!(back.selection_rule, s.selection_rule);
             assert_eq!(back.parameter_sections, s.parameter_sections);
         }
     }

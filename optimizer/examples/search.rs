@@ -20,6 +20,7 @@ use optimizer::clutch::{problem::ClutchProblem, setup, space};
 use optimizer::evaluator::{Evaluator, Source};
 use optimizer::problem::Problem;
 use optimizer::search::{Executor, Strategy, SurrogateSettings};
+use optimizer::study::{StrategyKind, acquisition_tag};
 use optimizer::surrogate::Acquisition;
 
 fn main() {
@@ -33,16 +34,22 @@ fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let mut study: Option<PathBuf> = None;
     let (mut strategy, mut seed, mut acquisition, mut budget, mut jobs) = (
-        None::<String>,
+        None::<StrategyKind>,
         None::<u64>,
-        None::<String>,
+        None::<Acquisition>,
         None::<usize>,
         2usize,
     );
     while let Some(a) = args.next() {
         let mut value = |name: &str| args.next().ok_or(format!("{name} needs a value"));
         match a.as_str() {
-            "--strategy" => strategy = Some(value("--strategy")?),
+            "--strategy" => {
+                strategy = Some(
+                    value("--strategy")?
+                        .parse()
+                        .map_err(|e| format!("--strategy: {e}"))?,
+                )
+            }
             "--seed" => {
                 seed = Some(
                     value("--seed")?
@@ -50,7 +57,15 @@ fn run() -> Result<(), String> {
                         .map_err(|e| format!("--seed: {e}"))?,
                 )
             }
-            "--acquisition" => acquisition = Some(value("--acquisition")?),
+            "--acquisition" => {
+                let name = value("--acquisition")?;
+                acquisition = Some(
+                    [Acquisition::Parego, Acquisition::Ehvi]
+                        .into_iter()
+                        .find(|a| acquisition_tag(*a) == name)
+                        .ok_or(format!("--acquisition: `{name}` is not parego or ehvi"))?,
+                )
+            }
             "--budget" => {
                 budget = Some(
                     value("--budget")?
@@ -72,23 +87,18 @@ fn run() -> Result<(), String> {
     let setup = setup::setup(&study).map_err(|e| e.to_string())?;
     let problem = ClutchProblem::new(setup).map_err(|e| e.to_string())?;
     let s = &problem.setup.study.search;
-    let kind = strategy.unwrap_or_else(|| s.strategy.clone());
-    let acquisition = acquisition.unwrap_or_else(|| s.acquisition.clone());
-    let strat = if kind == "exhaustive" {
-        Strategy::Exhaustive
-    } else {
-        Strategy::Surrogate(SurrogateSettings {
+    let kind = strategy.unwrap_or(s.strategy);
+    let acquisition = acquisition.unwrap_or(s.acquisition);
+    let strat = match kind {
+        StrategyKind::Exhaustive => Strategy::Exhaustive,
+        StrategyKind::Surrogate => Strategy::Surrogate(SurrogateSettings {
             budget: budget.unwrap_or(s.budget),
             initial: s.initial,
             batch: s.batch,
             seed: seed.unwrap_or(s.seed),
-            acquisition: if acquisition == "ehvi" {
-                Acquisition::Ehvi
-            } else {
-                Acquisition::Parego
-            },
+            acquisition,
             ..SurrogateSettings::default()
-        })
+        }),
     };
     let t0 = Instant::now();
     let candidates = space::candidates(&problem.setup.study);
@@ -118,8 +128,8 @@ fn run() -> Result<(), String> {
     evals.sort_by_key(|e| (e.0, e.1));
     let j = serde_json::json!({
         "study": problem.setup.study.name,
-        "strategy": kind,
-        "acquisition": acquisition,
+        "strategy": kind.tag(),
+        "acquisition": acquisition_tag(acquisition),
         "seed": seed.unwrap_or(s.seed),
         "proposal": s.proposal,
         "objectives": problem.objective_names(),

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
+use optimizer::study::StrategyKind;
 
 /// Options of the main job.
 #[derive(Debug, clap::Args)]
@@ -20,14 +21,21 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_cache: bool,
     /// Override the study's search strategy.
-    #[arg(long, value_parser = ["exhaustive", "surrogate"])]
-    pub strategy: Option<String>,
+    #[arg(long, value_parser = strategy_parser())]
+    pub strategy: Option<StrategyKind>,
     /// Override the study's seed.
     #[arg(long)]
     pub seed: Option<u64>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--strategy`: the study's spellings ([`StrategyKind::tag`]), listed as clap's possible values.
+fn strategy_parser() -> impl clap::builder::TypedValueParser<Value = StrategyKind> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(StrategyKind::ALL.map(StrategyKind::tag))
+        .try_map(|s| s.parse::<StrategyKind>())
 }
 
 /// Default `--jobs`: the machine's available parallelism.

@@ -57,6 +57,7 @@ fn check_one(data: &[u8], path: &Path) -> Result<bool, String> {
                 && back.objectives == s.objectives
                 && back.search == s.search
                 && back.rule == s.rule
+                && back.selection_rule == s.selection_rule
                 && back.uncertainty == s.uncertainty
                 && back.parameter_sections == s.parameter_sections;
             if same {

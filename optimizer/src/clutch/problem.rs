@@ -27,7 +27,7 @@ use model::engine::{
 };
 
 use crate::problem::{ConstraintMargin, Outcome, Problem};
-use crate::study::{Problem as StudyProblem, StudyError, parameter_table};
+use crate::study::{Problem as StudyProblem, Proposal, StudyError, parameter_table};
 
 use super::design::Design;
 use super::setup::ClutchSetup;
@@ -137,7 +137,8 @@ impl ClutchProblem {
             "objectives": study.objectives,
         })
         .to_string();
-        let encoding = (study.search.proposal == "encoding").then(|| ClutchEncoding::new(study));
+        let encoding =
+            (study.search.proposal == Proposal::Encoding).then(|| ClutchEncoding::new(study));
         Ok(Self {
             enabled: study.constraints.enabled.clone(),
             objectives: study.objectives.clone(),

@@ -852,7 +852,7 @@ fn surrogate_bench(path: &Path, build_truth: bool) -> Result<u8> {
         for seed in SURROGATE_SEEDS {
             let Strategy::Surrogate(mut settings) = optimizer::clutch::plan::strategy(
                 &clutch_problem.setup.study,
-                Some("surrogate"),
+                Some(optimizer::study::StrategyKind::Surrogate),
                 Some(seed),
             ) else {
                 anyhow::bail!("expected a surrogate strategy");
@@ -1053,7 +1053,7 @@ fn surrogate_bench(path: &Path, build_truth: bool) -> Result<u8> {
         println!(
             "better acquisition here: {} (higher mean HV ratio; within 0.01 % the one with fewer simulations); the study declares `{}`",
             acquisition_name(winner.0),
-            study.search.acquisition
+            optimizer::study::acquisition_tag(study.search.acquisition)
         );
     }
     Ok(0)
