@@ -521,9 +521,11 @@ fn surrogate_run(
     acquisition: Acquisition,
     seed: u64,
 ) -> Result<SurrogateRow> {
-    let Strategy::Surrogate(mut settings) =
-        optimizer::clutch::plan::strategy(&memo.inner.setup.study, Some("surrogate"), Some(seed))
-    else {
+    let Strategy::Surrogate(mut settings) = optimizer::clutch::plan::strategy(
+        &memo.inner.setup.study,
+        Some(optimizer::study::StrategyKind::Surrogate),
+        Some(seed),
+    ) else {
         anyhow::bail!("expected a surrogate strategy");
     };
     settings.acquisition = acquisition;
@@ -759,7 +761,7 @@ fn print_verdict(study: &Study, rows: &[SurrogateRow]) {
         println!(
             "better acquisition here: {} (higher mean HV ratio; within 0.01 % the one with fewer simulations); the study declares `{}`",
             acquisition_name(winner.0),
-            study.search.acquisition
+            optimizer::study::acquisition_tag(study.search.acquisition)
         );
     }
 }
