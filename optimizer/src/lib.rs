@@ -1,35 +1,13 @@
-//! Design search for the sprag clutch optimiser: study schema and validation, design space,
-//! evaluator with a persistent cache, surrogate screening, Pareto front and the declared
-//! recommendation rule. The search machinery is free of clutch knowledge; the clutch problem
-//! lives in [`clutch`] and implements [`problem::Problem`].
-//!
-//! Generic machinery, bottom up:
-//!
-//! * [`problem`]: the [`Problem`](problem::Problem) trait and the [`Outcome`](problem::Outcome)
-//!   of an evaluation;
-//! * [`cache`]: persistent, verified, atomically written outcome cache;
-//! * [`evaluator`]: the only way designs are run (dedup, screening, cache, parallel simulation,
-//!   interruption), with [`progress`] observers;
-//! * [`pareto`]: constrained non-dominated sorting, crowding, hypervolume;
-//! * [`rule`]: the declared rule that picks one recommended design from the front;
-//! * [`surrogate`]: Gaussian-process models and multi-objective acquisitions;
-//! * [`search`]: strategies (exhaustive, surrogate) and the executor that owns the loop;
-//! * [`robustness`]: does the recommendation survive perturbed unknowns and weights?
-//! * [`rng`]: the small seeded generator all of the above use.
+//! The sprag clutch design optimiser: study schema and validation ([`study`]), and the clutch
+//! problem ([`clutch`]: setup, design space, designs, evaluation), built on the generic search
+//! machinery of the `search` crate, which implements nothing clutch-specific.
 
-pub mod cache;
 pub mod clutch;
-pub mod evaluator;
-pub mod pareto;
-pub mod problem;
-pub mod progress;
-pub mod rng;
-pub mod robustness;
-pub mod rule;
-pub mod sampling;
-pub mod search;
 pub mod study;
-pub mod surrogate;
 
-#[cfg(test)]
-mod testutil;
+/// The generic machinery, re-exported under the module names it had when it lived in this crate,
+/// so that `optimizer::search::Strategy`, `crate::evaluator::Evaluator` and the like keep working
+/// for the clutch code and for downstream crates. See the `search` crate for what each holds.
+pub use ::search::{
+    cache, evaluator, pareto, problem, progress, rng, robustness, rule, sampling, search, surrogate,
+};

@@ -462,50 +462,15 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             slot_of_input.push(slot);
         }
 
-        // 2. Cache first, sequentially (cheap): a cached outcome is a real result of a design
-        //    that passed the screen under the same key, so hits are not screened again (the
-        //    static screen can cost as much as a simulation).
+        // 2. Cache first (hits are not screened again, see `cache_pass`).
         self.progress.start(stage, unique.len());
         let mut results: Vec<Option<(Outcome, Source)>> = vec![None; unique.len()];
-        let mut misses: Vec<(usize, bool)> = Vec::new(); // (slot, replaces a corrupt entry)
-        let mut done = 0usize;
-        let mut hits = 0usize;
-        let mut feasible = 0usize;
-        for (slot, (i, key, unserialisable)) in unique.iter().enumerate() {
-            if let Some(why) = unserialisable {
-                self.warn(format!(
-                    "design {:?} cannot be serialised: {why}",
-                    designs[*i]
-                ));
-                let o = Outcome::failed(format!("design cannot be serialised: {why}"));
-                self.counters.screened.fetch_add(1, Ordering::Relaxed);
-                self.counters.classify(&o);
-                results[slot] = Some((o, Source::Screened));
-                done += 1;
-                continue;
-            }
-            let mut corrupt = false;
-            if let Some(cache) = &self.cache {
-                match cache.get(key) {
-                    Lookup::Hit(mut o) => {
-                        o.sanitise(self.objective_count);
-                        self.counters.from_cache.fetch_add(1, Ordering::Relaxed);
-                        self.counters.classify(&o);
-                        feasible += usize::from(o.is_feasible());
-                        results[slot] = Some((o, Source::Cache));
-                        done += 1;
-                        hits += 1;
-                        continue;
-                    }
-                    Lookup::Miss => {}
-                    Lookup::Corrupt { warning } => {
-                        self.warn(warning);
-                        corrupt = true;
-                    }
-                }
-            }
-            misses.push((slot, corrupt));
-        }
+        let CachePass {
+            misses,
+            mut done,
+            hits,
+            feasible,
+        } = self.cache_pass(designs, &unique, &mut results);
 
         // 3. Screening of the misses, in parallel, except for designs that already passed
         //    `screen`.
@@ -550,24 +515,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                         return None;
                     }
                     let (i, key, _) = &unique[slot];
-                    let outcome = self.simulate(&designs[*i]);
-                    if let Some(cache) = &self.cache {
-                        match cache.put(key, &outcome) {
-                            Ok(()) => {
-                                if corrupt {
-                                    self.counters
-                                        .corrupt_recovered
-                                        .fetch_add(1, Ordering::Relaxed);
-                                }
-                            }
-                            Err(e) => {
-                                self.counters
-                                    .cache_write_errors
-                                    .fetch_add(1, Ordering::Relaxed);
-                                self.warn(e.to_string());
-                            }
-                        }
-                    }
+                    let outcome = self.simulate_and_store(key, &designs[*i], corrupt);
                     self.counters.simulated.fetch_add(1, Ordering::Relaxed);
                     self.counters.classify(&outcome);
                     let f = feasible_counter
@@ -616,6 +564,84 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             .collect())
     }
 
+    /// Step 2 of [`evaluate_stage`](Self::evaluate_stage): the cache, sequentially (cheap). A
+    /// cached outcome is a real result of a design that passed the screen under the same key,
+    /// so hits are not screened again (the static screen can cost as much as a simulation).
+    /// Fills `results` for the hits and the unserialisable designs.
+    fn cache_pass(
+        &self,
+        designs: &[P::Design],
+        unique: &[(usize, CacheKey, Option<String>)],
+        results: &mut [Option<(Outcome, Source)>],
+    ) -> CachePass {
+        let mut pass = CachePass {
+            misses: Vec::new(),
+            done: 0,
+            hits: 0,
+            feasible: 0,
+        };
+        for (slot, (i, key, unserialisable)) in unique.iter().enumerate() {
+            if let Some(why) = unserialisable {
+                self.warn(format!(
+                    "design {:?} cannot be serialised: {why}",
+                    designs[*i]
+                ));
+                let o = Outcome::failed(format!("design cannot be serialised: {why}"));
+                self.counters.screened.fetch_add(1, Ordering::Relaxed);
+                self.counters.classify(&o);
+                results[slot] = Some((o, Source::Screened));
+                pass.done += 1;
+                continue;
+            }
+            let mut corrupt = false;
+            if let Some(cache) = &self.cache {
+                match cache.get(key) {
+                    Lookup::Hit(mut o) => {
+                        o.sanitise(self.objective_count);
+                        self.counters.from_cache.fetch_add(1, Ordering::Relaxed);
+                        self.counters.classify(&o);
+                        pass.feasible += usize::from(o.is_feasible());
+                        results[slot] = Some((o, Source::Cache));
+                        pass.done += 1;
+                        pass.hits += 1;
+                        continue;
+                    }
+                    Lookup::Miss => {}
+                    Lookup::Corrupt { warning } => {
+                        self.warn(warning);
+                        corrupt = true;
+                    }
+                }
+            }
+            pass.misses.push((slot, corrupt));
+        }
+        pass
+    }
+
+    /// Simulates `design` and writes its outcome to the cache (a failed write is a warning, and
+    /// a write over a `corrupt` entry counts as a recovery).
+    fn simulate_and_store(&self, key: &CacheKey, design: &P::Design, corrupt: bool) -> Outcome {
+        let outcome = self.simulate(design);
+        if let Some(cache) = &self.cache {
+            match cache.put(key, &outcome) {
+                Ok(()) => {
+                    if corrupt {
+                        self.counters
+                            .corrupt_recovered
+                            .fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                Err(e) => {
+                    self.counters
+                        .cache_write_errors
+                        .fetch_add(1, Ordering::Relaxed);
+                    self.warn(e.to_string());
+                }
+            }
+        }
+        outcome
+    }
+
     fn simulate(&self, design: &P::Design) -> Outcome {
         let mut outcome = catch_unwind(AssertUnwindSafe(|| self.problem.evaluate(design)))
             .unwrap_or_else(|p| {
@@ -634,6 +660,17 @@ fn panic_text(payload: &Box<dyn std::any::Any + Send>) -> String {
     } else {
         "non-text panic payload".to_owned()
     }
+}
+
+/// What the cache pass of [`Evaluator::evaluate_stage`] leaves to do and has counted.
+struct CachePass {
+    /// `(slot, replaces a corrupt entry)` of every design the cache did not answer.
+    misses: Vec<(usize, bool)>,
+    /// Designs with an outcome (hits and unserialisable designs).
+    done: usize,
+    /// Cache hits, and the feasible ones among them.
+    hits: usize,
+    feasible: usize,
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! The surrogate search's own costs on a synthetic five-feature problem (the clutch problem's
 //! feature count): GP hyperparameter fit, prediction over a candidate list, EHVI, and the
-//! Pareto ranking of an evaluated set. `cargo bench -p optimizer`.
+//! Pareto ranking of an evaluated set. `cargo bench -p search`.
 //!
 //! They scale as O(n³) per likelihood evaluation of the fit, O(n²) per predicted candidate and
 //! O(n²) for the ranking (n = training points / evaluated designs); the
@@ -9,9 +9,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use optimizer::pareto::non_dominated_sort;
-use optimizer::rng::SplitMix64;
-use optimizer::surrogate::{Gp, GpSettings, ehvi_2d};
+use search::pareto::non_dominated_sort;
+use search::rng::SplitMix64;
+use search::surrogate::{Gp, GpSettings, ehvi_2d};
 
 /// `n` seeded points in `[0, 1]^5` with two smooth, conflicting responses.
 fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<[f64; 2]>) {

@@ -1,0 +1,585 @@
+//! The encoded-space search: for a problem with an [`Encoding`], the surrogate strategy draws
+//! seeded random valid points and maximises the acquisition over the encoding's neighbourhoods
+//! instead of scoring a finite candidate list. Same budget, thresholds and determinism as the
+//! list search.
+
+use std::collections::{HashMap, HashSet};
+
+use rayon::prelude::*;
+
+use super::Executor;
+use crate::evaluator::Record;
+use crate::pareto::{ReferencePoint, hypervolume, pareto_front};
+use crate::problem::Problem;
+use crate::rng::SplitMix64;
+use crate::search::{
+    IterationInfo, SearchError, SearchOutcome, SearchRecord, Step, SurrogateSettings, Termination,
+    maximin, normalise_objectives,
+};
+use crate::surrogate::{
+    Acquisition, Encoding, Gp, GpFactor, KernelRow, Maximiser, Point, SuccessModel,
+    augmented_tchebycheff, ehvi_2d, expected_improvement, simplex_weights,
+};
+
+/// shared by the batch's slots).
+const ENCODED_POOL: usize = 384;
+/// Random valid points drawn per initial design, for the maximin start of the encoded search.
+const ENCODED_INITIAL_POOL: usize = 25;
+/// Consecutive iterations whose every proposal was screened before the encoded search stops.
+const ENCODED_SCREENED_STREAK: usize = 25;
+
+/// What the encoded search has seen: every screened or evaluated point, in order.
+struct EncodedState<D> {
+    records: Vec<SearchRecord<D>>,
+    points: Vec<Point>,
+    features: Vec<Vec<f64>>,
+    seen: HashMap<Point, usize>,
+    /// Unscreened designs evaluated (the budget counts these).
+    evaluated: usize,
+}
+
+/// A factorised GP kept across iterations: hyperparameters refitted every
+/// `full_refit_every` iterations, the factor extended incrementally in between.
+struct KeptModel {
+    factor: GpFactor,
+    /// Feasible designs (in record order) already in the factor.
+    included: usize,
+}
+
+impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
+    /// Screens and evaluates `batch` (points not seen before), recording each; returns the
+    /// indices of the new records.
+    fn evaluate_points(
+        &mut self,
+        encoding: &dyn Encoding<P::Design>,
+        st: &mut EncodedState<P::Design>,
+        batch: Vec<Point>,
+        iteration: usize,
+        stage: &str,
+    ) -> Result<Vec<usize>, SearchError> {
+        let mut fresh: Vec<Point> = Vec::with_capacity(batch.len());
+        for p in batch {
+            if !st.seen.contains_key(&p) && !fresh.contains(&p) {
+                fresh.push(p);
+            }
+        }
+        let designs: Vec<P::Design> = fresh.iter().map(|p| encoding.decode(p)).collect();
+        let screened = self.evaluator.screen(&designs);
+        let mut new = Vec::with_capacity(fresh.len());
+        let mut push = |st: &mut EncodedState<P::Design>,
+                        p: Point,
+                        iteration: Option<usize>,
+                        record: Record<P::Design>| {
+            let candidate = st.records.len();
+            st.features.push(encoding.features(&p));
+            st.seen.insert(p.clone(), candidate);
+            st.points.push(p);
+            st.records.push(SearchRecord {
+                candidate,
+                iteration,
+                record,
+            });
+            new.push(candidate);
+        };
+        let mut to_run: Vec<(Point, P::Design)> = Vec::new();
+        for ((p, d), sc) in fresh.into_iter().zip(designs).zip(screened) {
+            match sc {
+                Some(record) => push(st, p, None, record),
+                None => to_run.push((p, d)),
+            }
+        }
+        if !to_run.is_empty() {
+            let designs: Vec<P::Design> = to_run.iter().map(|(_, d)| d.clone()).collect();
+            let done = self.evaluator.evaluate_stage(stage, &designs)?;
+            st.evaluated += done.len();
+            for ((p, _), record) in to_run.into_iter().zip(done) {
+                push(st, p, Some(iteration), record);
+            }
+        }
+        Ok(new)
+    }
+
+    /// Greedy maximin choice of `count` seeded random valid points away from everything seen.
+    fn fill_encoded(
+        encoding: &dyn Encoding<P::Design>,
+        st: &EncodedState<P::Design>,
+        extra: &[Point],
+        count: usize,
+        rng: &mut SplitMix64,
+    ) -> Vec<Point> {
+        let mut pool: Vec<Point> = Vec::new();
+        let mut in_pool: HashSet<Point> = HashSet::new();
+        for _ in 0..count.max(1) * ENCODED_INITIAL_POOL {
+            if let Some(p) = encoding.sample(rng)
+                && !st.seen.contains_key(&p)
+                && !extra.contains(&p)
+                && in_pool.insert(p.clone())
+            {
+                pool.push(p);
+            }
+        }
+        let mut features: Vec<Vec<f64>> = st.features.clone();
+        features.extend(extra.iter().map(|p| encoding.features(p)));
+        let chosen: Vec<usize> = (0..features.len()).collect();
+        let base = features.len();
+        features.extend(pool.iter().map(|p| encoding.features(p)));
+        let open: Vec<usize> = (base..features.len()).collect();
+        maximin(&features, &open, &chosen, count, rng)
+            .into_iter()
+            .map(|i| pool[i - base].clone())
+            .collect()
+    }
+
+    /// Fits (every `full_refit_every` iterations, or the first time) or extends the model of
+    /// `slot` on the feasible features `xf` with targets `y`.
+    #[allow(clippy::too_many_arguments)]
+    fn kept_model<'m>(
+        models: &'m mut Vec<Option<KeptModel>>,
+        slot: usize,
+        xf: &[Vec<f64>],
+        y: &[f64],
+        settings: &SurrogateSettings,
+        iteration: usize,
+    ) -> Option<&'m GpFactor> {
+        if models.len() <= slot {
+            models.resize_with(slot + 1, || None);
+        }
+        let refit = models[slot].is_none() || iteration.is_multiple_of(settings.full_refit_every);
+        if refit {
+            let warm = models[slot]
+                .as_ref()
+                .map(|m| m.factor.hyperparameters().clone());
+            let mut rng = SplitMix64::derive(
+                settings.seed,
+                0x6770_0000 + (iteration as u64) * 64 + slot as u64,
+            );
+            let gp = Gp::fit(xf, y, &settings.gp, &mut rng, warm.as_ref()).ok()?;
+            let factor = GpFactor::new(
+                settings.gp.kernel,
+                gp.hyperparameters(),
+                settings.gp.nugget,
+                xf,
+            )
+            .ok()?;
+            models[slot] = Some(KeptModel {
+                factor,
+                included: xf.len(),
+            });
+        } else if let Some(m) = models[slot].as_mut() {
+            for x in &xf[m.included..] {
+                if m.factor.push(x).is_err() {
+                    models[slot] = None;
+                    return None;
+                }
+            }
+            m.included = xf.len();
+        }
+        models[slot].as_ref().map(|m| &m.factor)
+    }
+
+    /// The surrogate search over the problem's encoding (see [`crate::surrogate::encoding`]):
+    /// the same budget, batches, acquisitions and stopping rule as over a candidate list, but
+    /// each pick is the maximiser's best point of the encoding, and screening is applied to
+    /// the picks only (a screened pick costs no budget and teaches the success model).
+    pub(super) fn run_encoded(
+        mut self,
+        encoding: &dyn Encoding<P::Design>,
+        settings: &SurrogateSettings,
+        k: usize,
+    ) -> Result<SearchOutcome<P::Design>, SearchError> {
+        settings.validate().map_err(SearchError::Settings)?;
+        let mut st = EncodedState {
+            records: Vec::new(),
+            points: Vec::new(),
+            features: Vec::new(),
+            seen: HashMap::new(),
+            evaluated: 0,
+        };
+        let maximiser = Maximiser::default();
+        let count = settings.initial.min(settings.budget);
+        let mut initial: Vec<Point> = Vec::new();
+        for p in encoding.seeds() {
+            if initial.len() < count && encoding.is_valid(&p) && !initial.contains(&p) {
+                initial.push(p);
+            }
+        }
+        let mut rng = SplitMix64::derive(settings.seed, 0x656e_6369);
+        let fill = Self::fill_encoded(encoding, &st, &initial, count - initial.len(), &mut rng);
+        initial.extend(fill);
+        let mut iteration = 0usize;
+        let mut last_acquisition: Option<f64> = None;
+        let mut models: Vec<Option<KeptModel>> = Vec::new();
+        let mut screened_streak = 0usize;
+        let mut batch = initial;
+        let mut stage = "initial".to_owned();
+        let termination = loop {
+            if batch.is_empty() {
+                break Termination::StrategyDone;
+            }
+            let before = st.evaluated;
+            let new = self.evaluate_points(encoding, &mut st, batch, iteration, &stage)?;
+            screened_streak = if st.evaluated == before {
+                screened_streak + 1
+            } else {
+                0
+            };
+            let info = IterationInfo {
+                iteration,
+                batch: new,
+                evaluated: st.evaluated,
+                feasible: st
+                    .records
+                    .iter()
+                    .filter(|r| r.record.outcome.is_feasible())
+                    .count(),
+                best_acquisition: last_acquisition,
+            };
+            for o in &mut self.observers {
+                o.observe_iteration(&info);
+            }
+            if st.evaluated >= settings.budget {
+                break Termination::BudgetReached {
+                    budget: settings.budget,
+                };
+            }
+            if screened_streak >= ENCODED_SCREENED_STREAK {
+                break Termination::StrategyDone;
+            }
+            iteration += 1;
+            stage = format!("iteration {iteration}");
+            let b = settings.batch.min(settings.budget - st.evaluated);
+            let step = self.encoded_step(
+                encoding,
+                &st,
+                &mut models,
+                settings,
+                &maximiser,
+                iteration,
+                b,
+                k,
+            );
+            match step {
+                Some((Step::Evaluate(_), picks, best)) => {
+                    last_acquisition = best;
+                    batch = picks;
+                }
+                Some((Step::Stop(t), _, best)) => {
+                    last_acquisition = best;
+                    let _ = last_acquisition;
+                    break t;
+                }
+                None => {
+                    last_acquisition = None;
+                    let mut rng = SplitMix64::derive(settings.seed, 0x6669_6c6c + iteration as u64);
+                    batch = Self::fill_encoded(encoding, &st, &[], b, &mut rng);
+                }
+            }
+        };
+        let n = st.records.len();
+        Ok(self.finish(st.records, n, termination, iteration))
+    }
+
+    /// One batch of the encoded search: `Some((step, picks, best acquisition))`, or `None`
+    /// when there is no usable model yet (fewer than two feasible designs, a failed fit).
+    #[allow(clippy::too_many_arguments)]
+    fn encoded_step(
+        &self,
+        encoding: &dyn Encoding<P::Design>,
+        st: &EncodedState<P::Design>,
+        models: &mut Vec<Option<KeptModel>>,
+        settings: &SurrogateSettings,
+        maximiser: &Maximiser,
+        iteration: usize,
+        b: usize,
+        k: usize,
+    ) -> Option<(Step, Vec<Point>, Option<f64>)> {
+        let mut fidx = Vec::new();
+        let mut yf: Vec<Vec<f64>> = Vec::new();
+        for (i, r) in st.records.iter().enumerate() {
+            if r.record.outcome.is_feasible()
+                && let Some(obj) = &r.record.outcome.objectives
+            {
+                fidx.push(i);
+                yf.push(obj.clone());
+            }
+        }
+        if fidx.len() < 2 {
+            return None;
+        }
+        let xf: Vec<Vec<f64>> = fidx.iter().map(|&i| st.features[i].clone()).collect();
+        let success = SuccessModel::new(
+            st.features.clone(),
+            st.records
+                .iter()
+                .map(|r| r.record.outcome.is_feasible())
+                .collect(),
+            settings.success_length_scale,
+        );
+        let mut prng = SplitMix64::derive(settings.seed, 0x706f_6f6c + iteration as u64);
+        let pool: Vec<Point> = (0..ENCODED_POOL)
+            .filter_map(|_| encoding.sample(&mut prng))
+            .collect();
+        let mut batch = EncodedBatch {
+            encoding,
+            st,
+            settings,
+            maximiser,
+            iteration,
+            b,
+            fidx,
+            yf,
+            xf,
+            pool,
+            memo: PointMemo {
+                encoding,
+                success,
+                threads: self.evaluator.pool(),
+                rows: HashMap::new(),
+            },
+        };
+        if settings.acquisition == Acquisition::Ehvi && k == 2 {
+            self.ehvi_picks(&mut batch, models)
+        } else {
+            Self::parego_picks(&mut batch, models, k)
+        }
+    }
+
+    /// EHVI batch of the encoded search: each slot maximises the expected hypervolume
+    /// improvement over the front extended by the earlier slots' predicted means.
+    fn ehvi_picks(
+        &self,
+        batch: &mut EncodedBatch<'_, P::Design>,
+        models: &mut Vec<Option<KeptModel>>,
+    ) -> Option<(Step, Vec<Point>, Option<f64>)> {
+        let EncodedBatch {
+            encoding,
+            st,
+            settings,
+            maximiser,
+            iteration,
+            b,
+            fidx,
+            yf,
+            xf,
+            pool,
+            memo,
+        } = batch;
+        let mut taken: Vec<Point> = Vec::new();
+        let mut picks: Vec<Point> = Vec::new();
+        let mut factors = Vec::with_capacity(2);
+        let mut targets = Vec::with_capacity(2);
+        for j in 0..2 {
+            let y: Vec<f64> = yf.iter().map(|v| v[j]).collect();
+            let f = Self::kept_model(models, j, xf, &y, settings, *iteration)?.clone();
+            targets.push(f.targets(&y).ok()?);
+            factors.push(f);
+        }
+        let fr: Vec<&GpFactor> = factors.iter().collect();
+        let reference = match &self.reference {
+            Some(r) => r.clone(),
+            None => ReferencePoint::from_points(yf, ReferencePoint::DEFAULT_MARGIN).ok()?,
+        };
+        let r = [reference.values()[0], reference.values()[1]];
+        let front_idx = pareto_front(yf);
+        let mut front: Vec<[f64; 2]> = front_idx.iter().map(|&i| [yf[i][0], yf[i][1]]).collect();
+        let hv_now = hypervolume(
+            &front.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
+            &reference,
+        )
+        .unwrap_or(0.0);
+        let threshold = settings.min_acquisition_rel * hv_now.max(f64::MIN_POSITIVE);
+        let mut incumbents: Vec<Point> = front_idx
+            .iter()
+            .map(|&i| st.points[fidx[i]].clone())
+            .collect();
+        let mut first_value = None;
+        for slot in 0..*b {
+            let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
+            let front_now = front.clone();
+            let mut score = |pts: &[Point]| -> Vec<f64> {
+                memo.fill(&fr, pts);
+                pts.iter()
+                    .map(|p| {
+                        let (rows, p_ok) = &memo.rows[p];
+                        let pr = [
+                            fr[0].predict(&targets[0], &rows[0]),
+                            fr[1].predict(&targets[1], &rows[1]),
+                        ];
+                        ehvi_2d(&front_now, r, pr) * p_ok
+                    })
+                    .collect()
+            };
+            let Some((value, point)) =
+                maximiser.maximise(*encoding, pool, &incumbents, &excluded, &mut score)
+            else {
+                break;
+            };
+            if slot == 0 {
+                first_value = Some(value);
+            }
+            if value < threshold || value <= 0.0 {
+                if slot == 0 {
+                    return Some((
+                        Step::Stop(Termination::NoPromisingCandidate {
+                            best_acquisition: value,
+                            threshold,
+                        }),
+                        Vec::new(),
+                        first_value,
+                    ));
+                }
+                break;
+            }
+            let (rows, _) = &memo.rows[&point];
+            front.push([
+                fr[0].predict(&targets[0], &rows[0]).mean,
+                fr[1].predict(&targets[1], &rows[1]).mean,
+            ]);
+            taken.push(point.clone());
+            incumbents.push(point.clone());
+            picks.push(point);
+        }
+        Some((Step::Evaluate(Vec::new()), picks, first_value))
+    }
+
+    /// ParEGO batch of the encoded search: one factor (hyperparameters fitted on the first
+    /// slot's scalarisation at a refit), one set of targets per slot, each slot under its own
+    /// seeded weights.
+    fn parego_picks(
+        batch: &mut EncodedBatch<'_, P::Design>,
+        models: &mut Vec<Option<KeptModel>>,
+        k: usize,
+    ) -> Option<(Step, Vec<Point>, Option<f64>)> {
+        let EncodedBatch {
+            encoding,
+            st,
+            settings,
+            maximiser,
+            iteration,
+            b,
+            fidx,
+            yf,
+            xf,
+            pool,
+            memo,
+        } = batch;
+        let mut taken: Vec<Point> = Vec::new();
+        let mut picks: Vec<Point> = Vec::new();
+        let normalised = normalise_objectives(yf, k);
+        let mut overall: Option<(f64, f64)> = None;
+        let mut factor: Option<GpFactor> = None;
+        for slot in 0..*b {
+            let mut rng = SplitMix64::derive(
+                settings.seed,
+                0x7061_0000 + (*iteration as u64) * 1024 + slot as u64,
+            );
+            let weights = simplex_weights(k, &mut rng);
+            let t: Vec<f64> = normalised
+                .iter()
+                .map(|v| augmented_tchebycheff(v, &weights, 0.05))
+                .collect();
+            if factor.is_none() {
+                factor = Some(Self::kept_model(models, 0, xf, &t, settings, *iteration)?.clone());
+            }
+            let f = factor.as_ref()?;
+            let Ok(targets) = f.targets(&t) else { continue };
+            let best_t = t.iter().copied().fold(f64::INFINITY, f64::min);
+            let range = t.iter().copied().fold(f64::NEG_INFINITY, f64::max) - best_t;
+            let threshold = settings.min_acquisition_rel * if range > 0.0 { range } else { 1.0 };
+            // Incumbents: the three best simulated designs under this scalarisation.
+            let mut order: Vec<usize> = (0..t.len()).collect();
+            order.sort_by(|&a, &b| t[a].total_cmp(&t[b]).then(a.cmp(&b)));
+            let incumbents: Vec<Point> = order
+                .iter()
+                .take(3)
+                .map(|&i| st.points[fidx[i]].clone())
+                .collect();
+            let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|q| q == p);
+            let fr = [f];
+            let mut score = |pts: &[Point]| -> Vec<f64> {
+                memo.fill(&fr, pts);
+                pts.iter()
+                    .map(|p| {
+                        let (rows, p_ok) = &memo.rows[p];
+                        expected_improvement(best_t, f.predict(&targets, &rows[0])) * p_ok
+                    })
+                    .collect()
+            };
+            let Some((value, point)) =
+                maximiser.maximise(*encoding, pool, &incumbents, &excluded, &mut score)
+            else {
+                break;
+            };
+            if overall.is_none_or(|(v, _)| value > v) {
+                overall = Some((value, threshold));
+            }
+            if value >= threshold && value > 0.0 {
+                taken.push(point.clone());
+                picks.push(point);
+            }
+        }
+        let best = overall.map(|o| o.0);
+        if picks.is_empty() {
+            let (best_acquisition, threshold) = overall?;
+            return Some((
+                Step::Stop(Termination::NoPromisingCandidate {
+                    best_acquisition,
+                    threshold,
+                }),
+                Vec::new(),
+                best,
+            ));
+        }
+        Some((Step::Evaluate(Vec::new()), picks, best))
+    }
+}
+
+/// What one batch of the encoded search works from: the feasible designs so far, the seeded
+/// pool of random valid points shared by the batch's slots, and the per-point memo.
+struct EncodedBatch<'a, D> {
+    encoding: &'a dyn Encoding<D>,
+    st: &'a EncodedState<D>,
+    settings: &'a SurrogateSettings,
+    maximiser: &'a Maximiser,
+    iteration: usize,
+    /// Designs to pick in this batch.
+    b: usize,
+    /// Record indices of the feasible designs, with their objectives and features.
+    fidx: Vec<usize>,
+    yf: Vec<Vec<f64>>,
+    xf: Vec<Vec<f64>>,
+    pool: Vec<Point>,
+    memo: PointMemo<'a, D>,
+}
+
+/// Kernel rows (one per factor) and success probability per scored point, shared by the
+/// batch's slots so that a point the maximiser revisits is not recomputed.
+struct PointMemo<'a, D> {
+    encoding: &'a dyn Encoding<D>,
+    success: SuccessModel,
+    threads: &'a rayon::ThreadPool,
+    rows: HashMap<Point, (Vec<KernelRow>, f64)>,
+}
+
+impl<D> PointMemo<'_, D> {
+    /// Computes (in parallel) the rows of the points of `pts` not memoised yet.
+    fn fill(&mut self, factors: &[&GpFactor], pts: &[Point]) {
+        let missing: Vec<&Point> = pts.iter().filter(|p| !self.rows.contains_key(*p)).collect();
+        let (encoding, success) = (self.encoding, &self.success);
+        let rows: Vec<(Vec<KernelRow>, f64)> = self.threads.install(|| {
+            missing
+                .par_iter()
+                .map(|p| {
+                    let f = encoding.features(p);
+                    (
+                        factors.iter().map(|fa| fa.row(&f)).collect(),
+                        success.probability(&f),
+                    )
+                })
+                .collect()
+        });
+        for (p, r) in missing.into_iter().zip(rows) {
+            self.rows.insert(p.clone(), r);
+        }
+    }
+}

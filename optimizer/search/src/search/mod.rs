@@ -1,0 +1,409 @@
+//! Search strategies and the executor that owns the search loop.
+//!
+//! The design follows argmin's: one [`Executor`] runs the loop, a strategy is a small trait
+//! ([`SearchStrategy`]) with defaulted hooks, the reason for stopping is data
+//! ([`Termination`]), and observers ([`SearchObserver`]) see every iteration. The candidates
+//! are a FINITE list given by the caller; the executor
+//!
+//! 1. computes every candidate's features and screens every candidate (no simulation);
+//! 2. asks the strategy for an initial batch, evaluates it through the [`Evaluator`];
+//! 3. asks the strategy for the next batch until it stops, the candidates run out or the
+//!    evaluation is interrupted;
+//! 4. ranks everything evaluated: the front holds only feasible designs that were simulated
+//!    (now or in an earlier run, via the cache). Surrogate predictions are never results.
+//!
+//! Strategies ([`Strategy`], the study's declaration):
+//!
+//! * `exhaustive`: every unscreened candidate in one batch;
+//! * `surrogate` ([`SurrogateSettings`]): a seeded maximin space-filling sample of `initial`
+//!   unscreened candidates, then batches of `batch` chosen by the acquisition
+//!   ([`Acquisition`]) on GPs fitted to the simulated feasible designs, until `budget`
+//!   designs have been evaluated, or no candidate's acquisition reaches the threshold
+//!   (`min_acquisition_rel` × current hypervolume for EHVI, × the range of the scalarised
+//!   values for ParEGO), or every candidate has been evaluated. The budget counts designs whose
+//!   outcome was obtained (simulated now or read from the cache), so a re-run after an
+//!   interruption retraces the same path and ends with the same result. While fewer than two
+//!   feasible designs are known, batches are chosen space-filling instead.
+//!
+//! Batch selection depends only on outcomes, never on timing, so results do not depend on the
+//! number of worker threads.
+//!
+//! Files: the public types and traits are here; [`strategies`] holds the two strategies and the
+//! maximin sampler, [`executor`] the loop (with the encoded-space variant in its own file).
+
+mod executor;
+mod strategies;
+
+use serde::{Deserialize, Serialize};
+
+use crate::evaluator::{Interrupted, Record};
+use crate::pareto::ReferencePoint;
+use crate::problem::Outcome;
+use crate::surrogate::{Acquisition, GpSettings};
+
+pub use executor::Executor;
+pub use strategies::{ExhaustiveStrategy, SurrogateStrategy, maximin};
+
+/// A declared search strategy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Strategy {
+    /// Screen and evaluate every candidate.
+    Exhaustive,
+    /// Surrogate-guided search under a simulation budget.
+    Surrogate(SurrogateSettings),
+}
+
+impl Strategy {
+    /// Lists every invalid setting.
+    pub fn validate(&self) -> Result<(), Vec<String>> {
+        match self {
+            Strategy::Exhaustive => Ok(()),
+            Strategy::Surrogate(s) => s.validate(),
+        }
+    }
+}
+
+/// Settings of the surrogate search (documented defaults; check with
+/// [`validate`](Self::validate)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SurrogateSettings {
+    /// Maximum number of designs evaluated (simulated or from the cache). Default 100.
+    pub budget: usize,
+    /// Size of the initial space-filling sample (capped by the budget). Default 20.
+    pub initial: usize,
+    /// Designs per iteration. Default 4.
+    pub batch: usize,
+    /// Seed of every random choice. Default 0.
+    pub seed: u64,
+    /// Acquisition. Default EHVI (ParEGO beyond two objectives).
+    pub acquisition: Acquisition,
+    /// Stop when the best acquisition falls below this fraction of the current hypervolume
+    /// (EHVI) or of the scalarised range (ParEGO). Default 1e-6.
+    pub min_acquisition_rel: f64,
+    /// Length-scale of the success model, in feature units. Default 0.1.
+    pub success_length_scale: f64,
+    /// Full hyperparameter refit (all starts) every this many iterations; in between, one warm
+    /// start. Default 5.
+    pub full_refit_every: usize,
+    /// GP settings.
+    pub gp: GpSettings,
+}
+
+impl Default for SurrogateSettings {
+    fn default() -> Self {
+        Self {
+            budget: 100,
+            initial: 20,
+            batch: 4,
+            seed: 0,
+            acquisition: Acquisition::Ehvi,
+            min_acquisition_rel: 1e-6,
+            success_length_scale: 0.1,
+            full_refit_every: 5,
+            gp: GpSettings::default(),
+        }
+    }
+}
+
+impl SurrogateSettings {
+    /// Lists every invalid setting.
+    pub fn validate(&self) -> Result<(), Vec<String>> {
+        let mut p = Vec::new();
+        if self.budget == 0 {
+            p.push("budget must be at least 1".to_owned());
+        }
+        if self.initial == 0 {
+            p.push("initial must be at least 1".to_owned());
+        }
+        if self.batch == 0 {
+            p.push("batch must be at least 1".to_owned());
+        }
+        if self.full_refit_every == 0 {
+            p.push("full_refit_every must be at least 1".to_owned());
+        }
+        if !(self.min_acquisition_rel.is_finite() && self.min_acquisition_rel >= 0.0) {
+            p.push(format!(
+                "min_acquisition_rel must be finite and >= 0, got {}",
+                self.min_acquisition_rel
+            ));
+        }
+        if !(self.success_length_scale.is_finite() && self.success_length_scale > 0.0) {
+            p.push(format!(
+                "success_length_scale must be finite and > 0, got {}",
+                self.success_length_scale
+            ));
+        }
+        if let Err(mut g) = self.gp.validate() {
+            p.append(&mut g);
+        }
+        if p.is_empty() { Ok(()) } else { Err(p) }
+    }
+}
+
+/// Why a search stopped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum Termination {
+    /// The candidate list was empty.
+    NoCandidates,
+    /// Screening rejected every candidate.
+    AllScreened,
+    /// Every unscreened candidate was evaluated.
+    Exhausted,
+    /// The evaluation budget was used up.
+    BudgetReached {
+        /// The budget.
+        budget: usize,
+    },
+    /// No remaining candidate had a meaningful acquisition value.
+    NoPromisingCandidate {
+        /// Best acquisition value found.
+        best_acquisition: f64,
+        /// The threshold it fell below.
+        threshold: f64,
+    },
+    /// The strategy proposed nothing new.
+    StrategyDone,
+}
+
+/// What the search did, by category (this search only).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SearchCounts {
+    /// Candidates given.
+    pub candidates: usize,
+    /// Designs simulated in this run.
+    pub simulated: usize,
+    /// Designs whose outcome came from the cache.
+    pub from_cache: usize,
+    /// Candidates rejected by screening (constraint checks without simulation).
+    pub screened_by_constraints: usize,
+    /// Unscreened candidates never simulated because the surrogate judged them not worth it
+    /// (or the budget ran out first).
+    pub screened_by_surrogate: usize,
+    /// Evaluated designs that completed but violate a constraint.
+    pub infeasible: usize,
+    /// Evaluated designs whose simulation failed.
+    pub failed: usize,
+}
+
+/// Hypervolume of the reported front.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HypervolumeSummary {
+    /// The hypervolume.
+    pub value: f64,
+    /// Its reference point.
+    pub reference_point: ReferencePoint,
+    /// Whether the reference point was declared (else derived with
+    /// [`ReferencePoint::from_points`] from all feasible evaluated designs).
+    pub declared: bool,
+}
+
+/// One screened or evaluated candidate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchRecord<D> {
+    /// Index in the caller's candidate list.
+    pub candidate: usize,
+    /// Iteration that evaluated it (0 = initial batch); `None` if screened.
+    pub iteration: Option<usize>,
+    /// The evaluator's record.
+    pub record: Record<D>,
+}
+
+/// The result of a search.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchOutcome<D> {
+    /// Every screened or evaluated candidate, by ascending candidate index.
+    pub records: Vec<SearchRecord<D>>,
+    /// Indices into `records` of the Pareto front (feasible, simulated, non-dominated),
+    /// ascending.
+    pub front: Vec<usize>,
+    /// Counts by category.
+    pub counts: SearchCounts,
+    /// Hypervolume of the front; `None` without a feasible design.
+    pub hypervolume: Option<HypervolumeSummary>,
+    /// Why the search stopped.
+    pub termination: Termination,
+    /// Iterations after the initial batch.
+    pub iterations: usize,
+    /// Warnings from the evaluator (corrupt cache entries, failed writes).
+    pub warnings: Vec<String>,
+}
+
+impl<D> SearchOutcome<D> {
+    /// The front's records.
+    pub fn front_records(&self) -> impl Iterator<Item = &SearchRecord<D>> {
+        self.front.iter().map(|&i| &self.records[i])
+    }
+}
+
+/// Errors of a search.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// The run was interrupted; everything completed is cached.
+    #[error(transparent)]
+    Interrupted(#[from] Interrupted),
+    /// Invalid settings (every problem listed).
+    #[error("invalid search settings: {}", .0.join("; "))]
+    Settings(Vec<String>),
+    /// A candidate's features are unusable.
+    #[error("candidate {candidate}: {message}")]
+    Features {
+        /// Candidate index.
+        candidate: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// What a strategy sees.
+#[derive(Debug)]
+pub struct SearchState<'a> {
+    /// Features of every candidate.
+    pub features: &'a [Vec<f64>],
+    /// Outcome of every candidate screened or evaluated so far.
+    pub outcomes: &'a [Option<Outcome>],
+    /// Whether each candidate was rejected by screening.
+    pub screened: &'a [bool],
+    /// Unscreened candidates evaluated so far.
+    pub evaluated: usize,
+    /// Iterations completed after the initial batch.
+    pub iteration: usize,
+    /// Number of objectives.
+    pub objective_count: usize,
+    /// The declared hypervolume reference point, if any.
+    pub reference: Option<&'a ReferencePoint>,
+}
+
+impl SearchState<'_> {
+    /// Unscreened candidates not yet evaluated, ascending.
+    pub fn open(&self) -> Vec<usize> {
+        (0..self.features.len())
+            .filter(|&i| self.outcomes[i].is_none())
+            .collect()
+    }
+
+    /// Unscreened candidates evaluated so far, ascending.
+    pub fn done(&self) -> Vec<usize> {
+        (0..self.features.len())
+            .filter(|&i| !self.screened[i] && self.outcomes[i].is_some())
+            .collect()
+    }
+}
+
+/// A strategy's answer.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// Evaluate these candidates next.
+    Evaluate(Vec<usize>),
+    /// Stop.
+    Stop(Termination),
+}
+
+/// A search strategy over a finite candidate list.
+pub trait SearchStrategy {
+    /// Name for logs.
+    fn name(&self) -> &str;
+    /// Candidates to evaluate first (indices among the open ones).
+    fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize>;
+    /// The next batch, or stop.
+    fn next(&mut self, state: &SearchState<'_>) -> Step;
+    /// Checked before each [`next`](Self::next); default: never stops.
+    fn stop(&self, _state: &SearchState<'_>) -> Option<Termination> {
+        None
+    }
+    /// Best acquisition value of the last [`next`](Self::next), for observers; default `None`.
+    fn last_acquisition(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// Progress of one iteration, for observers.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterationInfo {
+    /// Iteration number (0 = initial batch).
+    pub iteration: usize,
+    /// Candidates evaluated in this iteration.
+    pub batch: Vec<usize>,
+    /// Unscreened candidates evaluated so far.
+    pub evaluated: usize,
+    /// Feasible designs so far.
+    pub feasible: usize,
+    /// Best acquisition value behind this batch, if the strategy reports one.
+    pub best_acquisition: Option<f64>,
+}
+
+/// Observer of a search (argmin-style); every hook defaults to doing nothing.
+pub trait SearchObserver {
+    /// After each evaluated batch.
+    fn observe_iteration(&mut self, _info: &IterationInfo) {}
+    /// When the search stops.
+    fn observe_termination(&mut self, _termination: &Termination, _counts: &SearchCounts) {}
+}
+
+/// The first `k` objectives of every point scaled to [0, 1] over the points (0 where an
+/// objective does not vary): ParEGO's normalisation before scalarising.
+fn normalise_objectives(yf: &[Vec<f64>], k: usize) -> Vec<Vec<f64>> {
+    let lo: Vec<f64> = (0..k)
+        .map(|j| yf.iter().map(|v| v[j]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..k)
+        .map(|j| yf.iter().map(|v| v[j]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    yf.iter()
+        .map(|v| {
+            (0..k)
+                .map(|j| {
+                    if hi[j] > lo[j] {
+                        (v[j] - lo[j]) / (hi[j] - lo[j])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A surrogate strategy with the settings the strategy and executor tests share.
+
+    pub(super) fn surrogate(acquisition: Acquisition, budget: usize) -> Strategy {
+        Strategy::Surrogate(SurrogateSettings {
+            budget,
+            initial: 20,
+            batch: 5,
+            seed: 1,
+            acquisition,
+            ..SurrogateSettings::default()
+        })
+    }
+
+    #[test]
+    fn strategy_deserialises() {
+        let s: Strategy = serde_json::from_str(
+            r#"{ "kind": "surrogate", "budget": 40, "seed": 3, "acquisition": "parego" }"#,
+        )
+        .unwrap();
+        match &s {
+            Strategy::Surrogate(settings) => {
+                assert_eq!(settings.budget, 40);
+                assert_eq!(settings.acquisition, Acquisition::Parego);
+                assert_eq!(settings.batch, SurrogateSettings::default().batch);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(
+            serde_json::from_str::<Strategy>(r#"{ "kind": "surrogate", "budgett": 40 }"#).is_err()
+        );
+        assert_eq!(
+            serde_json::from_str::<Strategy>(r#"{ "kind": "exhaustive" }"#).unwrap(),
+            Strategy::Exhaustive
+        );
+        s.validate().unwrap();
+    }
+}
