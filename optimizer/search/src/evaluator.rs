@@ -22,6 +22,9 @@
 //! **Interruption** is cooperative: when the shared flag (set by a SIGINT handler in the binary)
 //! is raised, no new simulation starts, the ones in flight finish and are cached, and the call
 //! returns [`Interrupted`]. Re-running the same batch then completes from the cache.
+//!
+//! (The file is over 800 lines because a quarter of it is its unit tests, which exercise the
+//! four steps above together.)
 
 use std::collections::{HashMap, HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
