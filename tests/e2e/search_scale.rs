@@ -197,7 +197,11 @@ fn check_states_the_size_of_a_space_it_cannot_list() {
     let path = write_study(&dir, "asymmetric.toml", &text);
     let run = optimize(&dir, ["check".to_string(), path.display().to_string()]);
     assert_eq!(run.code, Some(0), "{}", run.stderr);
-    assert!(run.stdout.contains("2.172e9 designs, too many to list"), "{}", run.stdout);
+    assert!(
+        run.stdout.contains("2.172e9 designs, too many to list"),
+        "{}",
+        run.stdout
+    );
     assert!(!run.stdout.contains("candidate designs"), "{}", run.stdout);
     let run = optimize(&dir, ["check".to_string(), study().display().to_string()]);
     assert_eq!(run.code, Some(0), "{}", run.stderr);

@@ -356,9 +356,10 @@ impl ClutchEncoding {
         });
         loads.extend(harmonics);
         let vars = x.len().max(1) as f64;
-        loads.extend((1..=self.types.len() as u16).map(|level| {
-            x.iter().filter(|&&l| l == level).count() as f64 / vars
-        }));
+        loads.extend(
+            (1..=self.types.len() as u16)
+                .map(|level| x.iter().filter(|&&l| l == level).count() as f64 / vars),
+        );
         let long: Vec<f64> = weights.iter().copied().filter(|&w| w > 0.0).collect();
         let spread = long.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - long.iter().copied().fold(f64::INFINITY, f64::min);

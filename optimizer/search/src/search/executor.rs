@@ -287,8 +287,6 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
     }
 }
 
-/// Random valid points drawn per iteration of the encoded search (the maximiser's pool,
-
 #[cfg(test)]
 mod tests {
     use std::sync::Arc;

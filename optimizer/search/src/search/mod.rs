@@ -371,7 +371,6 @@ mod tests {
     use super::*;
 
     /// A surrogate strategy with the settings the strategy and executor tests share.
-
     pub(super) fn surrogate(acquisition: Acquisition, budget: usize) -> Strategy {
         Strategy::Surrogate(SurrogateSettings {
             budget,

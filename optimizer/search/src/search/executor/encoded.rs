@@ -21,6 +21,7 @@ use crate::surrogate::{
     augmented_tchebycheff, ehvi_2d, expected_improvement, simplex_weights,
 };
 
+/// Random valid points drawn per iteration of the encoded search (the maximiser's pool,
 /// shared by the batch's slots).
 const ENCODED_POOL: usize = 384;
 /// Random valid points drawn per initial design, for the maximin start of the encoded search.
