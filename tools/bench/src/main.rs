@@ -23,7 +23,7 @@
 //! One module per bench ([`engine`], [`study`], [`surrogate`], [`sweep`]), each with its
 //! entry `bench`, plus [`shared`] (study lookup, statistics, table formatting).
 //!
-//! The criterion benches (`cargo bench -p model`, `cargo bench -p optimizer`) time the same
+//! The criterion benches (`cargo bench -p model`, `cargo bench -p search`) time the same
 //! engagement run and the surrogate's model fitting statistically; these tables are the readable
 //! report.
 
