@@ -1,5 +1,8 @@
 //! The reduced engagement system of engine v3: state, per-sprag contact modes, the coupled
 //! quasi-static load solve, torques and event functions (see the module docs of [`super`]).
+//!
+//! One file on purpose: state layout, modes, load solve, torques and event functions are one
+//! coupled system whose evaluation order the integrator depends on bit for bit.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -474,6 +477,60 @@ impl<'a> Engine<'a> {
     /// Full evaluation at `(t, y)` in the current mode; fills `self.kin` and `self.last`.
     pub fn evaluate(&mut self, t: f64, y: &[f64]) -> Eval {
         let key = (t, [y[PSI], y[WI], y[DW], y[PHI]]);
+        if self.memo_matches(&key) {
+            return self.last;
+        }
+        self.real_evals += 1;
+        let (psi, w_i, w_o, phi) = (y[PSI], y[WI], w_outer(y), y[PHI]);
+        let psi_dot = w_i - w_o;
+        let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
+        let loaded = self.update_kinematics(psi, growth);
+        self.solve_approach_rates(&loaded);
+        let (s, t_el, t_damp, t_slip) = self.loaded_torques(&loaded, psi_dot);
+        // Clutch torque without the rubbing drag, for the Euler term of the balance.
+        let t_main = t_el + t_damp + t_slip;
+        let eps_o = self.outer_accel(t_main);
+        let t_rub = self.unloaded_balance(w_o, phi, eps_o, psi_dot);
+        self.cage_coupling();
+        let torque = t_main + t_rub;
+        let dw_i = if self.mode.inner_held {
+            0.0
+        } else {
+            (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2
+        };
+        let dw_o = self.outer_accel(torque);
+        let driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
+        let mut p_drive = 0.0;
+        if driven {
+            // The drive supplies what the outer ring needs beyond the clutch and load torques.
+            p_drive += (self.p.outer_inertia_kg_m2 * dw_o + self.p.load_torque_n_m - torque) * w_o;
+        }
+        if self.mode.inner_held {
+            p_drive += torque * w_i - self.p.motor_torque_n_m * w_i;
+        }
+        let g_rate = if s > 0.0 {
+            self.compliance
+                .centrifugal_gap_growth_rate_m_s(w_i, w_o, dw_i, dw_o)
+        } else {
+            0.0
+        };
+        let ev = Eval {
+            torque,
+            psi_dot,
+            dw_i,
+            dw_o,
+            p_damp: t_damp * psi_dot,
+            p_slip: (t_slip + t_rub) * psi_dot,
+            p_drive,
+            p_cf: -s * g_rate,
+        };
+        self.last = ev;
+        self.memo = Some(key);
+        ev
+    }
+
+    /// Whether `key` is bit for bit the point of the memoised last evaluation.
+    fn memo_matches(&self, key: &(f64, [f64; 4])) -> bool {
         if let Some(m) = &self.memo
             && m.0.to_bits() == key.0.to_bits()
             && m.1
@@ -481,12 +538,14 @@ impl<'a> Engine<'a> {
                 .zip(key.1.iter())
                 .all(|(a, b)| a.to_bits() == b.to_bits())
         {
-            return self.last;
+            return true;
         }
-        self.real_evals += 1;
-        let (psi, w_i, w_o, phi) = (y[PSI], y[WI], w_outer(y), y[PHI]);
-        let psi_dot = w_i - w_o;
-        let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
+        false
+    }
+
+    /// Per-sprag kinematics at rotation `psi` and centrifugal gap growth `growth`; returns the
+    /// indices of the loaded (wedged or at-limit) sprags in order.
+    fn update_kinematics(&mut self, psi: f64, growth: f64) -> Vec<usize> {
         let n = self.sprags.len();
         let mut loaded = Vec::with_capacity(n);
         // Rubbing sprags of one geometry share their touch attitude and wedge angle at this
@@ -548,7 +607,12 @@ impl<'a> Engine<'a> {
             }
             self.kin[k] = kin;
         }
-        let lu = self.solve_load(&loaded);
+        loaded
+    }
+
+    /// Solves the load of the loaded sprags and the rates of their local approaches.
+    fn solve_approach_rates(&mut self, loaded: &[usize]) {
+        let lu = self.solve_load(loaded);
         // Rates of the local approaches: J β = gain.
         if let Some(lu) = &lu {
             let g = DVector::from_fn(loaded.len(), |a, _| self.kin[loaded[a]].gain);
@@ -558,9 +622,13 @@ impl<'a> Engine<'a> {
                 }
             }
         }
+    }
+
+    /// Torques of the loaded sprags; returns `(Σ N_el, elastic, damping, slip)` torques.
+    fn loaded_torques(&mut self, loaded: &[usize], psi_dot: f64) -> (f64, f64, f64, f64) {
         let mut s = 0.0;
         let (mut t_el, mut t_damp, mut t_slip) = (0.0, 0.0, 0.0);
-        for &k in &loaded {
+        for &k in loaded {
             let kj = &mut self.kin[k];
             s += kj.n_el;
             let dx = kj.beta * psi_dot;
@@ -580,9 +648,12 @@ impl<'a> Engine<'a> {
             t_damp += damp;
             t_slip += slip;
         }
-        // Clutch torque without the rubbing drag, for the Euler term of the balance.
-        let t_main = t_el + t_damp + t_slip;
-        let eps_o = self.outer_accel(t_main);
+        (s, t_el, t_damp, t_slip)
+    }
+
+    /// Moment balance of the unloaded sprags and the rubbing drag; returns the rubbing torque.
+    fn unloaded_balance(&mut self, w_o: f64, phi: f64, eps_o: f64, psi_dot: f64) -> f64 {
+        let n = self.sprags.len();
         let mut t_rub = 0.0;
         for k in 0..n {
             // The balance matters only to unloaded sprags (the gate of their return).
@@ -605,6 +676,12 @@ impl<'a> Engine<'a> {
                 t_rub += tr;
             }
         }
+        t_rub
+    }
+
+    /// Group moments of the unloaded sprags (set by [`Self::unloaded_balance`]).
+    fn cage_coupling(&mut self) {
+        let n = self.sprags.len();
         // Cage coupling: the unloaded sprags of one type (lifted, or rubbing) lift off and
         // return as a set; their balance is the mean over the set.
         for k in 0..n {
@@ -622,42 +699,6 @@ impl<'a> Engine<'a> {
             }
             self.kin[k].group_moment = sum / cnt;
         }
-        let torque = t_main + t_rub;
-        let dw_i = if self.mode.inner_held {
-            0.0
-        } else {
-            (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2
-        };
-        let dw_o = self.outer_accel(torque);
-        let driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
-        let mut p_drive = 0.0;
-        if driven {
-            // The drive supplies what the outer ring needs beyond the clutch and load torques.
-            p_drive += (self.p.outer_inertia_kg_m2 * dw_o + self.p.load_torque_n_m - torque) * w_o;
-        }
-        if self.mode.inner_held {
-            p_drive += torque * w_i - self.p.motor_torque_n_m * w_i;
-        }
-        let g_rate = if s > 0.0 {
-            self.compliance
-                .centrifugal_gap_growth_rate_m_s(w_i, w_o, dw_i, dw_o)
-        } else {
-            0.0
-        };
-        let ev = Eval {
-            torque,
-            psi_dot,
-            dw_i,
-            dw_o,
-            p_damp: t_damp * psi_dot,
-            p_slip: (t_slip + t_rub) * psi_dot,
-            p_drive,
-            p_cf: -s * g_rate,
-        };
-        let _ = psi;
-        self.last = ev;
-        self.memo = Some(key);
-        ev
     }
 
     /// Outer-ring acceleration at clutch torque `torque` in the current phase.
