@@ -272,93 +272,15 @@ impl Dopri5 {
 
     /// Advances by one accepted step, stopping at `t_stop` or at the first located event.
     pub fn step<S: OdeSystem>(&mut self, sys: &mut S, t_stop: f64) -> StepOutcome {
-        let n = self.n;
         loop {
-            if self.stats.steps + self.stats.rejected >= self.s.max_steps {
-                return StepOutcome::Failed(StepFailure {
-                    kind: FailureKind::StepBudgetExhausted,
-                    message: format!(
-                        "integrator: step budget of {} steps exhausted at t = {:.6e} s",
-                        self.s.max_steps, self.t
-                    ),
-                });
-            }
-            let remaining = t_stop - self.t;
-            if remaining <= 0.0 {
-                return StepOutcome::Stop;
-            }
-            let mut h = self.h.min(self.s.h_max);
-            let mut clipped = false;
-            if h >= remaining * (1.0 - 1e-12) {
-                h = remaining;
-                clipped = true;
-            }
-            if h < self.s.h_min {
-                if clipped {
-                    // A sliver before the stop time: accept the stop.
-                    self.t = t_stop;
-                    return StepOutcome::Stop;
-                }
-                return StepOutcome::Failed(StepFailure {
-                    kind: FailureKind::StepSizeUnderflow,
-                    message: format!(
-                        "integrator: step size {h:.3e} s below the minimum at t = {:.9e} s",
-                        self.t
-                    ),
-                });
-            }
-            let (t, y) = (self.t, &self.y);
-            let f = &self.f;
-            for i in 0..n {
-                self.yt[i] = y[i] + h * A21 * f[i];
-            }
-            sys.rhs(t + C2 * h, &self.yt, &mut self.k2);
-            for i in 0..n {
-                self.yt[i] = y[i] + h * (A31 * f[i] + A32 * self.k2[i]);
-            }
-            sys.rhs(t + C3 * h, &self.yt, &mut self.k3);
-            for i in 0..n {
-                self.yt[i] = y[i] + h * (A41 * f[i] + A42 * self.k2[i] + A43 * self.k3[i]);
-            }
-            sys.rhs(t + C4 * h, &self.yt, &mut self.k4);
-            for i in 0..n {
-                self.yt[i] = y[i]
-                    + h * (A51 * f[i] + A52 * self.k2[i] + A53 * self.k3[i] + A54 * self.k4[i]);
-            }
-            sys.rhs(t + C5 * h, &self.yt, &mut self.k5);
-            for i in 0..n {
-                self.yt[i] = y[i]
-                    + h * (A61 * f[i]
-                        + A62 * self.k2[i]
-                        + A63 * self.k3[i]
-                        + A64 * self.k4[i]
-                        + A65 * self.k5[i]);
-            }
+            let (h, clipped) = match self.trial_step(t_stop) {
+                Ok(hc) => hc,
+                Err(outcome) => return outcome,
+            };
+            let t = self.t;
             let t1 = if clipped { t_stop } else { t + h };
-            sys.rhs(t1, &self.yt, &mut self.k6);
-            for i in 0..n {
-                self.y1[i] = y[i]
-                    + h * (A71 * f[i]
-                        + A73 * self.k3[i]
-                        + A74 * self.k4[i]
-                        + A75 * self.k5[i]
-                        + A76 * self.k6[i]);
-            }
-            sys.rhs(t1, &self.y1, &mut self.f1);
-            self.stats.rhs += 6;
-            // Error estimate (k7 = f1).
-            let mut err = std::mem::take(&mut self.yt);
-            for (i, e) in err.iter_mut().enumerate().take(n) {
-                *e = h
-                    * (E1 * f[i]
-                        + E3 * self.k3[i]
-                        + E4 * self.k4[i]
-                        + E5 * self.k5[i]
-                        + E6 * self.k6[i]
-                        + E7 * self.f1[i]);
-            }
-            let en = self.error_norm(y, &self.y1, &err);
-            self.yt = err;
+            self.stages(sys, h, t1);
+            let en = self.error_estimate(h);
             let en = if en.is_finite() { en } else { 1e10 };
             let expo1 = 0.2 - BETA * 0.75;
             let fac11 = en.powf(expo1);
@@ -371,22 +293,7 @@ impl Dopri5 {
                 }
                 self.reject_last = false;
                 // Accept: build dense output.
-                for i in 0..n {
-                    let y0 = self.y[i];
-                    let ydiff = self.y1[i] - y0;
-                    let bspl = h * self.f[i] - ydiff;
-                    self.r[0][i] = y0;
-                    self.r[1][i] = ydiff;
-                    self.r[2][i] = bspl;
-                    self.r[3][i] = ydiff - h * self.f1[i] - bspl;
-                    self.r[4][i] = h
-                        * (D1 * self.f[i]
-                            + D3 * self.k3[i]
-                            + D4 * self.k4[i]
-                            + D5 * self.k5[i]
-                            + D6 * self.k6[i]
-                            + D7 * self.f1[i]);
-                }
+                self.build_dense(h);
                 self.t0 = t;
                 self.h_last = t1 - t;
                 self.f_start.copy_from_slice(&self.f);
@@ -395,25 +302,7 @@ impl Dopri5 {
                 self.stats.max_step = self.stats.max_step.max(self.h_last);
                 self.h = h_new;
                 // Events at the step end.
-                let ne = self.g0.len();
-                for i in 0..ne {
-                    self.g1[i] = sys.event(i, t1, &self.y1);
-                }
-                self.stats.event_evals += ne as u64;
-                let mut best: Option<(f64, usize)> = None;
-                for i in 0..ne {
-                    let (a, b) = (self.g0[i], self.g1[i]);
-                    if a.is_nan() || b.is_nan() {
-                        continue;
-                    }
-                    let dir = sys.event_direction(i);
-                    if dir.crossed(a, b) {
-                        let te = self.locate(sys, i, dir, a, b);
-                        if best.is_none_or(|(tb, _)| te < tb) {
-                            best = Some((te, i));
-                        }
-                    }
-                }
+                let best = self.first_event(sys, t1);
                 if let Some((te, i)) = best {
                     if te < t1 {
                         let theta = ((te - t) / self.h_last).clamp(0.0, 1.0);
@@ -442,6 +331,153 @@ impl Dopri5 {
                 self.stats.rejected += 1;
             }
         }
+    }
+
+    /// The size of the next trial step and whether it was clipped to `t_stop`; `Err` with the
+    /// outcome when the step budget is spent, the stop time is reached or the step underflows.
+    fn trial_step(&mut self, t_stop: f64) -> Result<(f64, bool), StepOutcome> {
+        if self.stats.steps + self.stats.rejected >= self.s.max_steps {
+            return Err(StepOutcome::Failed(StepFailure {
+                kind: FailureKind::StepBudgetExhausted,
+                message: format!(
+                    "integrator: step budget of {} steps exhausted at t = {:.6e} s",
+                    self.s.max_steps, self.t
+                ),
+            }));
+        }
+        let remaining = t_stop - self.t;
+        if remaining <= 0.0 {
+            return Err(StepOutcome::Stop);
+        }
+        let mut h = self.h.min(self.s.h_max);
+        let mut clipped = false;
+        if h >= remaining * (1.0 - 1e-12) {
+            h = remaining;
+            clipped = true;
+        }
+        if h < self.s.h_min {
+            if clipped {
+                // A sliver before the stop time: accept the stop.
+                self.t = t_stop;
+                return Err(StepOutcome::Stop);
+            }
+            return Err(StepOutcome::Failed(StepFailure {
+                kind: FailureKind::StepSizeUnderflow,
+                message: format!(
+                    "integrator: step size {h:.3e} s below the minimum at t = {:.9e} s",
+                    self.t
+                ),
+            }));
+        }
+        Ok((h, clipped))
+    }
+
+    /// The six stages of a trial step of size `h` ending at `t1`: fills `k2..k6`, `y1`, `f1`.
+    fn stages<S: OdeSystem>(&mut self, sys: &mut S, h: f64, t1: f64) {
+        let n = self.n;
+        let (t, y) = (self.t, &self.y);
+        let f = &self.f;
+        for i in 0..n {
+            self.yt[i] = y[i] + h * A21 * f[i];
+        }
+        sys.rhs(t + C2 * h, &self.yt, &mut self.k2);
+        for i in 0..n {
+            self.yt[i] = y[i] + h * (A31 * f[i] + A32 * self.k2[i]);
+        }
+        sys.rhs(t + C3 * h, &self.yt, &mut self.k3);
+        for i in 0..n {
+            self.yt[i] = y[i] + h * (A41 * f[i] + A42 * self.k2[i] + A43 * self.k3[i]);
+        }
+        sys.rhs(t + C4 * h, &self.yt, &mut self.k4);
+        for i in 0..n {
+            self.yt[i] =
+                y[i] + h * (A51 * f[i] + A52 * self.k2[i] + A53 * self.k3[i] + A54 * self.k4[i]);
+        }
+        sys.rhs(t + C5 * h, &self.yt, &mut self.k5);
+        for i in 0..n {
+            self.yt[i] = y[i]
+                + h * (A61 * f[i]
+                    + A62 * self.k2[i]
+                    + A63 * self.k3[i]
+                    + A64 * self.k4[i]
+                    + A65 * self.k5[i]);
+        }
+        sys.rhs(t1, &self.yt, &mut self.k6);
+        for i in 0..n {
+            self.y1[i] = y[i]
+                + h * (A71 * f[i]
+                    + A73 * self.k3[i]
+                    + A74 * self.k4[i]
+                    + A75 * self.k5[i]
+                    + A76 * self.k6[i]);
+        }
+        sys.rhs(t1, &self.y1, &mut self.f1);
+        self.stats.rhs += 6;
+    }
+
+    /// Error norm of the trial step of size `h` (embedded fourth-order estimate, k7 = f1).
+    fn error_estimate(&mut self, h: f64) -> f64 {
+        let n = self.n;
+        let (y, f) = (&self.y, &self.f);
+        let mut err = std::mem::take(&mut self.yt);
+        for (i, e) in err.iter_mut().enumerate().take(n) {
+            *e = h
+                * (E1 * f[i]
+                    + E3 * self.k3[i]
+                    + E4 * self.k4[i]
+                    + E5 * self.k5[i]
+                    + E6 * self.k6[i]
+                    + E7 * self.f1[i]);
+        }
+        let en = self.error_norm(y, &self.y1, &err);
+        self.yt = err;
+        en
+    }
+
+    /// Dense-output coefficients of the accepted step of size `h`.
+    fn build_dense(&mut self, h: f64) {
+        let n = self.n;
+        for i in 0..n {
+            let y0 = self.y[i];
+            let ydiff = self.y1[i] - y0;
+            let bspl = h * self.f[i] - ydiff;
+            self.r[0][i] = y0;
+            self.r[1][i] = ydiff;
+            self.r[2][i] = bspl;
+            self.r[3][i] = ydiff - h * self.f1[i] - bspl;
+            self.r[4][i] = h
+                * (D1 * self.f[i]
+                    + D3 * self.k3[i]
+                    + D4 * self.k4[i]
+                    + D5 * self.k5[i]
+                    + D6 * self.k6[i]
+                    + D7 * self.f1[i]);
+        }
+    }
+
+    /// Evaluates the events at the end `t1` of the accepted step and locates the earliest
+    /// crossing: `(time, event index)`.
+    fn first_event<S: OdeSystem>(&mut self, sys: &mut S, t1: f64) -> Option<(f64, usize)> {
+        let ne = self.g0.len();
+        for i in 0..ne {
+            self.g1[i] = sys.event(i, t1, &self.y1);
+        }
+        self.stats.event_evals += ne as u64;
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..ne {
+            let (a, b) = (self.g0[i], self.g1[i]);
+            if a.is_nan() || b.is_nan() {
+                continue;
+            }
+            let dir = sys.event_direction(i);
+            if dir.crossed(a, b) {
+                let te = self.locate(sys, i, dir, a, b);
+                if best.is_none_or(|(tb, _)| te < tb) {
+                    best = Some((te, i));
+                }
+            }
+        }
+        best
     }
 
     /// Illinois root location of event `i` in the last accepted step; returns the right end
