@@ -56,6 +56,9 @@
 //! [`ComplianceChain::global_compliance_m_per_n`], [`ComplianceChain::centrifugal_take_up_m`].
 //!
 //! SI units throughout; forces are per sprag unless the name says `total`.
+//!
+//! One file on purpose: the chain is one cohesive derivation whose stages share their
+//! geometry and load inputs, and about 280 of its lines are unit tests.
 
 #![warn(missing_docs)]
 
