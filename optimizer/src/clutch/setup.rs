@@ -93,6 +93,53 @@ const OWNED_BY_STUDY: [(&str, &str); 10] = [
 /// that cannot exist.
 pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
     let mut problems: Vec<Problem> = Vec::new();
+    check_owned_by_study(study, &mut problems);
+    let (params, engine) = model_params(study, &mut problems);
+    let Some(geometry) = derived_geometry(study, &mut problems) else {
+        return Err(sorted(problems));
+    };
+    // Types: baseline, the study's named types, then unnamed grid types of the space.
+    let names = type_list(study);
+    let sprags = build_sprags(study, &geometry, names, &mut problems);
+    if !problems.is_empty() {
+        return Err(sorted(problems));
+    }
+    let clutch = match InstalledClutch::new(&geometry, &params) {
+        Ok(c) => c,
+        Err(e) => {
+            problems
+                .push(study.problem_at("clutch", format!("the clutch cannot be installed: {e}")));
+            return Err(sorted(problems));
+        }
+    };
+    // Every type must fit the installed gap.
+    check_gap_fit(study, &clutch, &sprags, &mut problems);
+    if !problems.is_empty() {
+        return Err(sorted(problems));
+    }
+    let type_index = sprags
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.name.clone(), i))
+        .collect();
+    let run_scale =
+        Some(engine.baseline_critical_speed_rad_s).filter(|w| w.is_finite() && *w > 0.0);
+    let catalog = TypeCatalog::new(clutch, sprags, run_scale).map_err(|e| {
+        sorted(vec![
+            study.problem_at("clutch", format!("statics failed: {e}")),
+        ])
+    })?;
+    Ok(ClutchSetup {
+        study: study.clone(),
+        params,
+        geometry,
+        catalog,
+        type_index,
+    })
+}
+
+/// Model parameters the study sets itself must not also be set in its `[model]` table.
+fn check_owned_by_study(study: &Study, problems: &mut Vec<Problem>) {
     if let Some(model_t) = study.parameter_sections.get("model") {
         for (param_key, study_key) in OWNED_BY_STUDY {
             let (section, key) = param_key.split_once('.').unwrap_or(("", param_key));
@@ -108,8 +155,14 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
             }
         }
     }
-    let mut params: ModelParams =
-        parameter_table(study, "model", &mut problems).unwrap_or_default();
+}
+
+/// The model parameters after the study's overrides, and the engine parameters.
+fn model_params(
+    study: &Study,
+    problems: &mut Vec<Problem>,
+) -> (ModelParams, model::engine::EngineParams) {
+    let mut params: ModelParams = parameter_table(study, "model", problems).unwrap_or_default();
     let c = &study.clutch;
     let k = &study.constraints;
     params.clutch.sprag_count = c.sprag_count;
@@ -137,6 +190,13 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
             problems.push(study.problem_at(&format!("model.{}", p.key), p.message));
         }
     }
+    (params, engine)
+}
+
+/// The clutch geometry derived from the study's reference geometry, or `None` (with a
+/// problem) when it is impossible.
+fn derived_geometry(study: &Study, problems: &mut Vec<Problem>) -> Option<ClutchGeometry> {
+    let c = &study.clutch;
     let reference = ReferenceGeometry {
         limit_inner_wedge_angle_rad: c.limit_inner_wedge_angle_rad,
         limit_outer_wedge_angle_rad: c.limit_outer_wedge_angle_rad,
@@ -144,18 +204,21 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
         centre_offset_lateral_m: c.centre_offset_lateral_m,
         centre_offset_axial_m: c.centre_offset_axial_m,
     };
-    let geometry = match ClutchGeometry::from_reference(&reference) {
+    match ClutchGeometry::from_reference(&reference) {
         Ok(g) => Some(g),
         Err(e) => {
             problems.push(study.problem_at("clutch", format!("impossible geometry: {e}")));
             None
         }
-    };
-    let Some(geometry) = geometry else {
-        return Err(sorted(problems));
-    };
-    // Types: baseline, the study's named types, then unnamed grid types of the space.
-    let mut sprags = Vec::new();
+    }
+}
+
+/// A sprag type to build: name, difference (m), study key for its problems, printed centre
+/// distance (m) and printed centre corner (rad) to cross-check.
+type TypeEntry = (String, f64, String, Option<f64>, Option<f64>);
+
+/// The types to build: baseline, the study's named types, then unnamed grid types.
+fn type_list(study: &Study) -> Vec<TypeEntry> {
     let mut names = vec![(
         BASELINE.to_string(),
         0.0,
@@ -183,6 +246,17 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
             ));
         }
     }
+    names
+}
+
+/// Builds each type's geometry, cross-checking printed values against the derived ones.
+fn build_sprags(
+    study: &Study,
+    geometry: &ClutchGeometry,
+    names: Vec<TypeEntry>,
+    problems: &mut Vec<Problem>,
+) -> Vec<SpragGeometry> {
+    let mut sprags = Vec::new();
     for (name, diff, key, e_printed, corner_printed) in names {
         match geometry.sprag(&name, diff) {
             Ok(s) => {
@@ -219,20 +293,18 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
             )),
         }
     }
-    if !problems.is_empty() {
-        return Err(sorted(problems));
-    }
-    let clutch = match InstalledClutch::new(&geometry, &params) {
-        Ok(c) => c,
-        Err(e) => {
-            problems
-                .push(study.problem_at("clutch", format!("the clutch cannot be installed: {e}")));
-            return Err(sorted(problems));
-        }
-    };
-    // Every type must fit the installed gap.
+    sprags
+}
+
+/// Every type must fit the installed gap of `clutch`.
+fn check_gap_fit(
+    study: &Study,
+    clutch: &InstalledClutch,
+    sprags: &[SpragGeometry],
+    problems: &mut Vec<Problem>,
+) {
     let gap = clutch.installed_gap_m();
-    for s in &sprags {
+    for s in sprags {
         if let Err(e) = s.attitude_in_gap(gap) {
             let key = study
                 .types
@@ -243,28 +315,6 @@ pub fn setup(study: &Study) -> Result<ClutchSetup, StudyError> {
             problems.push(study.problem_at(&key, format!("impossible geometry: {e}")));
         }
     }
-    if !problems.is_empty() {
-        return Err(sorted(problems));
-    }
-    let type_index = sprags
-        .iter()
-        .enumerate()
-        .map(|(i, s)| (s.name.clone(), i))
-        .collect();
-    let run_scale =
-        Some(engine.baseline_critical_speed_rad_s).filter(|w| w.is_finite() && *w > 0.0);
-    let catalog = TypeCatalog::new(clutch, sprags, run_scale).map_err(|e| {
-        sorted(vec![
-            study.problem_at("clutch", format!("statics failed: {e}")),
-        ])
-    })?;
-    Ok(ClutchSetup {
-        study: study.clone(),
-        params,
-        geometry,
-        catalog,
-        type_index,
-    })
 }
 
 fn sorted(mut problems: Vec<Problem>) -> StudyError {
