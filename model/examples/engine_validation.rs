@@ -32,40 +32,9 @@ fn main() {
     let clutch = ClutchModel::from_installed(&inst, &comp);
     let mut params = EngineParams::default();
     let args: Vec<String> = std::env::args().collect();
-    if let Some(i) = args.iter().position(|a| a == "--params") {
-        let v: Vec<f64> = args[i + 1].split(',').map(|x| x.parse().unwrap()).collect();
-        params.outer_inertia_kg_m2 = v[0];
-        params.load_torque_n_m = v[1];
-        params.motor_torque_n_m = v[2];
-        params.baseline_critical_speed_rad_s = v[3];
-        params.restitution = v[4];
-    }
+    apply_params_override(&args, &mut params);
     if args.iter().any(|a| a == "--liftoff") {
-        let lay = Layout::uniform(inst.baseline().clone(), 15);
-        let t0 = std::time::Instant::now();
-        let r = liftoff_test(
-            &clutch,
-            &lay,
-            &params,
-            &LiftoffTest::default(),
-            &SolverSettings::default(),
-        );
-        println!("{:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
-        match r {
-            Ok(r) => {
-                println!("{} episodes", r.episodes.len());
-                for e in r.episodes.iter().take(40) {
-                    println!(
-                        "{:?} {:.6} {:?} {:.3}",
-                        e.kind, e.time_s, e.slot, e.omega_outer_rad_s
-                    );
-                }
-                for s in &r.releases {
-                    println!("{s:?}");
-                }
-            }
-            Err(e) => println!("{e}"),
-        }
+        liftoff_demo(&clutch, &inst, &params);
         return;
     }
     let only = args
@@ -78,6 +47,74 @@ fn main() {
     } else {
         SolverSettings::default()
     };
+    let designs = study_designs(&inst);
+    print_header(&comp);
+    let mut base_m: Option<Metrics> = None;
+    for (name, lay) in &designs {
+        if let Some(o) = &only
+            && name != o
+            && name != "baseline"
+        {
+            continue;
+        }
+        let t0 = std::time::Instant::now();
+        let r = simulate(&clutch, lay, &params, &scenario, &settings, false).unwrap();
+        let el = t0.elapsed().as_secs_f64() * 1e3;
+        let m = r.metrics.clone();
+        let bm = base_m.get_or_insert(m.clone()).clone();
+        print_row(name, &r, &m, &bm, el);
+        if std::env::args().any(|a| a == "--episodes") {
+            print_episodes(&r, &m);
+        }
+        if std::env::args().any(|a| a == "--sprags") {
+            print_sprag_types(&r);
+        }
+    }
+}
+
+/// `--params I_o,T_L,T_m,omega_c0,e` overrides the calibrated values (exploration only).
+fn apply_params_override(args: &[String], params: &mut EngineParams) {
+    if let Some(i) = args.iter().position(|a| a == "--params") {
+        let v: Vec<f64> = args[i + 1].split(',').map(|x| x.parse().unwrap()).collect();
+        params.outer_inertia_kg_m2 = v[0];
+        params.load_torque_n_m = v[1];
+        params.motor_torque_n_m = v[2];
+        params.baseline_critical_speed_rad_s = v[3];
+        params.restitution = v[4];
+    }
+}
+
+/// `--liftoff`: the lift-off test of the uniform baseline clutch, its episodes and releases.
+fn liftoff_demo(clutch: &ClutchModel<'_>, inst: &InstalledClutch, params: &EngineParams) {
+    let lay = Layout::uniform(inst.baseline().clone(), 15);
+    let t0 = std::time::Instant::now();
+    let r = liftoff_test(
+        &clutch,
+        &lay,
+        &params,
+        &LiftoffTest::default(),
+        &SolverSettings::default(),
+    );
+    println!("{:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+    match r {
+        Ok(r) => {
+            println!("{} episodes", r.episodes.len());
+            for e in r.episodes.iter().take(40) {
+                println!(
+                    "{:?} {:.6} {:?} {:.3}",
+                    e.kind, e.time_s, e.slot, e.omega_outer_rad_s
+                );
+            }
+            for s in &r.releases {
+                println!("{s:?}");
+            }
+        }
+        Err(e) => println!("{e}"),
+    }
+}
+
+/// The baseline, the 20 two-type designs and the four B+D mixes of the study.
+fn study_designs(inst: &InstalledClutch) -> Vec<(String, Layout)> {
     let base = inst.baseline().clone();
     let types = model::params::STUDY_LONG_TYPES;
     let mut designs: Vec<(String, Layout)> =
@@ -115,6 +152,11 @@ fn main() {
             },
         ));
     }
+    designs
+}
+
+/// The unit line and the column header of the table.
+fn print_header(comp: &ChainCompliance) {
     println!(
         "unit reading: rad; engine {ENGINE_VERSION}; compliance: {}",
         comp.describe()
@@ -138,99 +180,94 @@ fn main() {
         "ms",
         "stage1"
     );
-    let mut base_m: Option<Metrics> = None;
-    for (name, lay) in &designs {
-        if let Some(o) = &only
-            && name != o
-            && name != "baseline"
-        {
-            continue;
-        }
-        let t0 = std::time::Instant::now();
-        let r = simulate(&clutch, lay, &params, &scenario, &settings, false).unwrap();
-        let el = t0.elapsed().as_secs_f64() * 1e3;
-        let m = r.metrics.clone();
-        let bm = base_m.get_or_insert(m.clone()).clone();
-        let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
-            (Some(a), Some(b)) => format!("{:+.1}%", 100.0 * (a / b - 1.0)),
-            _ => "n/a".into(),
-        };
-        let ms = |x: Option<f64>| x.map(|v| format!("{:.2}", v * 1e3)).unwrap_or("--".into());
-        let npk = r
-            .sprags
-            .iter()
-            .map(|s| s.peak_normal_force_n)
-            .fold(0.0, f64::max);
+}
+
+/// One table row: the design's metrics and their change against the baseline `bm`.
+fn print_row(name: &str, r: &RunResult, m: &Metrics, bm: &Metrics, el: f64) {
+    let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => format!("{:+.1}%", 100.0 * (a / b - 1.0)),
+        _ => "n/a".into(),
+    };
+    let ms = |x: Option<f64>| x.map(|v| format!("{:.2}", v * 1e3)).unwrap_or("--".into());
+    let npk = r
+        .sprags
+        .iter()
+        .map(|s| s.peak_normal_force_n)
+        .fold(0.0, f64::max);
+    println!(
+        "{:<10} {:>8} {:>8} {:>9.1} {:>8.2} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>8.0} {:>6} {:>6} {:>7.2} {:>6}{}",
+        name,
+        ms(m.response_time_s),
+        ms(m.engagement_time_s),
+        m.peak_outer_accel_rad_s2,
+        m.max_speed_difference_rad_s,
+        rel(m.response_time_s, bm.response_time_s),
+        rel(m.engagement_time_s, bm.engagement_time_s),
+        rel(
+            Some(m.peak_outer_accel_rad_s2),
+            Some(bm.peak_outer_accel_rad_s2)
+        ),
+        rel(
+            Some(m.max_speed_difference_rad_s),
+            Some(bm.max_speed_difference_rad_s)
+        ),
+        m.saturation_episodes,
+        m.peak_clutch_torque_n_m,
+        npk,
+        r.solver.steps,
+        r.solver.rhs_evaluations,
+        el,
+        m.first_stage_limit_margin
+            .map(|v| format!("{v:.3}"))
+            .unwrap_or("--".into()),
+        r.reason
+            .as_ref()
+            .map(|x| format!("  FAILED: {x}"))
+            .unwrap_or_default()
+    );
+}
+
+/// `--episodes`: the run's rebond and energy summary and its episode list.
+fn print_episodes(r: &RunResult, m: &Metrics) {
+    println!(
+        "    rebond speed {:?}, lifted at sync {}, first-stage margin {:?}, energy residual {:.2e} (dissipated {:.3} J)",
+        m.rebond_speed_rad_s,
+        m.lifted_at_sync,
+        m.first_stage_limit_margin,
+        r.energy.residual_j,
+        r.energy.damping_dissipation_j + r.energy.slip_dissipation_j
+    );
+    for e in &r.episodes {
         println!(
-            "{:<10} {:>8} {:>8} {:>9.1} {:>8.2} {:>7} {:>7} {:>7} {:>7} {:>5} {:>8.2} {:>8.0} {:>6} {:>6} {:>7.2} {:>6}{}",
-            name,
-            ms(m.response_time_s),
-            ms(m.engagement_time_s),
-            m.peak_outer_accel_rad_s2,
-            m.max_speed_difference_rad_s,
-            rel(m.response_time_s, bm.response_time_s),
-            rel(m.engagement_time_s, bm.engagement_time_s),
-            rel(
-                Some(m.peak_outer_accel_rad_s2),
-                Some(bm.peak_outer_accel_rad_s2)
-            ),
-            rel(
-                Some(m.max_speed_difference_rad_s),
-                Some(bm.max_speed_difference_rad_s)
-            ),
-            m.saturation_episodes,
-            m.peak_clutch_torque_n_m,
-            npk,
-            r.solver.steps,
-            r.solver.rhs_evaluations,
-            el,
-            m.first_stage_limit_margin
-                .map(|v| format!("{v:.3}"))
-                .unwrap_or("--".into()),
-            r.reason
-                .map(|x| format!("  FAILED: {x}"))
-                .unwrap_or_default()
+            "    {:>9.3} ms {:<10} slot {:>4} w_i {:8.2} w_o {:8.2}",
+            e.time_s * 1e3,
+            format!("{:?}", e.kind),
+            e.slot.map(|s| s.to_string()).unwrap_or("-".into()),
+            e.omega_inner_rad_s,
+            e.omega_outer_rad_s
         );
-        if std::env::args().any(|a| a == "--episodes") {
+    }
+}
+
+/// `--sprags`: one line per sprag type of the run.
+fn print_sprag_types(r: &RunResult) {
+    let mut seen = std::collections::BTreeSet::new();
+    for s in &r.sprags {
+        if seen.insert(s.type_name.clone()) {
             println!(
-                "    rebond speed {:?}, lifted at sync {}, first-stage margin {:?}, energy residual {:.2e} (dissipated {:.3} J)",
-                m.rebond_speed_rad_s,
-                m.lifted_at_sync,
-                m.first_stage_limit_margin,
-                r.energy.residual_j,
-                r.energy.damping_dissipation_j + r.energy.slip_dissipation_j
+                "    {:<9} w_c {:7.1} rad/s first load {:>7} ms  N_pk {:8.0}  p0 {:6.0} MPa  margin {:.3}  limit {} ({:.2} ms) rub {:.1} ms",
+                s.type_name,
+                s.critical_speed_rad_s,
+                s.first_load_time_s
+                    .map(|t| format!("{:.3}", t * 1e3))
+                    .unwrap_or("--".into()),
+                s.peak_normal_force_n,
+                s.peak_pressure_pa / 1e6,
+                s.min_limit_margin,
+                s.limit_episodes,
+                s.limit_time_s * 1e3,
+                s.rubbing_time_s * 1e3
             );
-            for e in &r.episodes {
-                println!(
-                    "    {:>9.3} ms {:<10} slot {:>4} w_i {:8.2} w_o {:8.2}",
-                    e.time_s * 1e3,
-                    format!("{:?}", e.kind),
-                    e.slot.map(|s| s.to_string()).unwrap_or("-".into()),
-                    e.omega_inner_rad_s,
-                    e.omega_outer_rad_s
-                );
-            }
-        }
-        if std::env::args().any(|a| a == "--sprags") {
-            let mut seen = std::collections::BTreeSet::new();
-            for s in &r.sprags {
-                if seen.insert(s.type_name.clone()) {
-                    println!(
-                        "    {:<9} w_c {:7.1} rad/s first load {:>7} ms  N_pk {:8.0}  p0 {:6.0} MPa  margin {:.3}  limit {} ({:.2} ms) rub {:.1} ms",
-                        s.type_name,
-                        s.critical_speed_rad_s,
-                        s.first_load_time_s
-                            .map(|t| format!("{:.3}", t * 1e3))
-                            .unwrap_or("--".into()),
-                        s.peak_normal_force_n,
-                        s.peak_pressure_pa / 1e6,
-                        s.min_limit_margin,
-                        s.limit_episodes,
-                        s.limit_time_s * 1e3,
-                        s.rubbing_time_s * 1e3
-                    );
-                }
-            }
         }
     }
 }
