@@ -89,9 +89,9 @@ fn liftoff_demo(clutch: &ClutchModel<'_>, inst: &InstalledClutch, params: &Engin
     let lay = Layout::uniform(inst.baseline().clone(), 15);
     let t0 = std::time::Instant::now();
     let r = liftoff_test(
-        &clutch,
+        clutch,
         &lay,
-        &params,
+        params,
         &LiftoffTest::default(),
         &SolverSettings::default(),
     );
