@@ -4,6 +4,9 @@
 //! `calibration/baseline_fit.toml`) into its own folder under the target's temp dir, runs the
 //! real binary, and asserts exit code 2 and that stderr names the file, the key and the line.
 //! Expected lines are computed from the modified text, never hard-coded.
+//!
+//! Over 800 lines because it holds one test per error class of the loader (each a few dozen
+//! lines of study text and expected keys); splitting them by class would scatter one catalogue.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
