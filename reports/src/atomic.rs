@@ -47,9 +47,8 @@ mod tests {
 
     #[test]
     fn writes_whole_file_and_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("reports-atomic-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        let path = dir.join("sub").join("a.txt");
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("sub").join("a.txt");
         write_atomic(&path, b"first").unwrap();
         write_atomic(&path, b"second, longer").unwrap();
         assert_eq!(fs::read(&path).unwrap(), b"second, longer");
@@ -59,19 +58,16 @@ mod tests {
             .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
             .collect();
         assert!(leftovers.is_empty());
-        let _ = fs::remove_dir_all(&dir);
     }
 
     #[test]
     fn error_names_the_file() {
         // A directory in the way of the target makes the rename fail.
-        let dir = std::env::temp_dir().join(format!("reports-atomic-err-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        let target = dir.join("blocked");
+        let tmp = tempfile::tempdir().unwrap();
+        let target = tmp.path().join("blocked");
         fs::create_dir_all(target.join("inner")).unwrap();
         let err = write_atomic(&target, b"x").unwrap_err();
         assert_eq!(err.path(), target.as_path());
         assert!(err.to_string().contains("blocked"));
-        let _ = fs::remove_dir_all(&dir);
     }
 }

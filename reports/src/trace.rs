@@ -48,9 +48,8 @@ mod tests {
 
     #[test]
     fn trace_round_trips_through_parquet() {
-        let dir = std::env::temp_dir().join(format!("trace-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("t.parquet");
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.parquet");
         let cols = vec![
             ("t_s".to_string(), vec![0.0, 0.1, 0.2]),
             ("omega_outer_rad_s".to_string(), vec![1.0, 2.0, 3.0]),
@@ -59,7 +58,6 @@ mod tests {
         let df = crate::read_parquet(&p).unwrap();
         assert_eq!(df.height(), 3);
         assert_eq!(df.get_column_names(), vec!["t_s", "omega_outer_rad_s"]);
-        assert!(write_trace(&dir.join("t.txt"), &cols).is_err());
-        std::fs::remove_dir_all(&dir).ok();
+        assert!(write_trace(&dir.path().join("t.txt"), &cols).is_err());
     }
 }

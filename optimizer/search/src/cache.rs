@@ -416,19 +416,15 @@ fn verify(bytes: &[u8], key: &CacheKey) -> Result<Outcome, String> {
 pub(crate) mod tests {
     use super::*;
     use crate::problem::ConstraintMargin;
-    use std::sync::atomic::AtomicUsize;
 
-    /// A fresh empty directory under the target dir's temp area.
+    /// A fresh empty directory for one test (the `tempfile` crate, as every unit test of the
+    /// workspace; kept after the test so a failure can be inspected).
     pub(crate) fn temp_dir(name: &str) -> PathBuf {
-        static N: AtomicUsize = AtomicUsize::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "optimizer-test-{}-{}-{name}",
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
+        tempfile::Builder::new()
+            .prefix(&format!("search-test-{name}-"))
+            .tempdir()
+            .unwrap()
+            .keep()
     }
 
     fn outcome(x: f64) -> Outcome {
