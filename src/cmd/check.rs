@@ -13,7 +13,7 @@ pub fn check(path: &Path) -> Result<u8> {
     let problem = shared::problem(path)?;
     let s = &problem.setup.study;
     crate::selection::rule(&problem)?;
-    let designs = space::size_in_words(s);
+    let designs = space::size_in_words(s, space::candidates(s).len());
     println!(
         "{}: study `{}` is valid ({} sprag types, {designs}, unit reading: {})",
         path.display(),

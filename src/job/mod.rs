@@ -160,7 +160,7 @@ fn search(
     log(&format!(
         "study `{}`: {}, strategy {}, unit reading {}",
         study.name,
-        optimizer::clutch::space::size_in_words(study),
+        optimizer::clutch::space::size_in_words(study, candidates.len()),
         match strategy {
             Strategy::Exhaustive => "exhaustive".to_string(),
             Strategy::Surrogate(s) => format!("surrogate (budget {}, seed {})", s.budget, s.seed),

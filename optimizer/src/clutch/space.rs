@@ -23,9 +23,9 @@ use super::design::{BASELINE, Design, gap_spread};
 /// The size of a study's space in words: the length of its candidate list when the space can
 /// be listed, else the number of designs it holds and the starting designs the surrogate's
 /// encoding search begins from (the only candidates such a space lists).
-pub fn size_in_words(study: &Study) -> String {
+/// `listed` is the length of [`candidates`] (the caller has the list already).
+pub fn size_in_words(study: &Study, listed: usize) -> String {
     let encoding = ClutchEncoding::new(study);
-    let listed = candidates(study).len();
     if encoding.enumerable() {
         format!("{listed} candidate designs")
     } else {
@@ -359,10 +359,11 @@ impl ClutchEncoding {
             .collect();
         loads.sort_by(|p, q| q.total_cmp(p));
         let n = self.sprag_count.max(1) as f64;
+        let slots: Vec<Vec<usize>> = (0..weights.len()).map(|v| self.slots_of(v)).collect();
         let harmonics = (1..=3).map(|m| {
             let (mut re, mut im) = (0.0, 0.0);
-            for (v, &w) in weights.iter().enumerate() {
-                for s in self.slots_of(v) {
+            for (&w, slots_of_v) in weights.iter().zip(&slots) {
+                for &s in slots_of_v {
                     let phase = std::f64::consts::TAU * (m * s) as f64 / n;
                     re += w * phase.cos();
                     im += w * phase.sin();
