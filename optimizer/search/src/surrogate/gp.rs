@@ -19,6 +19,7 @@ use argmin::core::{CostFunction, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::SurrogateError;
@@ -370,13 +371,27 @@ impl Gp {
             starts.push(t);
         }
 
+        // The starts are independent: run them in parallel (on the rayon pool the caller
+        // runs in, else rayon's global pool), each with its own likelihood memo; the best is
+        // taken in start order (the first of equal costs), so the fit does not depend on the
+        // threads.
+        let fitted: Vec<(f64, Vec<f64>)> = starts
+            .into_par_iter()
+            .map(|start| {
+                let lik = Likelihood {
+                    memo: RefCell::new(None),
+                    bounds: lik.bounds.clone(),
+                    ..lik
+                };
+                let start = lik.clamp(&start);
+                let candidate = optimise(&lik, start.clone(), settings.max_iters)
+                    .unwrap_or_else(|| (lik.evaluate(&start).0, start));
+                let theta = lik.clamp(&candidate.1);
+                (lik.evaluate(&theta).0, theta)
+            })
+            .collect();
         let mut best: Option<(f64, Vec<f64>)> = None;
-        for start in starts {
-            let start = lik.clamp(&start);
-            let candidate = optimise(&lik, start.clone(), settings.max_iters)
-                .unwrap_or_else(|| (lik.evaluate(&start).0, start));
-            let theta = lik.clamp(&candidate.1);
-            let cost = lik.evaluate(&theta).0;
+        for (cost, theta) in fitted {
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 best = Some((cost, theta));
             }
@@ -481,20 +496,22 @@ pub struct GpFactor {
     l: Vec<Vec<f64>>,
 }
 
-/// What the factor needs of one query point: its covariances with the inputs, the solve
-/// `L⁻¹k*` folded into the latent variance (standardised units).
+/// What the factor needs of one query point: the solve `v = L⁻¹k*` of its covariances with
+/// the inputs, and the latent variance `σf² − vᵀv` (standardised units). The mean is
+/// `vᵀβ` with the targets' `β = L⁻¹y`, so a row follows its factor when inputs are pushed
+/// ([`GpFactor::extend_row`]) by appending to `v`.
 #[derive(Clone, Debug)]
 pub struct KernelRow {
-    kstar: Vec<f64>,
+    v: Vec<f64>,
     var: f64,
 }
 
-/// Standardised targets attached to a [`GpFactor`]: mean, scale and `α = K⁻¹ y_std`.
+/// Standardised targets attached to a [`GpFactor`]: mean, scale and `β = L⁻¹ y_std`.
 #[derive(Clone, Debug)]
 pub struct Targets {
     mean: f64,
     scale: f64,
-    alpha: Vec<f64>,
+    beta: Vec<f64>,
 }
 
 impl GpFactor {
@@ -549,20 +566,6 @@ impl GpFactor {
         v
     }
 
-    /// `L⁻ᵀ b` by back substitution.
-    fn backward(&self, b: &[f64]) -> Vec<f64> {
-        let n = b.len();
-        let mut x = b.to_vec();
-        for i in (0..n).rev() {
-            x[i] /= self.l[i][i];
-            let xi = x[i];
-            for (xk, lik) in x[..i].iter_mut().zip(&self.l[i][..i]) {
-                *xk -= lik * xi;
-            }
-        }
-        x
-    }
-
     /// Adds one input: the factor grows by one row (`O(n²)`). A point that duplicates an input
     /// gets escalated jitter on its diagonal.
     pub fn push(&mut self, p: &[f64]) -> Result<(), SurrogateError> {
@@ -605,8 +608,8 @@ impl GpFactor {
         let var = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
         let scale = if var > 0.0 { var.sqrt() } else { 1.0 };
         let ys: Vec<f64> = y.iter().map(|v| (v - mean) / scale).collect();
-        let alpha = self.backward(&self.forward(&ys));
-        Ok(Targets { mean, scale, alpha })
+        let beta = self.forward(&ys);
+        Ok(Targets { mean, scale, beta })
     }
 
     /// The kernel row of a query point (shared by every set of targets).
@@ -614,12 +617,36 @@ impl GpFactor {
         let kstar: Vec<f64> = self.x.iter().map(|q| self.cov(q, x)).collect();
         let v = self.forward(&kstar);
         let var = (self.hyper.signal_variance - v.iter().map(|a| a * a).sum::<f64>()).max(0.0);
-        KernelRow { kstar, var }
+        KernelRow { v, var }
+    }
+
+    /// Brings the row of query point `x` up to date with inputs pushed since it was computed
+    /// (`O(n)` per new input, the same numbers as [`row`](Self::row) up to rounding). The row
+    /// must come from this factor or from one it grew from; a row longer than the factor is
+    /// recomputed whole.
+    pub fn extend_row(&self, row: &mut KernelRow, x: &[f64]) {
+        if row.v.len() > self.x.len() {
+            *row = self.row(x);
+            return;
+        }
+        if row.v.len() == self.x.len() {
+            return;
+        }
+        let mut var = self.hyper.signal_variance - row.v.iter().map(|a| a * a).sum::<f64>();
+        for i in row.v.len()..self.x.len() {
+            let k = self.cov(&self.x[i], x);
+            let li = &self.l[i];
+            let s: f64 = li[..i].iter().zip(&row.v).map(|(a, b)| a * b).sum();
+            let vi = (k - s) / li[i];
+            var -= vi * vi;
+            row.v.push(vi);
+        }
+        row.var = var.max(0.0);
     }
 
     /// The prediction for targets `t` at a query point's kernel row.
     pub fn predict(&self, t: &Targets, row: &KernelRow) -> Prediction {
-        let m: f64 = row.kstar.iter().zip(&t.alpha).map(|(a, b)| a * b).sum();
+        let m: f64 = row.v.iter().zip(&t.beta).map(|(a, b)| a * b).sum();
         Prediction {
             mean: t.mean + t.scale * m,
             std: t.scale * row.var.sqrt(),
@@ -732,6 +759,32 @@ mod tests {
                 "{a:?} {b:?}"
             );
             assert!((a.std - b.std).abs() < 1e-5 * (1.0 + a.std), "{a:?} {b:?}");
+        }
+        // A row computed on the first 10 inputs and extended to all 25 equals a fresh row;
+        // a row longer than the factor is recomputed.
+        let short = GpFactor::new(
+            Kernel::Matern52,
+            gp.hyperparameters(),
+            GpSettings::default().nugget,
+            &x[..10],
+        )
+        .unwrap();
+        for _ in 0..10 {
+            let q = vec![g.next_f64(), g.next_f64()];
+            let mut row = short.row(&q);
+            f.extend_row(&mut row, &q);
+            let (a, b) = (f.predict(&t, &f.row(&q)), f.predict(&t, &row));
+            assert!(
+                (a.mean - b.mean).abs() < 1e-9 * (1.0 + a.mean.abs()),
+                "{a:?} {b:?}"
+            );
+            assert!((a.std - b.std).abs() < 1e-7 * (1.0 + a.std), "{a:?} {b:?}");
+            short.extend_row(&mut row, &q);
+            let t10 = short.targets(&y[..10]).unwrap();
+            assert_eq!(
+                short.predict(&t10, &row).mean,
+                short.predict(&t10, &short.row(&q)).mean
+            );
         }
         // A duplicated input is absorbed by jitter, not an error.
         f.push(&x[0].clone()).unwrap();
