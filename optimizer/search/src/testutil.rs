@@ -149,3 +149,96 @@ impl Problem for Toy {
         })
     }
 }
+
+/// A toy design of [`TwinToy`]: a grid point and a `twin` level that changes nothing.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct TwinDesign {
+    pub i: u16,
+    pub j: u16,
+    pub twin: u16,
+}
+
+/// The toy problem on an `n × n` grid searched over an [`Encoding`](crate::surrogate::Encoding)
+/// `(i, j, twin)` with four `twin` levels that neither the objectives nor the features see:
+/// every design has three twins the surrogate cannot tell from it (as a clutch design has
+/// layouts that behave alike), and the space is declared too large to list.
+#[derive(Debug)]
+pub struct TwinToy {
+    toy: Toy,
+    n: u16,
+}
+
+impl TwinToy {
+    pub fn new(n: u16) -> Self {
+        Self {
+            toy: Toy::new(u32::from(n)),
+            n,
+        }
+    }
+
+    fn grid_point(d: &TwinDesign) -> ToyDesign {
+        ToyDesign {
+            i: u32::from(d.i),
+            j: u32::from(d.j),
+            hostile: 0,
+        }
+    }
+}
+
+impl Problem for TwinToy {
+    type Design = TwinDesign;
+
+    fn name(&self) -> &str {
+        "twin toy"
+    }
+
+    fn context_key(&self) -> String {
+        format!("twin toy v1 n={}", self.n)
+    }
+
+    fn objective_names(&self) -> Vec<String> {
+        self.toy.objective_names()
+    }
+
+    fn features(&self, d: &TwinDesign) -> Vec<f64> {
+        self.toy.features(&Self::grid_point(d))
+    }
+
+    fn evaluate(&self, d: &TwinDesign) -> Outcome {
+        let [f1, f2] = self.toy.objectives(&Self::grid_point(d));
+        Outcome::new(vec![f1, f2], vec![])
+    }
+
+    fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<TwinDesign>> {
+        Some(self)
+    }
+}
+
+impl crate::surrogate::Encoding<TwinDesign> for TwinToy {
+    fn levels(&self) -> Vec<u16> {
+        vec![self.n, self.n, 4]
+    }
+    fn is_valid(&self, x: &[u16]) -> bool {
+        x.len() == 3 && x[0] < self.n && x[1] < self.n && x[2] < 4
+    }
+    fn decode(&self, x: &[u16]) -> TwinDesign {
+        TwinDesign {
+            i: x[0],
+            j: x[1],
+            twin: x[2],
+        }
+    }
+    fn encode(&self, d: &TwinDesign) -> Option<crate::surrogate::Point> {
+        let x = vec![d.i, d.j, d.twin];
+        self.is_valid(&x).then_some(x)
+    }
+    fn features(&self, x: &[u16]) -> Vec<f64> {
+        Problem::features(self, &self.decode(x))
+    }
+    fn enumerable(&self) -> bool {
+        false
+    }
+    fn size(&self) -> f64 {
+        f64::from(self.n) * f64::from(self.n) * 4.0
+    }
+}

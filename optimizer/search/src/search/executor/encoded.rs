@@ -132,7 +132,8 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
     }
 
     /// Fits (every `full_refit_every` iterations, or the first time) or extends the model of
-    /// `slot` on the feasible features `xf` with targets `y`.
+    /// `slot` on the feasible features `xf` with targets `y`. The fit's parallel starts run on
+    /// `threads` (the evaluator's pool, so `--jobs` bounds them too).
     #[allow(clippy::too_many_arguments)]
     fn kept_model<'m>(
         models: &'m mut Vec<Option<KeptModel>>,
@@ -141,6 +142,7 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         y: &[f64],
         settings: &SurrogateSettings,
         iteration: usize,
+        threads: &rayon::ThreadPool,
     ) -> Option<&'m GpFactor> {
         if models.len() <= slot {
             models.resize_with(slot + 1, || None);
@@ -154,7 +156,9 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 settings.seed,
                 0x6770_0000 + (iteration as u64) * 64 + slot as u64,
             );
-            let gp = Gp::fit(xf, y, &settings.gp, &mut rng, warm.as_ref()).ok()?;
+            let gp = threads
+                .install(|| Gp::fit(xf, y, &settings.gp, &mut rng, warm.as_ref()))
+                .ok()?;
             let factor = GpFactor::new(
                 settings.gp.kernel,
                 gp.hyperparameters(),
@@ -367,15 +371,18 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         } = batch;
         let mut taken: Vec<Point> = Vec::new();
         let mut picks: Vec<Point> = Vec::new();
+        let mut twins = Twins::new();
         let mut factors = Vec::with_capacity(2);
         let mut targets = Vec::with_capacity(2);
+        let mut ys: Vec<Vec<f64>> = Vec::with_capacity(2);
         for j in 0..2 {
             let y: Vec<f64> = yf.iter().map(|v| v[j]).collect();
-            let f = Self::kept_model(models, j, xf, &y, settings, *iteration)?.clone();
+            let f =
+                Self::kept_model(models, j, xf, &y, settings, *iteration, memo.threads)?.clone();
             targets.push(f.targets(&y).ok()?);
             factors.push(f);
+            ys.push(y);
         }
-        let fr: Vec<&GpFactor> = factors.iter().collect();
         let reference = match &self.reference {
             Some(r) => r.clone(),
             None => ReferencePoint::from_points(yf, ReferencePoint::DEFAULT_MARGIN).ok()?,
@@ -397,16 +404,20 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         for slot in 0..*b {
             let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
             let front_now = front.clone();
+            let fr: Vec<&GpFactor> = factors.iter().collect();
             let mut score = |pts: &[Point]| -> Vec<f64> {
                 memo.fill(&fr, pts);
                 pts.iter()
                     .map(|p| {
-                        let (rows, p_ok) = &memo.rows[p];
+                        let entry = &memo.rows[p];
+                        if twins.holds(&entry.key) {
+                            return 0.0;
+                        }
                         let pr = [
-                            fr[0].predict(&targets[0], &rows[0]),
-                            fr[1].predict(&targets[1], &rows[1]),
+                            fr[0].predict(&targets[0], &entry.rows[0]),
+                            fr[1].predict(&targets[1], &entry.rows[1]),
                         ];
-                        ehvi_2d(&front_now, r, pr) * p_ok
+                        ehvi_2d(&front_now, r, pr) * entry.success
                     })
                     .collect()
             };
@@ -431,14 +442,29 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 }
                 break;
             }
-            let (rows, _) = &memo.rows[&point];
-            front.push([
-                fr[0].predict(&targets[0], &rows[0]).mean,
-                fr[1].predict(&targets[1], &rows[1]).mean,
-            ]);
+            let entry = &memo.rows[&point];
+            let means = [
+                factors[0].predict(&targets[0], &entry.rows[0]).mean,
+                factors[1].predict(&targets[1], &entry.rows[1]).mean,
+            ];
+            front.push(means);
+            // Kriging believer: the later slots see the pick as if simulated at its predicted
+            // means, so its variance (and that of designs the features cannot tell from it)
+            // collapses and the batch spreads instead of repeating near-twins.
+            let x = entry.features.clone();
+            twins.add(&entry.key);
             taken.push(point.clone());
             incumbents.push(point.clone());
             picks.push(point);
+            let conditioned = (0..2).all(|j| {
+                factors[j].push(&x).is_ok() && {
+                    ys[j].push(means[j]);
+                    factors[j].targets(&ys[j]).map(|t| targets[j] = t).is_ok()
+                }
+            });
+            if !conditioned {
+                break;
+            }
         }
         Some((Step::Evaluate(Vec::new()), picks, first_value))
     }
@@ -466,26 +492,35 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         } = batch;
         let mut taken: Vec<Point> = Vec::new();
         let mut picks: Vec<Point> = Vec::new();
+        let mut twins = Twins::new();
         let normalised = normalise_objectives(yf, k);
         let mut overall: Option<(f64, f64)> = None;
-        let mut factor: Option<GpFactor> = None;
+        // `base` holds the simulated designs only; `ext` also the batch's earlier picks
+        // (Kriging believer, see `ehvi_picks`), with features `pending`.
+        let mut base: Option<GpFactor> = None;
+        let mut ext: Option<GpFactor> = None;
+        let mut pending: Vec<Vec<f64>> = Vec::new();
         for slot in 0..*b {
             let mut rng = SplitMix64::derive(
                 settings.seed,
                 0x7061_0000 + (*iteration as u64) * 1024 + slot as u64,
             );
             let weights = simplex_weights(k, &mut rng);
-            let t: Vec<f64> = normalised
+            let mut t: Vec<f64> = normalised
                 .iter()
                 .map(|v| augmented_tchebycheff(v, &weights, 0.05))
                 .collect();
-            if factor.is_none() {
-                factor = Some(Self::kept_model(models, 0, xf, &t, settings, *iteration)?.clone());
+            if base.is_none() {
+                let f = Self::kept_model(models, 0, xf, &t, settings, *iteration, memo.threads)?
+                    .clone();
+                ext = Some(f.clone());
+                base = Some(f);
             }
-            let f = factor.as_ref()?;
-            let Ok(targets) = f.targets(&t) else { continue };
-            let best_t = t.iter().copied().fold(f64::INFINITY, f64::min);
-            let range = t.iter().copied().fold(f64::NEG_INFINITY, f64::max) - best_t;
+            let (Some(fb), Some(f)) = (base.as_ref(), ext.as_ref()) else {
+                return None;
+            };
+            let best_real = t.iter().copied().fold(f64::INFINITY, f64::min);
+            let range = t.iter().copied().fold(f64::NEG_INFINITY, f64::max) - best_real;
             let threshold = settings.min_acquisition_rel * if range > 0.0 { range } else { 1.0 };
             // Incumbents: the three best simulated designs under this scalarisation.
             let mut order: Vec<usize> = (0..t.len()).collect();
@@ -495,14 +530,26 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 .take(3)
                 .map(|&i| st.points[fidx[i]].clone())
                 .collect();
+            // The earlier picks' fantasies under this slot's scalarisation: the simulated
+            // designs' model predicts them.
+            if !pending.is_empty() {
+                let Ok(tb) = fb.targets(&t) else { continue };
+                t.extend(pending.iter().map(|x| fb.predict(&tb, &fb.row(x)).mean));
+            }
+            let Ok(targets) = f.targets(&t) else { continue };
+            let best_t = t.iter().copied().fold(f64::INFINITY, f64::min);
             let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|q| q == p);
             let fr = [f];
             let mut score = |pts: &[Point]| -> Vec<f64> {
                 memo.fill(&fr, pts);
                 pts.iter()
                     .map(|p| {
-                        let (rows, p_ok) = &memo.rows[p];
-                        expected_improvement(best_t, f.predict(&targets, &rows[0])) * p_ok
+                        let entry = &memo.rows[p];
+                        if twins.holds(&entry.key) {
+                            return 0.0;
+                        }
+                        expected_improvement(best_t, f.predict(&targets, &entry.rows[0]))
+                            * entry.success
                     })
                     .collect()
             };
@@ -515,8 +562,15 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 overall = Some((value, threshold));
             }
             if value >= threshold && value > 0.0 {
+                let x = memo.rows[&point].features.clone();
+                twins.add(&memo.rows[&point].key);
                 taken.push(point.clone());
                 picks.push(point);
+                let conditioned = ext.as_mut().is_some_and(|e| e.push(&x).is_ok());
+                if !conditioned {
+                    break;
+                }
+                pending.push(x);
             }
         }
         let best = overall.map(|o| o.0);
@@ -532,6 +586,31 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             ));
         }
         Some((Step::Evaluate(Vec::new()), picks, best))
+    }
+}
+
+/// Feature vectors (bit for bit) of the batch's picks: a point with the same features as an
+/// earlier pick of its batch is a twin the model cannot tell apart from it; it scores 0, so it
+/// is not picked beside it. (A twin of a simulated design stays open: the features may not see
+/// everything that sets the outcome, and the model's noise term says so.)
+struct Twins {
+    keys: HashSet<Vec<u64>>,
+}
+
+impl Twins {
+    fn new() -> Self {
+        Self {
+            keys: HashSet::new(),
+        }
+    }
+
+    fn add(&mut self, key: &[u64]) {
+        self.keys.insert(key.to_vec());
+    }
+
+    /// Whether a point with this feature key ([`MemoEntry::key`]) is a twin of an earlier pick.
+    fn holds(&self, key: &[u64]) -> bool {
+        !self.keys.is_empty() && self.keys.contains(key)
     }
 }
 
@@ -553,34 +632,105 @@ struct EncodedBatch<'a, D> {
     memo: PointMemo<'a, D>,
 }
 
-/// Kernel rows (one per factor) and success probability per scored point, shared by the
-/// batch's slots so that a point the maximiser revisits is not recomputed.
+/// Features, kernel rows (one per factor) and success probability per scored point, shared by
+/// the batch's slots so that a point the maximiser revisits is not recomputed; a row is
+/// extended when its factor has grown (a pick conditioned in) since it was computed.
 struct PointMemo<'a, D> {
     encoding: &'a dyn Encoding<D>,
     success: SuccessModel,
     threads: &'a rayon::ThreadPool,
-    rows: HashMap<Point, (Vec<KernelRow>, f64)>,
+    rows: HashMap<Point, MemoEntry>,
+}
+
+/// What [`PointMemo`] keeps of one point.
+struct MemoEntry {
+    features: Vec<f64>,
+    /// The features bit for bit (for [`Twins`]).
+    key: Vec<u64>,
+    rows: Vec<KernelRow>,
+    success: f64,
 }
 
 impl<D> PointMemo<'_, D> {
-    /// Computes (in parallel) the rows of the points of `pts` not memoised yet.
+    /// Computes (in parallel) the rows of the points of `pts` not memoised yet, and brings
+    /// the memoised ones up to date with `factors`.
     fn fill(&mut self, factors: &[&GpFactor], pts: &[Point]) {
         let missing: Vec<&Point> = pts.iter().filter(|p| !self.rows.contains_key(*p)).collect();
         let (encoding, success) = (self.encoding, &self.success);
-        let rows: Vec<(Vec<KernelRow>, f64)> = self.threads.install(|| {
+        let new: Vec<MemoEntry> = self.threads.install(|| {
             missing
                 .par_iter()
                 .map(|p| {
-                    let f = encoding.features(p);
-                    (
-                        factors.iter().map(|fa| fa.row(&f)).collect(),
-                        success.probability(&f),
-                    )
+                    let features = encoding.features(p);
+                    MemoEntry {
+                        rows: factors.iter().map(|fa| fa.row(&features)).collect(),
+                        success: success.probability(&features),
+                        key: features.iter().map(|v| v.to_bits()).collect(),
+                        features,
+                    }
                 })
                 .collect()
         });
-        for (p, r) in missing.into_iter().zip(rows) {
-            self.rows.insert(p.clone(), r);
+        for (p, e) in missing.into_iter().zip(new) {
+            self.rows.insert(p.clone(), e);
+        }
+        for p in pts {
+            if let Some(e) = self.rows.get_mut(p) {
+                for (row, fa) in e.rows.iter_mut().zip(factors) {
+                    fa.extend_row(row, &e.features);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::{BTreeMap, HashSet};
+
+    use crate::evaluator::Evaluator;
+    use crate::search::{Executor, Strategy, SurrogateSettings};
+    use crate::surrogate::Acquisition;
+    use crate::testutil::TwinToy;
+
+    /// Every batch of the encoded search on the twin toy: grid points per iteration.
+    fn batches(acquisition: Acquisition) -> BTreeMap<usize, Vec<(u16, u16)>> {
+        let toy = TwinToy::new(30);
+        let ev = Evaluator::new(&toy, None, 2).unwrap();
+        let strategy = Strategy::Surrogate(SurrogateSettings {
+            budget: 60,
+            initial: 12,
+            batch: 6,
+            seed: 3,
+            acquisition,
+            ..SurrogateSettings::default()
+        });
+        let out = Executor::new(&ev, &strategy).unwrap().run(&[]).unwrap();
+        let mut by_iteration: BTreeMap<usize, Vec<(u16, u16)>> = BTreeMap::new();
+        for r in &out.records {
+            if let Some(it) = r.iteration {
+                let d = &r.record.design;
+                by_iteration.entry(it).or_default().push((d.i, d.j));
+            }
+        }
+        assert!(by_iteration.len() > 3, "{by_iteration:?}");
+        by_iteration
+    }
+
+    /// A twin of an earlier pick of the same batch, which the model cannot tell from it, scores
+    /// 0 and is never picked with it (the Kriging believer alone leaves it the fitted noise's
+    /// share of variance: EHVI then picked one grid point three times in a batch).
+    #[test]
+    fn a_batch_never_holds_two_designs_the_model_cannot_tell_apart() {
+        for acquisition in [Acquisition::Ehvi, Acquisition::Parego] {
+            for (it, points) in batches(acquisition) {
+                let distinct: HashSet<&(u16, u16)> = points.iter().collect();
+                assert_eq!(
+                    distinct.len(),
+                    points.len(),
+                    "{acquisition:?}, iteration {it}: {points:?}"
+                );
+            }
         }
     }
 }
