@@ -237,6 +237,52 @@ def fmt_counts(vals):
     return s + (f", {miss} of {len(vals)} never" if miss else "")
 
 
+def table(name, study, runs, ref_pts, ref_note, reference, seeds, long_seq):
+    """Prints one study's table; returns its JSON record. `runs` maps strategy -> runs (dicts
+    with seq, wall, mb), `ref_pts` are the reference front's candidate points."""
+    rp = ref_point(front(ref_pts) if reference == "front" else ref_pts)
+    hv_ref = hv(ref_pts, rp)
+    print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point ({reference}) {rp[0]:.6g}, {rp[1]:.6g}; "
+          f"seeds {seeds[0]}-{seeds[-1]}\n")
+    print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s (median) | peak MB (median) |")
+    print("|---|---|---|---|---|---|---|")
+    rows = {}
+    for strat, rs in runs.items():
+        if strat == "exhaustive":  # one batch: the front is known only once all are simulated
+            t95 = t99 = [len(r["seq"]) for r in rs]
+        else:
+            t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
+            t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
+        share = [hv([p for ok, p in r["seq"] if ok], rp) / hv_ref for r in rs]
+        sims = [len(r["seq"]) for r in rs]
+        walls = [r["wall"] for r in rs]
+        mbs = [r["mb"] for r in rs]
+        print(f"| {strat} | {len(rs)} | {fmt_counts(t95)} | {fmt_counts(t99)} | "
+              f"{statistics.median(share) * 100:.2f} % ({min(share) * 100:.2f}-{max(share) * 100:.2f}) | "
+              f"{statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
+        rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls,
+                       "peak_mb": mbs, "sequences": [r["seq"] for r in rs]}
+    sys.stdout.flush()
+    return {"study": study, "seeds": seeds, "reference": ref_note, "reference_point": rp, "hv_ref": hv_ref,
+            "long_sequence": long_seq, "rows": rows}
+
+
+def from_json(path, reference):
+    """Re-prints the tables of a saved `--json` report (no run) under `reference`."""
+    with open(path) as f:
+        saved = json.load(f)
+    for name, rec in saved.items():
+        runs = {strat: [{"seq": [(ok, tuple(p) if p else None) for ok, p in seq], "wall": w, "mb": m}
+                        for seq, w, m in zip(row["sequences"], row["wall_s"], row["peak_mb"])]
+                for strat, row in rec["rows"].items()}
+        long_seq = [(ok, tuple(p) if p else None) for ok, p in rec.get("long_sequence") or []]
+        ref_pts = [p for rs in runs.values() for r in rs for ok, p in r["seq"] if ok] + [p for ok, p in long_seq if ok]
+        note = rec["reference"] + ("" if long_seq or "exhaustive" in runs else
+                                   " (this report did not keep the long run's sequence: the reference front here is the table's runs only)")
+        seeds = rec.get("seeds") or list(range(1, max(len(rs) for rs in runs.values()) + 1))
+        table(name, rec.get("study", name), runs, ref_pts, note, reference, seeds, rec.get("long_sequence"))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", default="1-5")
@@ -244,10 +290,15 @@ def main():
     ap.add_argument("--nsga2-sims", type=int, default=1500, help="NSGA-II simulations per seed")
     ap.add_argument("--long-nsga2-sims", type=int, default=4000, help="the reference NSGA-II run (non-enumerable studies)")
     ap.add_argument("--json", default=None, help="also write every run's figures and simulation sequences here")
+    ap.add_argument("--from-json", default=None, metavar="FILE",
+                    help="run nothing: re-print the tables of a report saved with --json (e.g. under another --reference)")
     ap.add_argument("--reference", choices=["feasible", "front"], default="feasible",
                     help="hypervolume reference point: worst + 10 %% over every feasible design of the reference "
                          "(as the optimizer's summary; default), or over the reference front's points only")
     a = ap.parse_args()
+    if a.from_json:
+        from_json(a.from_json, a.reference)
+        return
     lo_s, _, hi_s = a.seeds.partition("-")
     seeds = list(range(int(lo_s), int(hi_s or lo_s) + 1))
     report = {}
@@ -259,38 +310,17 @@ def main():
         runs["NSGA-II (pop 40)"] = [nsga2(study, lo, hi, decode, s, a.nsga2_sims) for s in seeds]
         runs["surrogate ParEGO"] = [rust_search(study, "surrogate", s, "parego") for s in seeds]
         runs["surrogate EHVI"] = [rust_search(study, "surrogate", s, "ehvi") for s in seeds]
+        long_seq = None
         if enumerable:
             ref_pts = [p for ok, p in runs["exhaustive"][0]["seq"] if ok]
             ref_note = "reference front: the exhaustive search (every candidate simulated)"
         else:
             long = nsga2(study, lo, hi, decode, 1000, a.long_nsga2_sims)
+            long_seq = long["seq"]
             ref_pts = [p for r in sum(runs.values(), []) + [long] for ok, p in r["seq"] if ok]
             ref_note = (f"reference front: the best front of every run below together with a long NSGA-II run "
                         f"(seed 1000, {len(long['seq'])} simulations); the space cannot be enumerated")
-        rp = ref_point(front(ref_pts) if a.reference == "front" else ref_pts)
-        hv_ref = hv(ref_pts, rp)
-        print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point ({a.reference}) {rp[0]:.6g}, {rp[1]:.6g}; "
-              f"seeds {seeds[0]}-{seeds[-1]}\n")
-        print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s (median) | peak MB (median) |")
-        print("|---|---|---|---|---|---|---|")
-        rows = {}
-        for strat, rs in runs.items():
-            if strat == "exhaustive":  # one batch: the front is known only once all are simulated
-                t95 = t99 = [len(r["seq"]) for r in rs]
-            else:
-                t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
-                t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
-            share = [hv([p for ok, p in r["seq"] if ok], rp) / hv_ref for r in rs]
-            sims = [len(r["seq"]) for r in rs]
-            walls = [r["wall"] for r in rs]
-            mbs = [r["mb"] for r in rs]
-            print(f"| {strat} | {len(rs)} | {fmt_counts(t95)} | {fmt_counts(t99)} | "
-                  f"{statistics.median(share) * 100:.2f} % ({min(share) * 100:.2f}-{max(share) * 100:.2f}) | "
-                  f"{statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
-            rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls,
-                           "peak_mb": mbs, "sequences": [r["seq"] for r in rs]}
-        report[name] = {"reference": ref_note, "reference_point": rp, "hv_ref": hv_ref, "rows": rows}
-        sys.stdout.flush()
+        report[name] = table(name, study, runs, ref_pts, ref_note, a.reference, seeds, long_seq)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(report, f, indent=1)
