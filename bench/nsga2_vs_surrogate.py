@@ -10,8 +10,11 @@ Run:             python3 bench/nsga2_vs_surrogate.py [--seeds 1-5] [--studies ex
 
 For every study it prints a table: per strategy, the unique simulations needed to reach 95 % and
 99 % of the reference front's hypervolume (median and range over the seeds; "-" if never
-reached), the final hypervolume share, the wall time and the peak memory (RSS of the searching
-process: the `search` example, or the `optimize evaluate` server for NSGA-II). The reference
+reached), the final hypervolume share, the wall time to 99 % (the search's elapsed time when
+the simulation that reached it was done: for the surrogate the end of its batch, from the
+`search` example's per-iteration clock; for NSGA-II the answer of `optimize evaluate`), the
+whole run's wall time and the peak memory (RSS of the searching process: the `search` example,
+or the `optimize evaluate` server for NSGA-II). The reference
 front is the exhaustive one where the space can be enumerated (extended), else the best front
 of every run of the table together with a long NSGA-II run (stated in the output). The
 hypervolume reference point is derived as the optimizer does (worst + 10 % per objective) from
@@ -118,6 +121,19 @@ def ref_point(points, margin=0.1):
     return out
 
 
+def time_to(run, n):
+    """Elapsed search time at the n-th simulation of `run` (None if not reached or not timed)."""
+    times = run.get("times")
+    if n is None or not times or times[n - 1] is None:
+        return None
+    return times[n - 1]
+
+
+def fmt_seconds(vals):
+    got = [v for v in vals if v is not None]
+    return f"{statistics.median(got):.1f}" if got else "-"
+
+
 def sims_to(seq, ref, target):
     """Simulations until the feasible front of `seq` (ordered (feasible, point) per simulation)
     reaches `target` hypervolume; None if never."""
@@ -146,10 +162,11 @@ def timed(cmd):
 def rust_search(study, strategy, seed=1, acquisition="parego"):
     out, wall, mb = timed([SEARCH, study, "--strategy", strategy, "--seed", str(seed), "--acquisition", acquisition])
     j = json.loads(out)
-    seq = [(e[2], tuple(e[3])) for e in j["evaluations"] if e[3] is not None] + [
-        (False, None) for e in j["evaluations"] if e[3] is None
-    ]
-    return {"seq": seq, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
+    # In simulation order; a failed simulation (no objectives) counts where it happened.
+    seq = [(e[2], tuple(e[3]) if e[3] is not None else None) for e in j["evaluations"]]
+    # The search's elapsed time when each simulation's batch was done (`search` example).
+    times = [e[4] if len(e) > 4 else None for e in j["evaluations"]]
+    return {"seq": seq, "times": times, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
 
 
 class Evaluate:
@@ -194,7 +211,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
                  mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()), eliminate_duplicates=True)
     algo.setup(problem, termination=("n_gen", 100000), seed=seed, verbose=False)
     server = Evaluate(study)
-    known, seq = {}, []
+    known, seq, times = {}, [], []
     t0 = time.time()
     while len(seq) < max_sims:
         pop = algo.ask()
@@ -213,6 +230,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
                         pt = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if o else None
                         known[d] = (bool(a["feasible"]) and pt is not None, pt)
                         seq.append(known[d])
+                        times.append(time.time() - t0)
             ok, pt = known[d]
             F.append(pt if pt is not None else (1e12, 1e12))
             G.append([0.0 if ok else 1.0])
@@ -221,7 +239,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
         algo.tell(infills=pop)
     wall = time.time() - t0
     mb = server.close()
-    return {"seq": seq, "wall": wall, "mb": mb}
+    return {"seq": seq, "times": times, "wall": wall, "mb": mb}
 
 
 # ---------------------------------------------------------------- table
@@ -244,8 +262,9 @@ def table(name, study, runs, ref_pts, ref_note, reference, seeds, long_seq):
     hv_ref = hv(ref_pts, rp)
     print(f"\n### {name} ({study})\n\n{ref_note}; hypervolume reference point ({reference}) {rp[0]:.6g}, {rp[1]:.6g}; "
           f"seeds {seeds[0]}-{seeds[-1]}\n")
-    print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s (median) | peak MB (median) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| strategy | runs | simulations to 95 % | to 99 % | final HV share | wall s to 99 % (median) "
+          "| wall s (median) | peak MB (median) |")
+    print("|---|---|---|---|---|---|---|---|")
     rows = {}
     for strat, rs in runs.items():
         if strat == "exhaustive":  # one batch: the front is known only once all are simulated
@@ -253,15 +272,17 @@ def table(name, study, runs, ref_pts, ref_note, reference, seeds, long_seq):
         else:
             t95 = [sims_to(r["seq"], rp, 0.95 * hv_ref) for r in rs]
             t99 = [sims_to(r["seq"], rp, 0.99 * hv_ref) for r in rs]
+        w99 = [time_to(r, n) for r, n in zip(rs, t99)]
         share = [hv([p for ok, p in r["seq"] if ok], rp) / hv_ref for r in rs]
         sims = [len(r["seq"]) for r in rs]
         walls = [r["wall"] for r in rs]
         mbs = [r["mb"] for r in rs]
         print(f"| {strat} | {len(rs)} | {fmt_counts(t95)} | {fmt_counts(t99)} | "
               f"{statistics.median(share) * 100:.2f} % ({min(share) * 100:.2f}-{max(share) * 100:.2f}) | "
-              f"{statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
+              f"{fmt_seconds(w99)} | {statistics.median(walls):.1f} | {statistics.median(mbs):.0f} |")
         rows[strat] = {"to95": t95, "to99": t99, "share": share, "simulations": sims, "wall_s": walls,
-                       "peak_mb": mbs, "sequences": [r["seq"] for r in rs]}
+                       "wall_s_to99": w99, "peak_mb": mbs, "sequences": [r["seq"] for r in rs],
+                       "times": [r.get("times") for r in rs]}
     sys.stdout.flush()
     return {"study": study, "seeds": seeds, "reference": ref_note, "reference_point": rp, "hv_ref": hv_ref,
             "long_sequence": long_seq, "rows": rows}
@@ -272,8 +293,9 @@ def from_json(path, reference):
     with open(path) as f:
         saved = json.load(f)
     for name, rec in saved.items():
-        runs = {strat: [{"seq": [(ok, tuple(p) if p else None) for ok, p in seq], "wall": w, "mb": m}
-                        for seq, w, m in zip(row["sequences"], row["wall_s"], row["peak_mb"])]
+        runs = {strat: [{"seq": [(ok, tuple(p) if p else None) for ok, p in seq], "times": t, "wall": w, "mb": m}
+                        for seq, t, w, m in zip(row["sequences"], row.get("times") or [None] * len(row["sequences"]),
+                                                row["wall_s"], row["peak_mb"])]
                 for strat, row in rec["rows"].items()}
         long_seq = [(ok, tuple(p) if p else None) for ok, p in rec.get("long_sequence") or []]
         ref_pts = [p for rs in runs.values() for r in rs for ok, p in r["seq"] if ok] + [p for ok, p in long_seq if ok]

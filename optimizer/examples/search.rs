@@ -9,19 +9,36 @@
 //!
 //! Prints one JSON object on stdout: the settings, `search_wall_s` (the executor's run, from
 //! the candidate list to the ranked front), the counts, the termination, the hypervolume and
-//! `evaluations`: `[design, iteration, feasible, objectives]` for every simulated design,
-//! ordered by iteration (then candidate order), i.e. the order in which they were simulated up
-//! to the order inside one batch.
+//! `evaluations`: `[design, iteration, feasible, objectives, elapsed_s]` for every simulated
+//! design, ordered by iteration (then candidate order), i.e. the order in which they were
+//! simulated up to the order inside one batch. `elapsed_s` is the time from the search's start
+//! to the end of the design's iteration (its batch evaluated, as an observer sees it), so the
+//! bench can read the wall time to a hypervolume level, not only the whole run's.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use optimizer::clutch::{problem::ClutchProblem, setup, space};
 use optimizer::evaluator::{Evaluator, Source};
 use optimizer::problem::Problem;
-use optimizer::search::{Executor, Strategy, SurrogateSettings};
+use optimizer::search::{Executor, IterationInfo, SearchObserver, Strategy, SurrogateSettings};
 use optimizer::study::{StrategyKind, acquisition_tag};
 use optimizer::surrogate::Acquisition;
+
+/// Notes the time from `start` at which each iteration's batch was evaluated.
+struct IterationClock<'a> {
+    start: Instant,
+    ends: &'a RefCell<HashMap<usize, f64>>,
+}
+
+impl SearchObserver for IterationClock<'_> {
+    fn observe_iteration(&mut self, info: &IterationInfo) {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        self.ends.borrow_mut().insert(info.iteration, elapsed);
+    }
+}
 
 fn main() {
     if let Err(e) = run() {
@@ -103,11 +120,17 @@ fn run() -> Result<(), String> {
     let t0 = Instant::now();
     let candidates = space::candidates(&problem.setup.study);
     let evaluator = Evaluator::new(&problem, None, jobs).map_err(|e| e.to_string())?;
+    let ends = RefCell::new(HashMap::new());
     let out = Executor::new(&evaluator, &strat)
         .map_err(|e| e.to_string())?
+        .add_observer(Box::new(IterationClock {
+            start: t0,
+            ends: &ends,
+        }))
         .run(&candidates)
         .map_err(|e| e.to_string())?;
     let wall = t0.elapsed().as_secs_f64();
+    let ends = ends.into_inner();
     let mut evals: Vec<(usize, usize, serde_json::Value)> = out
         .records
         .iter()
@@ -121,6 +144,10 @@ fn run() -> Result<(), String> {
                     r.iteration,
                     r.record.outcome.is_feasible(),
                     r.record.outcome.objectives,
+                    r.iteration
+                        .and_then(|i| ends.get(&i))
+                        .copied()
+                        .unwrap_or(wall),
                 ]),
             )
         })
