@@ -314,6 +314,11 @@ def main():
     ap.add_argument("--json", default=None, help="also write every run's figures and simulation sequences here")
     ap.add_argument("--from-json", default=None, metavar="FILE",
                     help="run nothing: re-print the tables of a report saved with --json (e.g. under another --reference)")
+    ap.add_argument("--strategies", default="exhaustive,nsga2,parego,ehvi",
+                    help="which to run (comma list of exhaustive, nsga2, parego, ehvi; exhaustive on extended only)")
+    ap.add_argument("--reference-from", default=None, metavar="FILE",
+                    help="join the reference front with every design of a report saved with --json (its runs and "
+                         "long NSGA-II run) instead of running a new long NSGA-II run: e.g. more seeds of one strategy")
     ap.add_argument("--reference", choices=["feasible", "front"], default="feasible",
                     help="hypervolume reference point: worst + 10 %% over every feasible design of the reference "
                          "(as the optimizer's summary; default), or over the reference front's points only")
@@ -323,17 +328,37 @@ def main():
         return
     lo_s, _, hi_s = a.seeds.partition("-")
     seeds = list(range(int(lo_s), int(hi_s or lo_s) + 1))
+    chosen = set(a.strategies.split(","))
+    unknown = chosen - {"exhaustive", "nsga2", "parego", "ehvi"}
+    if unknown:
+        sys.exit(f"--strategies: unknown {', '.join(sorted(unknown))}")
+    saved = None
+    if a.reference_from:
+        with open(a.reference_from) as f:
+            saved = json.load(f)
     report = {}
     for name in a.studies.split(","):
         study, lo, hi, decode, enumerable = STUDIES[name]
         runs = {}
-        if enumerable:
+        if enumerable and ("exhaustive" in chosen or not saved):
             runs["exhaustive"] = [rust_search(study, "exhaustive")]
-        runs["NSGA-II (pop 40)"] = [nsga2(study, lo, hi, decode, s, a.nsga2_sims) for s in seeds]
-        runs["surrogate ParEGO"] = [rust_search(study, "surrogate", s, "parego") for s in seeds]
-        runs["surrogate EHVI"] = [rust_search(study, "surrogate", s, "ehvi") for s in seeds]
+        if "nsga2" in chosen:
+            runs["NSGA-II (pop 40)"] = [nsga2(study, lo, hi, decode, s, a.nsga2_sims) for s in seeds]
+        if "parego" in chosen:
+            runs["surrogate ParEGO"] = [rust_search(study, "surrogate", s, "parego") for s in seeds]
+        if "ehvi" in chosen:
+            runs["surrogate EHVI"] = [rust_search(study, "surrogate", s, "ehvi") for s in seeds]
         long_seq = None
-        if enumerable:
+        if saved is not None:
+            if name not in saved:
+                sys.exit(f"--reference-from {a.reference_from}: no study {name} in it")
+            rec = saved[name]
+            old = [p for row in rec["rows"].values() for seq in row["sequences"] for ok, p in seq if ok]
+            old += [p for ok, p in rec.get("long_sequence") or [] if ok]
+            ref_pts = [tuple(p) for p in old] + [p for r in sum(runs.values(), []) for ok, p in r["seq"] if ok]
+            ref_note = (f"reference front: every design of {a.reference_from} (its runs and long NSGA-II run) "
+                        f"together with the runs below")
+        elif enumerable:
             ref_pts = [p for ok, p in runs["exhaustive"][0]["seq"] if ok]
             ref_note = "reference front: the exhaustive search (every candidate simulated)"
         else:
