@@ -496,10 +496,11 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         let normalised = normalise_objectives(yf, k);
         let mut overall: Option<(f64, f64)> = None;
         // `base` holds the simulated designs only; `ext` also the batch's earlier picks
-        // (Kriging believer, see `ehvi_picks`), with features `pending`.
+        // (Kriging believer, see `ehvi_picks`); `pending` holds the picks' kernel rows under
+        // `base`, computed once per pick.
         let mut base: Option<GpFactor> = None;
         let mut ext: Option<GpFactor> = None;
-        let mut pending: Vec<Vec<f64>> = Vec::new();
+        let mut pending: Vec<KernelRow> = Vec::new();
         for slot in 0..*b {
             let mut rng = SplitMix64::derive(
                 settings.seed,
@@ -534,7 +535,7 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             // designs' model predicts them.
             if !pending.is_empty() {
                 let Ok(tb) = fb.targets(&t) else { continue };
-                t.extend(pending.iter().map(|x| fb.predict(&tb, &fb.row(x)).mean));
+                t.extend(pending.iter().map(|row| fb.predict(&tb, row).mean));
             }
             let Ok(targets) = f.targets(&t) else { continue };
             let best_t = t.iter().copied().fold(f64::INFINITY, f64::min);
@@ -570,7 +571,9 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 if !conditioned {
                     break;
                 }
-                pending.push(x);
+                if let Some(fb) = base.as_ref() {
+                    pending.push(fb.row(&x));
+                }
             }
         }
         let best = overall.map(|o| o.0);
@@ -610,7 +613,7 @@ impl Twins {
 
     /// Whether a point with this feature key ([`MemoEntry::key`]) is a twin of an earlier pick.
     fn holds(&self, key: &[u64]) -> bool {
-        !self.keys.is_empty() && self.keys.contains(key)
+        self.keys.contains(key)
     }
 }
 
