@@ -198,7 +198,11 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 if let Some(t) = self.strategy.stop(&state) {
                     break t;
                 }
-                match self.strategy.next(&state) {
+                // The strategy's GP fits run their parallel starts on the evaluator's pool, so
+                // `--jobs` bounds them as it bounds the simulations.
+                let strategy = &mut self.strategy;
+                let step = self.evaluator.pool().install(|| strategy.next(&state));
+                match step {
                     Step::Evaluate(next) => batch = next,
                     Step::Stop(t) => break t,
                 }
@@ -458,5 +462,37 @@ mod tests {
                 .run(&corner)
                 .is_err()
         );
+    }
+
+    #[test]
+    fn a_strategy_runs_on_the_evaluators_pool_so_jobs_bound_its_threads() {
+        /// Evaluates one candidate per step and notes the threads its `next` could use.
+        struct Counting(Arc<std::sync::Mutex<Vec<usize>>>);
+        impl SearchStrategy for Counting {
+            fn name(&self) -> &str {
+                "counting"
+            }
+            fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize> {
+                state.open().into_iter().take(1).collect()
+            }
+            fn next(&mut self, state: &SearchState<'_>) -> Step {
+                self.0.lock().unwrap().push(rayon::current_num_threads());
+                match state.open().first() {
+                    Some(&i) if state.evaluated < 3 => Step::Evaluate(vec![i]),
+                    _ => Step::Stop(Termination::StrategyDone),
+                }
+            }
+        }
+        let toy = Toy::new(10);
+        let designs = grid(10);
+        // Three threads: neither this machine's core count nor rayon's global pool (2 in CI).
+        let ev = Evaluator::new(&toy, None, 3).unwrap();
+        let seen = Arc::new(std::sync::Mutex::new(Vec::new()));
+        Executor::with_strategy(&ev, Box::new(Counting(seen.clone())))
+            .run(&designs)
+            .unwrap();
+        let seen = seen.lock().unwrap();
+        assert!(!seen.is_empty());
+        assert!(seen.iter().all(|&n| n == 3), "{seen:?}");
     }
 }

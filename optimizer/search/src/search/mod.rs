@@ -301,8 +301,9 @@ pub enum Step {
     Stop(Termination),
 }
 
-/// A search strategy over a finite candidate list.
-pub trait SearchStrategy {
+/// A search strategy over a finite candidate list. `Send`, so that the executor can run its
+/// [`next`](Self::next) on the evaluator's thread pool.
+pub trait SearchStrategy: Send {
     /// Name for logs.
     fn name(&self) -> &str;
     /// Candidates to evaluate first (indices among the open ones).
