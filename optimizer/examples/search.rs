@@ -4,8 +4,11 @@
 //!
 //! ```text
 //! cargo run --release -p optimizer --example search -- STUDY [--strategy exhaustive|surrogate]
-//!     [--seed N] [--acquisition parego|ehvi] [--budget N] [--jobs N]
+//!     [--seed N] [--acquisition parego|ehvi] [--budget N] [--jobs N] [--end-slots N]
 //! ```
+//!
+//! `--end-slots` overrides `SurrogateSettings::end_slots` (EHVI slots per batch given to the
+//! front's ends; 0 measures the search without them).
 //!
 //! Prints one JSON object on stdout: the settings, `search_wall_s` (the executor's run, from
 //! the candidate list to the ranked front), the counts, the termination, the hypervolume and
@@ -50,6 +53,7 @@ fn main() {
 fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let mut study: Option<PathBuf> = None;
+    let mut end_slots: Option<usize> = None;
     let (mut strategy, mut seed, mut acquisition, mut budget, mut jobs) = (
         None::<StrategyKind>,
         None::<u64>,
@@ -90,6 +94,13 @@ fn run() -> Result<(), String> {
                         .map_err(|e| format!("--budget: {e}"))?,
                 )
             }
+            "--end-slots" => {
+                end_slots = Some(
+                    value("--end-slots")?
+                        .parse()
+                        .map_err(|e| format!("--end-slots: {e}"))?,
+                )
+            }
             "--jobs" => {
                 jobs = value("--jobs")?
                     .parse()
@@ -106,6 +117,7 @@ fn run() -> Result<(), String> {
     let s = &problem.setup.study.search;
     let kind = strategy.unwrap_or(s.strategy);
     let acquisition = acquisition.unwrap_or(s.acquisition);
+    let end_slots = end_slots.unwrap_or(SurrogateSettings::default().end_slots);
     let strat = match kind {
         StrategyKind::Exhaustive => Strategy::Exhaustive,
         StrategyKind::Surrogate => Strategy::Surrogate(SurrogateSettings {
@@ -114,6 +126,7 @@ fn run() -> Result<(), String> {
             batch: s.batch,
             seed: seed.unwrap_or(s.seed),
             acquisition,
+            end_slots,
             ..SurrogateSettings::default()
         }),
     };
@@ -159,6 +172,7 @@ fn run() -> Result<(), String> {
         "acquisition": acquisition_tag(acquisition),
         "seed": seed.unwrap_or(s.seed),
         "proposal": s.proposal,
+        "end_slots": end_slots,
         "objectives": problem.objective_names(),
         "candidates_listed": candidates.len(),
         "search_wall_s": wall,

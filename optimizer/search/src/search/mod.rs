@@ -87,6 +87,18 @@ pub struct SurrogateSettings {
     /// Full hyperparameter refit (all starts) every this many iterations; in between, one warm
     /// start. Default 5.
     pub full_refit_every: usize,
+    /// Slots of each EHVI batch of the encoded search (two objectives) given to the ends of
+    /// the front, one per objective, taken after the others (a batch keeps at least one slot
+    /// for the global model). Each picks, among the designs within two moves of the front's
+    /// best design in its objective, the best expected hypervolume improvement under GPs fitted
+    /// on the `end_neighbours` simulated designs nearest to that design (features). ParEGO and
+    /// the list proposal do not use them. Default 0 (off): on studies/asymmetric.toml two end
+    /// slots raised the final hypervolume share a little but did not bring 99 % sooner, within
+    /// the seeds' scatter, and cost about a third more wall time (README "Search at scale").
+    pub end_slots: usize,
+    /// Simulated feasible designs, nearest in feature space, that each end's GPs are fitted
+    /// on. Default 60.
+    pub end_neighbours: usize,
     /// GP settings.
     pub gp: GpSettings,
 }
@@ -102,6 +114,8 @@ impl Default for SurrogateSettings {
             min_acquisition_rel: 1e-6,
             success_length_scale: 0.1,
             full_refit_every: 5,
+            end_slots: 0,
+            end_neighbours: 60,
             gp: GpSettings::default(),
         }
     }
@@ -133,6 +147,18 @@ impl SurrogateSettings {
             p.push(format!(
                 "success_length_scale must be finite and > 0, got {}",
                 self.success_length_scale
+            ));
+        }
+        if self.end_slots > 2 {
+            p.push(format!(
+                "end_slots must be at most 2 (one per objective), got {}",
+                self.end_slots
+            ));
+        }
+        if self.end_slots > 0 && self.end_neighbours < 2 {
+            p.push(format!(
+                "end_neighbours must be at least 2 when end_slots is set, got {}",
+                self.end_neighbours
             ));
         }
         if let Err(mut g) = self.gp.validate() {

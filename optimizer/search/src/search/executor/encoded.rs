@@ -1,7 +1,9 @@
 //! The encoded-space search: for a problem with an [`Encoding`], the surrogate strategy draws
 //! seeded random valid points and maximises the acquisition over the encoding's neighbourhoods
 //! instead of scoring a finite candidate list. Same budget, thresholds and determinism as the
-//! list search.
+//! list search. With EHVI the last slots of a batch can go to the two ends of the front, each
+//! scored by GPs fitted on the designs near that end (option [`SurrogateSettings::end_slots`],
+//! off by default).
 
 use std::collections::{HashMap, HashSet};
 
@@ -401,7 +403,9 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             .map(|&i| st.points[fidx[i]].clone())
             .collect();
         let mut first_value = None;
-        for slot in 0..*b {
+        // The last slots go to the front's ends (see `end_pick`); at least one slot stays global.
+        let end_slots = settings.end_slots.min(b.saturating_sub(1));
+        for slot in 0..*b - end_slots {
             let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
             let front_now = front.clone();
             let fr: Vec<&GpFactor> = factors.iter().collect();
@@ -465,6 +469,29 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             if !conditioned {
                 break;
             }
+        }
+        for j in 0..end_slots.min(2) {
+            let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
+            let end = EndOfFront {
+                encoding: *encoding,
+                points: &st.points,
+                fidx,
+                xf,
+                yf,
+                front_idx: &front_idx,
+            };
+            let Some((value, point, key, means)) =
+                end.pick(j, settings, *iteration, &front, r, &excluded, &twins, memo)
+            else {
+                continue;
+            };
+            if value < threshold || value <= 0.0 {
+                continue;
+            }
+            front.push(means);
+            twins.add(&key);
+            taken.push(point.clone());
+            picks.push(point);
         }
         Some((Step::Evaluate(Vec::new()), picks, first_value))
     }
@@ -592,6 +619,99 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
     }
 }
 
+/// Designs within two moves of the front's best design in one objective, scored by a GP
+/// fitted on the simulated designs nearest to it (see [`SurrogateSettings::end_slots`]).
+///
+/// Why: one GP over the whole encoding fits the middle of the front, where most designs lie,
+/// and predicts its two ends poorly (on studies/asymmetric.toml the surrogate's missing
+/// hypervolume lay there: README "Search at scale"). A model of the end's own neighbourhood
+/// has its own length-scales and noise there.
+struct EndOfFront<'a, D> {
+    encoding: &'a dyn Encoding<D>,
+    points: &'a [Point],
+    /// Record indices of the feasible designs, their features and objectives.
+    fidx: &'a [usize],
+    xf: &'a [Vec<f64>],
+    yf: &'a [Vec<f64>],
+    /// Indices (into `yf`) of the simulated front.
+    front_idx: &'a [usize],
+}
+
+impl<D> EndOfFront<'_, D> {
+    /// The best point near the end of objective `j`: `(EHVI × success, point, feature key,
+    /// predicted means)`, or `None` without a front, a local fit or an open candidate.
+    #[allow(clippy::too_many_arguments)]
+    fn pick(
+        &self,
+        j: usize,
+        settings: &SurrogateSettings,
+        iteration: usize,
+        front: &[[f64; 2]],
+        reference: [f64; 2],
+        excluded: &dyn Fn(&[u16]) -> bool,
+        twins: &Twins,
+        memo: &PointMemo<'_, D>,
+    ) -> Option<(f64, Point, Vec<u64>, [f64; 2])> {
+        let &end = self
+            .front_idx
+            .iter()
+            .min_by(|&&a, &&c| self.yf[a][j].total_cmp(&self.yf[c][j]).then(a.cmp(&c)))?;
+        let at = &self.xf[end];
+        let d2 = |x: &[f64]| x.iter().zip(at).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+        let mut near: Vec<usize> = (0..self.xf.len()).collect();
+        near.sort_by(|&a, &c| d2(&self.xf[a]).total_cmp(&d2(&self.xf[c])).then(a.cmp(&c)));
+        near.truncate(settings.end_neighbours);
+        let x: Vec<Vec<f64>> = near.iter().map(|&i| self.xf[i].clone()).collect();
+        let mut rng = SplitMix64::derive(
+            settings.seed,
+            0x656e_6400_0000 + (iteration as u64) * 64 + j as u64,
+        );
+        let mut gps = Vec::with_capacity(2);
+        for o in 0..2 {
+            let y: Vec<f64> = near.iter().map(|&i| self.yf[i][o]).collect();
+            let gp = memo
+                .threads
+                .install(|| Gp::fit(&x, &y, &settings.gp, &mut rng, None))
+                .ok()?;
+            gps.push(gp);
+        }
+        let mut candidates: Vec<Point> = Vec::new();
+        let mut met: HashSet<Point> = HashSet::new();
+        for one in self.encoding.neighbours(&self.points[self.fidx[end]]) {
+            let two = self.encoding.neighbours(&one);
+            for p in std::iter::once(one).chain(two) {
+                if !excluded(&p) && met.insert(p.clone()) {
+                    candidates.push(p);
+                }
+            }
+        }
+        let (encoding, success) = (self.encoding, &memo.success);
+        let scored: Vec<(f64, Vec<u64>, [f64; 2])> = memo.threads.install(|| {
+            candidates
+                .par_iter()
+                .map(|p| {
+                    let f = encoding.features(p);
+                    let key: Vec<u64> = f.iter().map(|v| v.to_bits()).collect();
+                    let pr = [gps[0].predict(&f), gps[1].predict(&f)];
+                    let value = if twins.holds(&key) {
+                        0.0
+                    } else {
+                        ehvi_2d(front, reference, pr) * success.probability(&f)
+                    };
+                    (value, key, [pr[0].mean, pr[1].mean])
+                })
+                .collect()
+        });
+        // The first best in candidate order (deterministic).
+        let best = (0..scored.len()).fold(None, |best: Option<usize>, i| match best {
+            Some(b) if scored[b].0 >= scored[i].0 => Some(b),
+            _ => Some(i),
+        })?;
+        let (value, key, means) = scored[best].clone();
+        Some((value, candidates.swap_remove(best), key, means))
+    }
+}
+
 /// Feature vectors (bit for bit) of the batch's picks: a point with the same features as an
 /// earlier pick of its batch is a twin the model cannot tell apart from it; it scores 0, so it
 /// is not picked beside it. (A twin of a simulated design stays open: the features may not see
@@ -697,7 +817,7 @@ mod tests {
     use crate::testutil::TwinToy;
 
     /// Every batch of the encoded search on the twin toy: grid points per iteration.
-    fn batches(acquisition: Acquisition) -> BTreeMap<usize, Vec<(u16, u16)>> {
+    fn batches(acquisition: Acquisition, end_slots: usize) -> BTreeMap<usize, Vec<(u16, u16)>> {
         let toy = TwinToy::new(30);
         let ev = Evaluator::new(&toy, None, 2).unwrap();
         let strategy = Strategy::Surrogate(SurrogateSettings {
@@ -706,6 +826,7 @@ mod tests {
             batch: 6,
             seed: 3,
             acquisition,
+            end_slots,
             ..SurrogateSettings::default()
         });
         let out = Executor::new(&ev, &strategy).unwrap().run(&[]).unwrap();
@@ -725,13 +846,108 @@ mod tests {
     /// share of variance: EHVI then picked one grid point three times in a batch).
     #[test]
     fn a_batch_never_holds_two_designs_the_model_cannot_tell_apart() {
-        for acquisition in [Acquisition::Ehvi, Acquisition::Parego] {
-            for (it, points) in batches(acquisition) {
+        let runs = [
+            (Acquisition::Ehvi, 0),
+            (Acquisition::Ehvi, 2),
+            (Acquisition::Parego, 0),
+        ];
+        for (acquisition, end_slots) in runs {
+            for (it, points) in batches(acquisition, end_slots) {
                 let distinct: HashSet<&(u16, u16)> = points.iter().collect();
                 assert_eq!(
                     distinct.len(),
                     points.len(),
-                    "{acquisition:?}, iteration {it}: {points:?}"
+                    "{acquisition:?}, {end_slots} end slots, iteration {it}: {points:?}"
+                );
+            }
+        }
+    }
+
+    /// An end pick is a design within two moves of the front's best design in its objective,
+    /// not simulated yet, with a positive expected improvement; once it is taken, its twins
+    /// (same features) are not picked again in the batch.
+    #[test]
+    fn an_end_pick_lies_within_two_moves_of_the_fronts_best_design_in_its_objective() {
+        use super::*;
+        use crate::problem::Problem as _;
+        use crate::surrogate::Encoding as _;
+
+        let toy = TwinToy::new(30);
+        let encoding: &dyn Encoding<crate::testutil::TwinDesign> = &toy;
+        // 25 simulated designs on a coarse sub-grid.
+        let points: Vec<Point> = (0..5u16)
+            .flat_map(|a| (0..5u16).map(move |b| vec![a * 6 + 1, b * 6 + 2, 0]))
+            .collect();
+        let xf: Vec<Vec<f64>> = points.iter().map(|p| encoding.features(p)).collect();
+        let yf: Vec<Vec<f64>> = points
+            .iter()
+            .map(|p| toy.evaluate(&encoding.decode(p)).objectives.unwrap())
+            .collect();
+        let fidx: Vec<usize> = (0..points.len()).collect();
+        let front_idx = pareto_front(&yf);
+        let front: Vec<[f64; 2]> = front_idx.iter().map(|&i| [yf[i][0], yf[i][1]]).collect();
+        let reference = ReferencePoint::from_points(&yf, ReferencePoint::DEFAULT_MARGIN).unwrap();
+        let r = [reference.values()[0], reference.values()[1]];
+        let settings = SurrogateSettings {
+            end_neighbours: 12,
+            seed: 1,
+            ..SurrogateSettings::default()
+        };
+        let threads = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let memo = PointMemo {
+            encoding,
+            success: SuccessModel::new(
+                xf.clone(),
+                vec![true; points.len()],
+                settings.success_length_scale,
+            ),
+            threads: &threads,
+            rows: HashMap::new(),
+        };
+        let seen: HashSet<Point> = points.iter().cloned().collect();
+        let excluded = |p: &[u16]| seen.contains(p);
+        let end = EndOfFront {
+            encoding,
+            points: &points,
+            fidx: &fidx,
+            xf: &xf,
+            yf: &yf,
+            front_idx: &front_idx,
+        };
+        for j in 0..2 {
+            let &e = front_idx
+                .iter()
+                .min_by(|&&a, &&b| yf[a][j].total_cmp(&yf[b][j]))
+                .unwrap();
+            let best = &points[e];
+            let mut two_moves: HashSet<Point> = HashSet::new();
+            for one in encoding.neighbours(best) {
+                two_moves.extend(encoding.neighbours(&one));
+                two_moves.insert(one);
+            }
+            let (value, pick, key, _) = end
+                .pick(j, &settings, 1, &front, r, &excluded, &Twins::new(), &memo)
+                .unwrap();
+            assert!(value > 0.0, "objective {j}: {value}");
+            assert!(
+                !seen.contains(&pick),
+                "objective {j}: {pick:?} was simulated"
+            );
+            assert!(
+                two_moves.contains(&pick),
+                "objective {j}: {pick:?} from {best:?}"
+            );
+            let mut twins = Twins::new();
+            twins.add(&key);
+            if let Some((value, _, again, _)) =
+                end.pick(j, &settings, 1, &front, r, &excluded, &twins, &memo)
+            {
+                assert!(
+                    again != key || value == 0.0,
+                    "objective {j}: a twin picked again"
                 );
             }
         }
