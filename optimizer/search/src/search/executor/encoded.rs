@@ -403,7 +403,7 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             .map(|&i| st.points[fidx[i]].clone())
             .collect();
         let mut first_value = None;
-        // The last slots go to the front's ends (see `end_pick`); at least one slot stays global.
+        // The last slots go to the front's ends (`EndOfFront`); at least one slot stays global.
         let end_slots = settings.end_slots.min(b.saturating_sub(1));
         for slot in 0..*b - end_slots {
             let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
@@ -470,16 +470,16 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 break;
             }
         }
+        let end = EndOfFront {
+            encoding: *encoding,
+            points: &st.points,
+            fidx,
+            xf,
+            yf,
+            front_idx: &front_idx,
+        };
         for j in 0..end_slots.min(2) {
             let excluded = |p: &[u16]| st.seen.contains_key(p) || taken.iter().any(|t| t == p);
-            let end = EndOfFront {
-                encoding: *encoding,
-                points: &st.points,
-                fidx,
-                xf,
-                yf,
-                front_idx: &front_idx,
-            };
             let Some((value, point, key, means)) =
                 end.pick(j, settings, *iteration, &front, r, &excluded, &twins, memo)
             else {
