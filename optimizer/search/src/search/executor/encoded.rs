@@ -869,8 +869,6 @@ mod tests {
     #[test]
     fn an_end_pick_lies_within_two_moves_of_the_fronts_best_design_in_its_objective() {
         use super::*;
-        use crate::problem::Problem as _;
-        use crate::surrogate::Encoding as _;
 
         let toy = TwinToy::new(30);
         let encoding: &dyn Encoding<crate::testutil::TwinDesign> = &toy;
@@ -917,7 +915,7 @@ mod tests {
             yf: &yf,
             front_idx: &front_idx,
         };
-        for j in 0..2 {
+        for j in [0usize, 1] {
             let &e = front_idx
                 .iter()
                 .min_by(|&&a, &&b| yf[a][j].total_cmp(&yf[b][j]))
