@@ -691,7 +691,7 @@ impl<D> EndOfFront<'_, D> {
                 .par_iter()
                 .map(|p| {
                     let f = encoding.features(p);
-                    let key: Vec<u64> = f.iter().map(|v| v.to_bits()).collect();
+                    let key = Twins::key(&f);
                     let pr = [gps[0].predict(&f), gps[1].predict(&f)];
                     let value = if twins.holds(&key) {
                         0.0
@@ -725,6 +725,11 @@ impl Twins {
         Self {
             keys: HashSet::new(),
         }
+    }
+
+    /// The key of a feature vector: its values bit for bit.
+    fn key(features: &[f64]) -> Vec<u64> {
+        features.iter().map(|v| v.to_bits()).collect()
     }
 
     fn add(&mut self, key: &[u64]) {
@@ -788,7 +793,7 @@ impl<D> PointMemo<'_, D> {
                     MemoEntry {
                         rows: factors.iter().map(|fa| fa.row(&features)).collect(),
                         success: success.probability(&features),
-                        key: features.iter().map(|v| v.to_bits()).collect(),
+                        key: Twins::key(&features),
                         features,
                     }
                 })
