@@ -16,7 +16,9 @@ the simulation that reached it was done: for the surrogate the end of its batch,
 whole run's wall time and the peak memory (RSS of the searching process: the `search` example,
 or the `optimize evaluate` server for NSGA-II). The reference
 front is the exhaustive one where the space can be enumerated (extended), else the best front
-of every run of the table together with a long NSGA-II run (stated in the output). The
+of every run of the table together with a long NSGA-II run (stated in the output), optionally
+checked for local completeness (`--check-reference`: every design one variable away from a
+front design simulated and joined). The
 hypervolume reference point is derived as the optimizer does (worst + 10 % per objective) from
 the feasible designs of the exhaustive run, or of every run together.
 """
@@ -82,10 +84,41 @@ def asymmetric_design(x):
     return spec(assign), ok
 
 
+def spec_slots(spec):
+    """{slot: Δ in µm} of an explicit SPEC (the inverse of `spec`)."""
+    named = {"A": 5, "B": 10, "C": 15, "D": 20, "E": 25}
+    out = {}
+    if spec == "baseline":
+        return out
+    for part in spec.split("+"):
+        t, _, slots = part.partition("@")
+        um = named[t] if t in named else int(t[1:])
+        for sl in slots.split(","):
+            out[int(sl)] = um
+    return out
+
+
+def graded_point(spec):
+    """The NSGA-II point of a graded design (sector 0's Δ per slot), None if not in the space."""
+    sl = spec_slots(spec)
+    x = [sl.get(j, 0) for j in range(5)]
+    return x if spec_slots(graded_design(x)[0]) == sl else None
+
+
+def asymmetric_point(spec):
+    """The NSGA-II point of an asymmetric design, None if not in the space."""
+    sl = spec_slots(spec)
+    x = [sl.get(k * 5 + 1 + j, 0) // 5 for k in range(3) for j in range(4)]
+    return x if spec_slots(asymmetric_design(x)[0]) == sl else None
+
+
+# name: (study, lower and upper bounds of the NSGA-II variables, decode, enumerable, encode or
+# None (the reference check needs it; extended's reference is exhaustive)).
 STUDIES = {
-    "extended": ("studies/extended.toml", [0, 0, 0, 0, 0, 0, 0], [29, 29, 2, 2, 2, 2, 2], extended_design, True),
-    "graded": ("studies/graded.toml", [0] * 5, [30] * 5, graded_design, False),
-    "asymmetric": ("studies/asymmetric.toml", [0] * 12, [5] * 12, asymmetric_design, False),
+    "extended": ("studies/extended.toml", [0, 0, 0, 0, 0, 0, 0], [29, 29, 2, 2, 2, 2, 2], extended_design, True,
+                 None),
+    "graded": ("studies/graded.toml", [0] * 5, [30] * 5, graded_design, False, graded_point),
+    "asymmetric": ("studies/asymmetric.toml", [0] * 12, [5] * 12, asymmetric_design, False, asymmetric_point),
 }
 
 
@@ -166,7 +199,8 @@ def rust_search(study, strategy, seed=1, acquisition="parego"):
     seq = [(e[2], tuple(e[3]) if e[3] is not None else None) for e in j["evaluations"]]
     # The search's elapsed time when each simulation's batch was done (`search` example).
     times = [e[4] if len(e) > 4 else None for e in j["evaluations"]]
-    return {"seq": seq, "times": times, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
+    designs = [e[0] for e in j["evaluations"]]
+    return {"seq": seq, "times": times, "designs": designs, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
 
 
 class Evaluate:
@@ -211,7 +245,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
                  mutation=PM(eta=3.0, vtype=float, repair=RoundingRepair()), eliminate_duplicates=True)
     algo.setup(problem, termination=("n_gen", 100000), seed=seed, verbose=False)
     server = Evaluate(study)
-    known, seq, times = {}, [], []
+    known, seq, times, designs = {}, [], [], []
     t0 = time.time()
     while len(seq) < max_sims:
         pop = algo.ask()
@@ -230,6 +264,7 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
                         pt = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if o else None
                         known[d] = (bool(a["feasible"]) and pt is not None, pt)
                         seq.append(known[d])
+                        designs.append(d)
                         times.append(time.time() - t0)
             ok, pt = known[d]
             F.append(pt if pt is not None else (1e12, 1e12))
@@ -239,7 +274,66 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
         algo.tell(infills=pop)
     wall = time.time() - t0
     mb = server.close()
-    return {"seq": seq, "times": times, "wall": wall, "mb": mb}
+    return {"seq": seq, "times": times, "designs": designs, "wall": wall, "mb": mb}
+
+
+# ---------------------------------------------------------------- reference check
+
+
+def check_reference(study, lo, hi, decode, encode, known, rp_of, max_rounds):
+    """Local completeness of a reference front that is not exhaustive: simulates every design one
+    variable away (any other level) from each design on the front, joins them, and repeats on the
+    front's new designs, up to `max_rounds` rounds or until the front stops changing. `known` maps
+    design -> point (None when infeasible or failed) for every design already simulated; it is
+    extended in place. `rp_of(points)` is the table's reference point. Returns (simulations,
+    rounds, hypervolume before and after under the reference point of the front before, designs
+    on the front without a known design); prints one line per round."""
+    pts_of = lambda: [p for p in known.values() if p is not None]
+    rp = rp_of(pts_of())
+    before = hv(pts_of(), rp)
+    expanded, sims, rounds = set(), 0, 0
+    for rounds in range(1, max_rounds + 1):
+        on_front = set(front(pts_of()))
+        todo = [d for d, p in known.items() if p is not None and p in on_front and d not in expanded]
+        if not todo:
+            rounds -= 1
+            break
+        batch, queued = [], set()
+        for d in todo:
+            expanded.add(d)
+            x = encode(d)
+            if x is None:
+                continue
+            for v in range(len(x)):
+                for level in range(lo[v], hi[v] + 1):
+                    if level == x[v]:
+                        continue
+                    y = list(x)
+                    y[v] = level
+                    nd, in_space = decode(y)
+                    if in_space and nd not in known and nd not in queued:
+                        queued.add(nd)
+                        batch.append(nd)
+        # One batched `optimize evaluate` per round, on both cores (answers in input order).
+        p = subprocess.run([OPTIMIZE, "evaluate", study, "--no-cache", "--jobs", "2", "--batch", "256"], cwd=ROOT,
+                           input="".join(json.dumps({"design": d}) + "\n" for d in batch), capture_output=True,
+                           text=True)
+        if p.returncode != 0:
+            sys.exit(f"reference check: optimize evaluate failed\n{p.stderr}")
+        answers = [json.loads(line) for line in p.stdout.splitlines() if line.strip()]
+        if len(answers) != len(batch):
+            sys.exit(f"reference check: {len(batch)} designs sent, {len(answers)} answers")
+        for nd, a in zip(batch, answers):
+            o = a.get("objectives")
+            if a.get("source") != "simulated":
+                known[nd] = None
+                continue
+            sims += 1
+            ok = bool(a["feasible"]) and o is not None
+            known[nd] = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if ok else None
+        print(f"  reference check round {rounds}: {len(todo)} front designs expanded, {sims} simulations so far, "
+              f"hypervolume {hv(pts_of(), rp) / before * 100:.3f} % of the unchecked reference", file=sys.stderr)
+    return sims, rounds, before, hv(pts_of(), rp)
 
 
 # ---------------------------------------------------------------- table
@@ -299,6 +393,8 @@ def from_json(path, reference):
                 for strat, row in rec["rows"].items()}
         long_seq = [(ok, tuple(p) if p else None) for ok, p in rec.get("long_sequence") or []]
         ref_pts = [p for rs in runs.values() for r in rs for ok, p in r["seq"] if ok] + [p for ok, p in long_seq if ok]
+        checked = rec.get("reference_check") or {}
+        ref_pts += [tuple(p) for p in checked.get("points") or []]
         note = rec["reference"] + ("" if long_seq or "exhaustive" in runs else
                                    " (this report did not keep the long run's sequence: the reference front here is the table's runs only)")
         seeds = rec.get("seeds") or list(range(1, max(len(rs) for rs in runs.values()) + 1))
@@ -322,6 +418,11 @@ def main():
     ap.add_argument("--reference", choices=["feasible", "front"], default="feasible",
                     help="hypervolume reference point: worst + 10 %% over every feasible design of the reference "
                          "(as the optimizer's summary; default), or over the reference front's points only")
+    ap.add_argument("--check-reference", type=int, default=0, metavar="ROUNDS",
+                    help="(studies that cannot be enumerated) check the reference front for local completeness "
+                         "before the table: simulate every design one variable away from each front design, "
+                         "up to ROUNDS rounds of expanding the front's new designs; the simulated designs join the "
+                         "reference (default 0: no check)")
     a = ap.parse_args()
     if a.from_json:
         from_json(a.from_json, a.reference)
@@ -338,7 +439,7 @@ def main():
             saved = json.load(f)
     report = {}
     for name in a.studies.split(","):
-        study, lo, hi, decode, enumerable = STUDIES[name]
+        study, lo, hi, decode, enumerable, encode = STUDIES[name]
         runs = {}
         if enumerable and ("exhaustive" in chosen or not saved):
             runs["exhaustive"] = [rust_search(study, "exhaustive")]
@@ -355,6 +456,7 @@ def main():
             rec = saved[name]
             old = [p for row in rec["rows"].values() for seq in row["sequences"] for ok, p in seq if ok]
             old += [p for ok, p in rec.get("long_sequence") or [] if ok]
+            old += (rec.get("reference_check") or {}).get("points") or []
             ref_pts = [tuple(p) for p in old] + [p for r in sum(runs.values(), []) for ok, p in r["seq"] if ok]
             ref_note = (f"reference front: every design of {a.reference_from} (its runs and long NSGA-II run) "
                         f"together with the runs below")
@@ -367,7 +469,41 @@ def main():
             ref_pts = [p for r in sum(runs.values(), []) + [long] for ok, p in r["seq"] if ok]
             ref_note = (f"reference front: the best front of every run below together with a long NSGA-II run "
                         f"(seed 1000, {len(long['seq'])} simulations); the space cannot be enumerated")
+        check = None
+        if a.check_reference and not enumerable:
+            # Every simulated design with its point, from the runs, the long run and the saved report.
+            known = {}
+            sources = [r for rs in runs.values() for r in rs] + ([long] if long_seq is not None else [])
+            for r in sources:
+                for d, (ok, p) in zip(r.get("designs") or [], r["seq"]):
+                    known[d] = tuple(p) if ok else None
+            if saved is not None:
+                for row in saved[name]["rows"].values():
+                    for ds, seq in zip(row.get("designs") or [], row["sequences"]):
+                        for d, (ok, p) in zip(ds, seq):
+                            known[d] = tuple(p) if ok else None
+                for d, (ok, p) in zip(saved[name].get("long_designs") or [], saved[name].get("long_sequence") or []):
+                    known[d] = tuple(p) if ok else None
+            without = len(set(front(ref_pts)) - set(front([p for p in known.values() if p is not None])))
+            rp_of = (lambda pts: ref_point(front(pts))) if a.reference == "front" else ref_point
+            had = set(known)
+            sims, rounds, before, after = check_reference(study, lo, hi, decode, encode, known, rp_of,
+                                                          a.check_reference)
+            found = [known[d] for d in known if d not in had and known[d] is not None]
+            ref_pts = list(ref_pts) + found
+            # The check's feasible points are kept so that --from-json rebuilds the same reference.
+            check = {"simulations": sims, "rounds": rounds, "hv_before": before, "hv_after": after,
+                     "front_points_without_design": without, "points": found}
+            ref_note += (f"; checked for local completeness (every design one variable away from a front design "
+                         f"simulated, {rounds} round(s), {sims} simulations): the front's hypervolume grew by "
+                         f"{(after / before - 1) * 100:.3f} %")
+            if without:
+                ref_note += f" ({without} front points had no known design and were not expanded)"
         report[name] = table(name, study, runs, ref_pts, ref_note, a.reference, seeds, long_seq)
+        report[name]["long_designs"] = long["designs"] if long_seq is not None else None
+        report[name]["reference_check"] = check
+        for strat, rs in runs.items():
+            report[name]["rows"][strat]["designs"] = [r.get("designs") for r in rs]
     if a.json:
         with open(a.json, "w") as f:
             json.dump(report, f, indent=1)
