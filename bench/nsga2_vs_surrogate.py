@@ -280,15 +280,16 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
 # ---------------------------------------------------------------- reference check
 
 
-def check_reference(study, lo, hi, decode, encode, known, rp_of, max_rounds):
+def check_reference(study, lo, hi, decode, encode, known, extra, rp_of, max_rounds):
     """Local completeness of a reference front that is not exhaustive: simulates every design one
     variable away (any other level) from each design on the front, joins them, and repeats on the
-    front's new designs, up to `max_rounds` rounds or until the front stops changing. `known` maps
-    design -> point (None when infeasible or failed) for every design already simulated; it is
-    extended in place. `rp_of(points)` is the table's reference point. Returns (simulations,
-    rounds, hypervolume before and after under the reference point of the front before, designs
-    on the front without a known design); prints one line per round."""
-    pts_of = lambda: [p for p in known.values() if p is not None]
+    front's new designs, up to `max_rounds` rounds or until no design on the front is left
+    unexpanded. `known` maps design -> point (None when infeasible or failed) for every design
+    already simulated; it is extended in place. `extra` are reference points without a known
+    design (they count in the front, nothing is expanded from them). `rp_of(points)` is the
+    table's reference point. Returns (simulations, rounds, hypervolume before and after, both
+    under the reference point of the front before); prints one line per round."""
+    pts_of = lambda: [p for p in known.values() if p is not None] + extra
     rp = rp_of(pts_of())
     before = hv(pts_of(), rp)
     expanded, sims, rounds = set(), 0, 0
@@ -484,10 +485,12 @@ def main():
                             known[d] = tuple(p) if ok else None
                 for d, (ok, p) in zip(saved[name].get("long_designs") or [], saved[name].get("long_sequence") or []):
                     known[d] = tuple(p) if ok else None
-            without = len(set(front(ref_pts)) - set(front([p for p in known.values() if p is not None])))
+            with_design = {p for p in known.values() if p is not None}
+            extra = [p for p in ref_pts if p not in with_design]
+            without = len(set(front(ref_pts)) - with_design)
             rp_of = (lambda pts: ref_point(front(pts))) if a.reference == "front" else ref_point
             had = set(known)
-            sims, rounds, before, after = check_reference(study, lo, hi, decode, encode, known, rp_of,
+            sims, rounds, before, after = check_reference(study, lo, hi, decode, encode, known, extra, rp_of,
                                                           a.check_reference)
             found = [known[d] for d in known if d not in had and known[d] is not None]
             ref_pts = list(ref_pts) + found
@@ -499,6 +502,8 @@ def main():
                          f"{(after / before - 1) * 100:.3f} %")
             if without:
                 ref_note += f" ({without} front points had no known design and were not expanded)"
+        elif a.check_reference:
+            ref_note += "; --check-reference not run: the reference is the exhaustive front"
         report[name] = table(name, study, runs, ref_pts, ref_note, a.reference, seeds, long_seq)
         report[name]["long_designs"] = long["designs"] if long_seq is not None else None
         report[name]["reference_check"] = check
