@@ -203,6 +203,16 @@ def rust_search(study, strategy, seed=1, acquisition="parego"):
     return {"seq": seq, "times": times, "designs": designs, "wall": wall, "mb": mb, "search_wall": j["search_wall_s"]}
 
 
+def outcome(answer):
+    """One `optimize evaluate` answer read as (simulated, feasible, point): a screened design was
+    not simulated; a failed simulation has no point."""
+    if answer.get("source") != "simulated":
+        return False, False, None
+    o = answer.get("objectives")
+    pt = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if o else None
+    return True, bool(answer["feasible"]) and pt is not None, pt
+
+
 class Evaluate:
     """A streaming `optimize evaluate` server: one design per line in, one answer per line out."""
 
@@ -256,13 +266,11 @@ def nsga2(study, lo, hi, decode, seed, max_sims):
                 if not in_space:
                     known[d] = (False, None)
                 else:
-                    a = server.ask(d)
-                    o = a.get("objectives")
-                    if a.get("source") != "simulated":  # screened: no simulation
+                    simulated, ok, pt = outcome(server.ask(d))
+                    if not simulated:  # screened: no simulation
                         known[d] = (False, None)
                     else:
-                        pt = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if o else None
-                        known[d] = (bool(a["feasible"]) and pt is not None, pt)
+                        known[d] = (ok, pt)
                         seq.append(known[d])
                         designs.append(d)
                         times.append(time.time() - t0)
@@ -325,13 +333,9 @@ def check_reference(study, lo, hi, decode, encode, known, extra, rp_of, max_roun
         if len(answers) != len(batch):
             sys.exit(f"reference check: {len(batch)} designs sent, {len(answers)} answers")
         for nd, a in zip(batch, answers):
-            o = a.get("objectives")
-            if a.get("source") != "simulated":
-                known[nd] = None
-                continue
-            sims += 1
-            ok = bool(a["feasible"]) and o is not None
-            known[nd] = (o["peak_accel_rad_s2"], o["engagement_time_s"]) if ok else None
+            simulated, ok, pt = outcome(a)
+            sims += simulated
+            known[nd] = pt if ok else None
         print(f"  reference check round {rounds}: {len(todo)} front designs expanded, {sims} simulations so far, "
               f"hypervolume {hv(pts_of(), rp) / before * 100:.3f} % of the unchecked reference", file=sys.stderr)
     return sims, rounds, before, hv(pts_of(), rp)
