@@ -345,17 +345,11 @@ impl ClutchEncoding {
     /// variables, divided by its allowed slots), sorted descending, and the magnitudes of the
     /// first three circular harmonics of the Δ profile round the ring,
     /// `|Σ_s w_s e^{i m 2π s/N}| / N` with `w_s = Δ_s/Δmax`. Both are unchanged by turning the
-    /// ring by a sector, and the harmonics measure the imbalance that the ring's bending couples
-    /// into the load sharing. Then the mix of
+    /// ring by a sector (the physics is, up to gravity's phase), and the harmonics measure the
+    /// imbalance that the ring's bending couples into the load sharing. Then the mix of
     /// types: the share of the variables holding each long type, and the spread of Δ/Δmax
     /// among the long sprags (max − min): a mix of very different Δ engages in stages, which
-    /// the sorted Δ list shows only through an interaction a GP learns slowly. Last, the first
-    /// harmonic itself, `0.5 + Re` and `0.5 + Im` of `Σ_s w_s e^{i 2π s/N} / N`: where the long
-    /// sprags sit relative to gravity. The engine's gravity moment on slot s goes as
-    /// `cos(2π s/N + φ_o)`, from the same start angle φ_o = 0 in every run: the only term that
-    /// changes when the ring is turned by a sector. With it a layout and its turn by a sector
-    /// can engage in 13.4 ms against 17.5 ms; with gravity off they engage alike. The first
-    /// harmonic is the layout's projection on that term. `weights` holds
+    /// the sorted Δ list shows only through an interaction a GP learns slowly. `weights` holds
     /// one `Δ/Δmax` per variable, in variable order; `x` is the point.
     fn placement_features(&self, x: &[u16], weights: &[f64]) -> Vec<f64> {
         let a = self.allowed.len().max(1);
@@ -366,7 +360,7 @@ impl ClutchEncoding {
         loads.sort_by(|p, q| q.total_cmp(p));
         let n = self.sprag_count.max(1) as f64;
         let slots: Vec<Vec<usize>> = (0..weights.len()).map(|v| self.slots_of(v)).collect();
-        let harmonic = |m: usize| {
+        let harmonics = (1..=3).map(|m| {
             let (mut re, mut im) = (0.0, 0.0);
             for (&w, slots_of_v) in weights.iter().zip(&slots) {
                 for &s in slots_of_v {
@@ -375,12 +369,9 @@ impl ClutchEncoding {
                     im += w * phase.sin();
                 }
             }
-            (re, im)
-        };
-        loads.extend((1..=3).map(|m| {
-            let (re, im) = harmonic(m);
             re.hypot(im) / n
-        }));
+        });
+        loads.extend(harmonics);
         let vars = x.len().max(1) as f64;
         loads.extend(
             (1..=self.types.len() as u16)
@@ -390,8 +381,6 @@ impl ClutchEncoding {
         let spread = long.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - long.iter().copied().fold(f64::INFINITY, f64::min);
         loads.push(if long.is_empty() { 0.0 } else { spread });
-        let (re, im) = harmonic(1);
-        loads.extend([0.5 + re / n, 0.5 + im / n]);
         loads
     }
 
