@@ -488,6 +488,8 @@ fn bad_inputs_are_errors_listing_every_problem() {
     let sc = Scenario {
         release_ratio: 1.5,
         initial_outer_speed_rad_s: 3000.0,
+        initial_outer_angle_rad: f64::INFINITY,
+        start_angles: 0,
         ..Scenario::default()
     };
     let ss = SolverSettings {
@@ -507,6 +509,8 @@ fn bad_inputs_are_errors_listing_every_problem() {
                 "params.baseline_critical_speed_rad_s",
                 "scenario.release_ratio",
                 "scenario.initial_outer_speed_rad_s",
+                "scenario.initial_outer_angle_rad",
+                "scenario.start_angles",
                 "solver.rtol",
                 "layout.slots[1]",
             ] {

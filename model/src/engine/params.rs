@@ -172,6 +172,19 @@ pub struct Scenario {
     pub max_engagement_s: f64,
     /// Hard end: absolute simulated time (s). Default 5 s.
     pub max_time_s: f64,
+    /// Outer ring (and cage) angle at t = 0 (rad): where gravity stands against every slot
+    /// when the run starts. Default 0. A layout that a turn of the ring by one sector leaves
+    /// unchanged engages alike at every angle (gravity cancels in each type's set, to a few
+    /// 1e-7); others do not: `A@4,6,7,8,9+C@2,3,11,12,13+E@1,14` on slow_connect's clutch
+    /// engages in 13.4 ms at 0 and in 17.5 ms from about 1 rad on.
+    pub initial_outer_angle_rad: f64,
+    /// Start angles over which the optimizer judges a layout without that symmetry (one engine
+    /// run each; `simulate` itself runs at `initial_outer_angle_rad` only): this many, evenly
+    /// spaced over a revolution from `initial_outer_angle_rad`, each objective and constraint
+    /// taken at its worst. The angle at which an engagement starts is not controlled in a real
+    /// clutch. Default 6 (every 60°: a multiple of three, so a turn by one of three sectors
+    /// maps the set onto itself; 1 keeps the single run).
+    pub start_angles: usize,
 }
 
 impl Default for Scenario {
@@ -187,6 +200,8 @@ impl Default for Scenario {
             settle_s: 5e-3,
             max_engagement_s: 0.3,
             max_time_s: 5.0,
+            initial_outer_angle_rad: 0.0,
+            start_angles: 6,
         }
     }
 }
@@ -242,6 +257,16 @@ impl Scenario {
         p.non_negative("scenario.settle_s", self.settle_s);
         p.positive("scenario.max_engagement_s", self.max_engagement_s);
         p.positive("scenario.max_time_s", self.max_time_s);
+        p.check(
+            self.initial_outer_angle_rad.is_finite(),
+            "scenario.initial_outer_angle_rad",
+            format!("must be finite, got {}", self.initial_outer_angle_rad),
+        );
+        p.check(
+            self.start_angles >= 1,
+            "scenario.start_angles",
+            "must be at least 1, got 0".to_owned(),
+        );
     }
 }
 

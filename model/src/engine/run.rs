@@ -347,6 +347,7 @@ pub(crate) fn run(
 fn initial_state(eng: &mut Engine<'_>, start: Start, scenario: &Scenario) -> Vec<f64> {
     let n = eng.sprags.len();
     let mut y0 = vec![0.0; N_STATE];
+    y0[PHI] = scenario.initial_outer_angle_rad;
     match start {
         Start::Engagement => {
             y0[WI] = scenario.initial_inner_speed_rad_s;
