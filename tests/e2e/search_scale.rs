@@ -150,6 +150,14 @@ fn graded_space_is_searched_over_its_encoding() {
 fn asymmetric_space_is_searched_over_its_encoding() {
     let dir = work_dir("scale-asymmetric");
     let study = small(&dir, "asymmetric.toml", 28);
+    // Three start angles instead of six (the least a sector turn maps onto itself) halve the
+    // job's engine runs; the judgement over angles is the same code.
+    let text = std::fs::read_to_string(&study).unwrap();
+    let study = write_study(
+        &dir,
+        "asymmetric.toml",
+        &replace_key(&text, "start_angles", "start_angles = 3"),
+    );
     let designs = check_main_job(&dir, &study, 28);
     // Sectors that differ exist only without sector symmetry.
     assert!(

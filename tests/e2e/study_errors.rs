@@ -416,6 +416,19 @@ fn nan_in_a_parameter_section_of_the_include() {
 }
 
 #[test]
+fn scenario_value_out_of_range_is_reported_at_the_scenario_table() {
+    // Parsed fine, rejected by the scenario's validate(): named at its own table, not at the
+    // include's [engine].
+    let s = format!("{STUDY}\n[scenario]\nstart_angles = 0\n");
+    check("scenario_range", &s).expect(
+        STUDY_FILE,
+        line_of(&s, "[scenario]"),
+        "scenario",
+        &["scenario.start_angles", "at least 1"],
+    );
+}
+
+#[test]
 fn infinite_value() {
     let s = replace_line(STUDY, "strut_length_mm", "strut_length_mm = inf");
     let s = replace_line(&s, "friction_coefficient", "friction_coefficient = -inf");

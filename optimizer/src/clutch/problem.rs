@@ -89,24 +89,25 @@ impl ClutchProblem {
         let engine: Option<EngineParams> = parameter_table(study, "engine", &mut problems);
         let scenario: Option<Scenario> = parameter_table(study, "scenario", &mut problems);
         let solver: Option<SolverSettings> = parameter_table(study, "solver", &mut problems);
+        // Each table's problems are reported at that table's key.
         let mut engine_checks = Vec::new();
         if let Some(e) = &engine
             && let Err(err) = e.validate()
         {
-            engine_checks.push(err.to_string());
+            engine_checks.push(("engine", err.to_string()));
         }
         if let Some(s) = &scenario
             && let Err(err) = s.validate()
         {
-            engine_checks.push(err.to_string());
+            engine_checks.push(("scenario", err.to_string()));
         }
         if let Some(s) = &solver
             && let Err(err) = s.validate()
         {
-            engine_checks.push(err.to_string());
+            engine_checks.push(("solver", err.to_string()));
         }
-        for msg in engine_checks {
-            problems.push(study.problem_at("engine", msg));
+        for (key, msg) in engine_checks {
+            problems.push(study.problem_at(key, msg));
         }
         let (Some(engine), Some(scenario), Some(solver)) = (engine, scenario, solver) else {
             problems.sort();
@@ -195,19 +196,75 @@ impl ClutchProblem {
         })
     }
 
-    /// One engagement run of a design (with the time history when asked).
+    /// One engagement run of a design at the scenario's start angle (with the time history
+    /// when asked).
     pub fn simulate(&self, design: &Design, trace: bool) -> Result<RunResult, String> {
+        self.simulate_in(design, trace, &self.scenario)
+    }
+
+    fn simulate_in(
+        &self,
+        design: &Design,
+        trace: bool,
+        scenario: &Scenario,
+    ) -> Result<RunResult, String> {
         let layout = self.layout(design)?;
         let clutch = ClutchModel::from_installed(self.setup.clutch(), &self.compliance);
         engine::simulate(
             &clutch,
             &layout,
             &self.engine,
-            &self.scenario,
+            scenario,
             &self.solver,
             trace,
         )
         .map_err(|e| e.to_string())
+    }
+
+    /// The start angles a design is judged over (rad): the scenario's angle alone for a layout
+    /// that a turn of the ring by one sector leaves unchanged (gravity's phase cancels in each
+    /// type's set), else `scenario.start_angles` angles evenly spaced over a revolution.
+    pub fn start_angles(&self, design: &Design) -> Vec<f64> {
+        let first = self.scenario.initial_outer_angle_rad;
+        let n = design.slot_types.len();
+        let per = self.setup.study.clutch.slots_per_sector();
+        let turned_alike = per == 0
+            || per >= n
+            || (0..n).all(|s| design.slot_types[s] == design.slot_types[(s + per) % n]);
+        let m = self.scenario.start_angles.max(1);
+        if turned_alike || m == 1 {
+            return vec![first];
+        }
+        (0..m)
+            .map(|j| first + std::f64::consts::TAU * j as f64 / m as f64)
+            .collect()
+    }
+
+    /// Evaluates a design and returns the run too (with its time history when `trace`). A
+    /// design judged over several start angles ([`start_angles`](Self::start_angles)) is run
+    /// at each: it fails if any run fails; else each objective and each constraint margin is
+    /// its worst over the angles, and the other metrics, the detail and the returned run are
+    /// those of the governing angle, the one holding the most worst objective values (the
+    /// first such). The detail lists every angle's objectives (`start_angles`).
+    pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
+        let angles = self.start_angles(design);
+        if angles.len() == 1 {
+            return self.evaluate_run_in(design, trace, &self.scenario);
+        }
+        let mut runs: Vec<(Outcome, Option<RunResult>)> = Vec::with_capacity(angles.len());
+        for &angle in &angles {
+            let scenario = Scenario {
+                initial_outer_angle_rad: angle,
+                ..self.scenario
+            };
+            let (o, run) = self.evaluate_run_in(design, trace, &scenario);
+            let failed = o.objectives.is_none();
+            runs.push((o, run));
+            if failed {
+                break;
+            }
+        }
+        worst_over_angles(&angles, &self.objectives, runs)
     }
 
     /// The engine's reason when it rejected a design's inputs before running (an outcome of
@@ -352,8 +409,13 @@ impl ClutchProblem {
         }
     }
 
-    /// Evaluates a design and returns the run too (with its time history when `trace`).
-    pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
+    /// [`evaluate_run`](Self::evaluate_run) at one scenario (one start angle).
+    fn evaluate_run_in(
+        &self,
+        design: &Design,
+        trace: bool,
+        scenario: &Scenario,
+    ) -> (Outcome, Option<RunResult>) {
         let slots = match self.slot_indices(design) {
             Ok(s) => s,
             Err(e) => return (Outcome::failed(e), None),
@@ -364,7 +426,7 @@ impl ClutchProblem {
             .unwrap_or_else(|e| e.into_inner())
             .remove(&slots);
         let mut checks = taken.unwrap_or_else(|| self.static_checks(&slots));
-        let run = match self.simulate(design, trace) {
+        let run = match self.simulate_in(design, trace, scenario) {
             Ok(r) => r,
             Err(e) => {
                 let mut o = Outcome::failed(format!("{ENGINE_REJECTED}{e}"));
@@ -451,6 +513,67 @@ impl ClutchProblem {
             _ => None,
         }
     }
+}
+
+/// One design's outcome over its start angles (see [`ClutchProblem::evaluate_run`]): `runs`
+/// holds one evaluation per angle of `angles`, in order, up to and including the first that
+/// failed.
+fn worst_over_angles(
+    angles: &[f64],
+    objective_names: &[String],
+    mut runs: Vec<(Outcome, Option<RunResult>)>,
+) -> (Outcome, Option<RunResult>) {
+    let listed: Vec<serde_json::Value> = runs
+        .iter()
+        .zip(angles)
+        .map(|((o, _), a)| serde_json::json!({ "angle_rad": a, "objectives": o.objectives }))
+        .collect();
+    let with_angles = |o: &mut Outcome, governing: f64| {
+        if !o.detail.is_object() {
+            o.detail = serde_json::json!({});
+        }
+        o.detail["start_angles"] = serde_json::Value::Array(listed.clone());
+        o.detail["governing_start_angle_rad"] = serde_json::json!(governing);
+        o.metrics
+            .insert("start_angles".to_owned(), angles.len() as f64);
+    };
+    if let Some(i) = runs.iter().position(|(o, _)| o.objectives.is_none()) {
+        let (mut o, run) = runs.swap_remove(i);
+        if let Some(f) = &mut o.failure {
+            *f = format!("{f} (start angle {:.3} rad)", angles[i]);
+        }
+        with_angles(&mut o, angles[i]);
+        return (o, run);
+    }
+    let objectives = |i: usize| runs[i].0.objectives.as_deref().unwrap_or(&[]);
+    let k = objectives(0).len();
+    let worst: Vec<f64> = (0..k)
+        .map(|j| {
+            (0..runs.len())
+                .map(|i| objectives(i)[j])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let holds = |i: usize| (0..k).filter(|&j| objectives(i)[j] == worst[j]).count();
+    let governing = (0..runs.len()).fold(0, |g, i| if holds(i) > holds(g) { i } else { g });
+    let mut constraints = runs[governing].0.constraints.clone();
+    for (o, _) in &runs {
+        for c in &mut constraints {
+            if let Some(other) = o.constraints.iter().find(|x| x.name == c.name)
+                && other.margin < c.margin
+            {
+                *c = other.clone();
+            }
+        }
+    }
+    let (mut o, run) = runs.swap_remove(governing);
+    for (name, v) in objective_names.iter().zip(&worst) {
+        o.metrics.insert(name.clone(), *v);
+    }
+    o.objectives = Some(worst);
+    o.constraints = constraints;
+    with_angles(&mut o, angles[governing]);
+    (o, run)
 }
 
 /// Human reasons of the checks, kept in the outcome's detail.
@@ -563,5 +686,81 @@ impl Problem for ClutchProblem {
             screened_checks: Mutex::new(HashMap::new()),
             encoding: self.encoding.clone(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clutch::setup;
+    use crate::study;
+
+    fn problem(file: &str) -> ClutchProblem {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../studies")
+            .join(file);
+        let s = study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        ClutchProblem::new(setup::setup(&s).expect("setup")).expect("problem")
+    }
+
+    fn objectives(p: &ClutchProblem, spec: &str) -> Vec<f64> {
+        let d = p.parse_design(spec).expect("spec");
+        p.evaluate_run(&d, false).0.objectives.expect("simulated")
+    }
+
+    #[test]
+    fn a_layout_a_sector_turn_leaves_unchanged_runs_at_one_start_angle() {
+        let p = problem("asymmetric.toml");
+        assert_eq!(p.scenario.start_angles, 6);
+        for (spec, angles) in [
+            ("baseline", 1),
+            ("E@1,3,6,8,11,13", 1),
+            ("A@4,6,7,8,9+C@2,3,11,12,13+E@1,14", 6),
+            ("E@1,3,6,8,11", 6),
+        ] {
+            let d = p.parse_design(spec).unwrap();
+            assert_eq!(p.start_angles(&d).len(), angles, "{spec}");
+        }
+    }
+
+    #[test]
+    fn a_layout_without_sector_symmetry_is_judged_at_its_worst_start_angle() {
+        // Gravity's phase at the start decides this layout's engagement: 13.4 ms at 0,
+        // 17.5 ms from about 1 rad on.
+        let spec = "A@4,6,7,8,9+C@2,3,11,12,13+E@1,14";
+        let mut p = problem("asymmetric.toml");
+        let judged = objectives(&p, spec);
+        let d = p.parse_design(spec).unwrap();
+        let angles = p.start_angles(&d);
+        p.scenario.start_angles = 1;
+        let single: Vec<Vec<f64>> = angles
+            .iter()
+            .map(|&a| {
+                p.scenario.initial_outer_angle_rad = a;
+                objectives(&p, spec)
+            })
+            .collect();
+        for j in 0..judged.len() {
+            let worst = single
+                .iter()
+                .map(|o| o[j])
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(judged[j], worst, "objective {j}");
+        }
+        assert!(
+            single[0][1] < 0.95 * judged[1],
+            "at angle 0 alone: {:?}, judged {judged:?}",
+            single[0]
+        );
+        // The same layout turned by one sector is judged alike (its angles are the same set).
+        p.scenario.start_angles = 6;
+        p.scenario.initial_outer_angle_rad = 0.0;
+        let turned = objectives(&p, "A@9,11,12,13,14+C@1,2,3,7,8+E@4,6");
+        for (a, b) in judged.iter().zip(&turned) {
+            assert!(
+                (a - b).abs() <= 1e-6 * a.abs(),
+                "{judged:?} against {turned:?}"
+            );
+        }
     }
 }
