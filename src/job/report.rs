@@ -533,6 +533,7 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
     vec![
         "Contact is gated by speed (engine v3): each sprag is lifted, rubbing, wedged, at its limit or popped over by the centrifugal lift-off moment balance (spring, gravity at its slot's phase, centrifugal at the outer ring's speed, Euler term); the cage moves each type's unloaded sprags as a set (their balance is the set's mean).".into(),
         format!("Speed scale: {}.", crate::shared::speed_scale_note(problem)),
+        start_angle_note(&problem.scenario),
         "Sprags in contact are reduced quasi-statically (contact modes ~100 kHz vs ring mode tens of Hz); ring bending is coupled between the loaded sprags at their slot angles; rings are rigid bodies; explicit Dormand–Prince 5(4) with event location.".into(),
         format!("Calibrated on the baseline engagement only ({} reading, the run's speed scale; five unknowns against five targets, so the residuals are ≈ 0 and say nothing of the model's adequacy): I_o = {:.4e} kg·m², T_L = {:.3} N·m, T_m = {:.3} N·m, baseline critical speed ω_c0 = {:.1} rad/s, restitution e = {:.3}; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.motor_torque_n_m, e.baseline_critical_speed_rad_s, e.restitution, e.inner_inertia_kg_m2),
         "Contact damping is Hunt–Crossley per contact episode, χ = (1 − e)/v⁻ with v⁻ the approach rate when the contact was made (floored at the lock-up tolerance): a hard impact is lightly damped, a gentle one heavily. A set that popped over drops back to its touch attitude when the slip ends (its elastic energy is lost in the flip).".into(),
@@ -548,6 +549,21 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
             model::params::WearScope::Short => "Wear: the short (baseline) sprags must lift off below the rated overrun speed; longer types keep inner-race contact there by design and rub (named in the check's detail).".to_string(),
         },
     ]
+}
+
+/// How the run's start angle (gravity's phase at t = 0) is treated, for the assumptions.
+fn start_angle_note(scenario: &model::engine::Scenario) -> String {
+    let from = scenario.initial_outer_angle_rad;
+    if scenario.start_angles <= 1 {
+        format!(
+            "Start angle: every layout runs once, from an outer-ring angle of {from:.2} rad (scenario.start_angles = 1). A layout that a turn of the ring by one sector leaves unchanged engages alike from any angle; the figures of any other layout hang on this one angle, which a real clutch does not choose."
+        )
+    } else {
+        format!(
+            "Start angle: gravity's phase at the start of the run is not controlled in a real clutch. A layout that a turn of the ring by one sector leaves unchanged engages alike from any angle (gravity cancels in each type's set) and runs once, from {from:.2} rad; any other layout runs from {} start angles evenly spaced over a revolution and is judged at its worst in each objective and constraint.",
+            scenario.start_angles
+        )
+    }
 }
 
 /// The study's published figures against the model's: those the study file states (the
