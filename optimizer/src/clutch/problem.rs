@@ -242,14 +242,25 @@ impl ClutchProblem {
 
     /// Evaluates a design and returns the run too (with its time history when `trace`). A
     /// design judged over several start angles ([`start_angles`](Self::start_angles)) is run
-    /// at each: it fails if any run fails; else each objective and each constraint margin is
-    /// its worst over the angles, and the other metrics, the detail and the returned run are
+    /// at each: it fails if any run fails; else each objective (all are minimised) and each
+    /// constraint margin is its worst over the angles, and the other metrics, the detail and the returned run are
     /// those of the governing angle, the one holding the most worst objective values (the
     /// first such). The detail lists every angle's objectives (`start_angles`).
     pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
+        let slots = match self.slot_indices(design) {
+            Ok(s) => s,
+            Err(e) => return (Outcome::failed(e), None),
+        };
+        // The static checks do not depend on the start angle: taken (or made) once.
+        let taken = self
+            .screened_checks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&slots);
+        let checks = taken.unwrap_or_else(|| self.static_checks(&slots));
         let angles = self.start_angles(design);
         if angles.len() == 1 {
-            return self.evaluate_run_in(design, trace, &self.scenario);
+            return self.evaluate_run_in(design, trace, &self.scenario, checks);
         }
         let mut runs: Vec<(Outcome, Option<RunResult>)> = Vec::with_capacity(angles.len());
         for &angle in &angles {
@@ -257,7 +268,7 @@ impl ClutchProblem {
                 initial_outer_angle_rad: angle,
                 ..self.scenario
             };
-            let (o, run) = self.evaluate_run_in(design, trace, &scenario);
+            let (o, run) = self.evaluate_run_in(design, trace, &scenario, checks.clone());
             let failed = o.objectives.is_none();
             runs.push((o, run));
             if failed {
@@ -409,23 +420,15 @@ impl ClutchProblem {
         }
     }
 
-    /// [`evaluate_run`](Self::evaluate_run) at one scenario (one start angle).
+    /// [`evaluate_run`](Self::evaluate_run) at one scenario (one start angle), with the
+    /// design's static checks.
     fn evaluate_run_in(
         &self,
         design: &Design,
         trace: bool,
         scenario: &Scenario,
+        mut checks: StaticChecks,
     ) -> (Outcome, Option<RunResult>) {
-        let slots = match self.slot_indices(design) {
-            Ok(s) => s,
-            Err(e) => return (Outcome::failed(e), None),
-        };
-        let taken = self
-            .screened_checks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .remove(&slots);
-        let mut checks = taken.unwrap_or_else(|| self.static_checks(&slots));
         let run = match self.simulate_in(design, trace, scenario) {
             Ok(r) => r,
             Err(e) => {
