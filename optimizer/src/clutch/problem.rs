@@ -243,9 +243,10 @@ impl ClutchProblem {
     /// Evaluates a design and returns the run too (with its time history when `trace`). A
     /// design judged over several start angles ([`start_angles`](Self::start_angles)) is run
     /// at each: it fails if any run fails; else each objective (all are minimised) and each
-    /// constraint margin is its worst over the angles, and the other metrics, the detail and the returned run are
-    /// those of the governing angle, the one holding the most worst objective values (the
-    /// first such). The detail lists every angle's objectives (`start_angles`).
+    /// constraint margin is its worst over the angles, and the other metrics, the detail and
+    /// the returned run are those of the governing angle, the one holding the most worst
+    /// objective values (the first such). The detail lists every angle's objectives
+    /// (`start_angles`).
     pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
         let slots = match self.slot_indices(design) {
             Ok(s) => s,
@@ -699,10 +700,7 @@ mod tests {
     use crate::study;
 
     fn problem(file: &str) -> ClutchProblem {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../studies")
-            .join(file);
-        let s = study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let s = study::bundled_study(file);
         ClutchProblem::new(setup::setup(&s).expect("setup")).expect("problem")
     }
 

@@ -548,10 +548,7 @@ mod tests {
     use crate::surrogate::Encoding;
 
     fn load(file: &str) -> Study {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../studies")
-            .join(file);
-        crate::study::load(&path).unwrap_or_else(|e| panic!("{e}"))
+        crate::study::bundled_study(file)
     }
 
     #[test]

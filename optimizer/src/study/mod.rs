@@ -484,6 +484,16 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
     }
 }
 
+/// A study of the repository's `studies/` folder, loaded (tests only; panics with the study's
+/// problems).
+#[cfg(test)]
+pub(crate) fn bundled_study(file: &str) -> Study {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../studies")
+        .join(file);
+    load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Validates study text as if it were the file `virtual_path` (used in every message and to
 /// resolve `study.include` paths, which are read from disk relative to its folder).
 pub fn load_str(text: &str, virtual_path: &Path) -> Result<Study, StudyError> {
