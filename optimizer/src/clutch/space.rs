@@ -340,47 +340,82 @@ impl ClutchEncoding {
             .collect()
     }
 
-    /// Where the long sprags sit, for a space without sector symmetry (the sorted Δ list the
-    /// features start with cannot see it): each sector's Δ load (sum of Δ/Δmax over its
-    /// variables, divided by its allowed slots), sorted descending, and the magnitudes of the
-    /// first three circular harmonics of the Δ profile round the ring,
-    /// `|Σ_s w_s e^{i m 2π s/N}| / N` with `w_s = Δ_s/Δmax`. Both are unchanged by turning the
-    /// ring by a sector (the physics is, up to gravity's phase), and the harmonics measure the
-    /// imbalance that the ring's bending couples into the load sharing. Then the mix of
-    /// types: the share of the variables holding each long type, and the spread of Δ/Δmax
-    /// among the long sprags (max − min): a mix of very different Δ engages in stages, which
-    /// the sorted Δ list shows only through an interaction a GP learns slowly. `weights` holds
-    /// one `Δ/Δmax` per variable, in variable order; `x` is the point.
-    fn placement_features(&self, x: &[u16], weights: &[f64]) -> Vec<f64> {
-        let a = self.allowed.len().max(1);
-        let mut loads: Vec<f64> = weights
-            .chunks(a)
-            .map(|c| c.iter().sum::<f64>() / a as f64)
+    /// Features of a point of a space without sector symmetry, where the count of long
+    /// sprags ranges over the whole ring (3-12 on studies/asymmetric.toml). What a long sprag
+    /// is and how long it is are kept apart, because they act apart: the long count and where
+    /// the long sprags sit set the engagement (twelve long sprags of any mix of A-E engage
+    /// within 0.3 rad/s² and 0.2 ms of each other there), and the Δ mix changes it less.
+    /// With one sorted Δ list, as the symmetric spaces use, the step from short to the
+    /// smallest Δ and the steps between types share a length-scale: the GP fitted that
+    /// step with a short one and then saw every mix of the same layout as far apart, 15-18
+    /// rad/s² uncertain, and spent about half its picks there (README "Search at scale",
+    /// session 11). In order:
+    /// - each variable's excess over the smallest long Δ, `(w − w_min)/(1 − w_min)` with
+    ///   `w = Δ/Δmax` (0 when short), sorted descending;
+    /// - the share of variables holding a long sprag;
+    /// - the gap spread of the long slots, over the ring's slot count;
+    /// - the layout of the long sprags, types ignored: each sector's long share (long
+    ///   variables over its allowed slots), sorted descending, and the magnitudes of the first
+    ///   three circular harmonics of the long mask round the ring, `|Σ_s u_s e^{i m 2π s/N}|
+    ///   / N` (u = 1 on a long slot). Both are unchanged by turning the ring by a sector, as
+    ///   the judged outcome is (a layout without sector symmetry is judged at its worst start
+    ///   angle);
+    /// - the share of the variables holding each long type, and the spread of `w` among the
+    ///   long sprags (max − min): a mix of very different Δ engages in stages.
+    fn ring_features(&self, x: &[u16], weights: &[f64]) -> Vec<f64> {
+        let smallest = self
+            .types
+            .iter()
+            .map(|t| t.difference_m / self.delta_max)
+            .fold(f64::INFINITY, f64::min);
+        let span = (1.0 - smallest).max(1e-12);
+        let mut f: Vec<f64> = weights
+            .iter()
+            .map(|&w| if w > 0.0 { (w - smallest) / span } else { 0.0 })
             .collect();
-        loads.sort_by(|p, q| q.total_cmp(p));
-        let n = self.sprag_count.max(1) as f64;
-        let slots: Vec<Vec<usize>> = (0..weights.len()).map(|v| self.slots_of(v)).collect();
-        let harmonics = (1..=3).map(|m| {
-            let (mut re, mut im) = (0.0, 0.0);
-            for (&w, slots_of_v) in weights.iter().zip(&slots) {
-                for &s in slots_of_v {
-                    let phase = std::f64::consts::TAU * (m * s) as f64 / n;
-                    re += w * phase.cos();
-                    im += w * phase.sin();
-                }
-            }
-            re.hypot(im) / n
-        });
-        loads.extend(harmonics);
+        f.sort_by(|a, b| b.total_cmp(a));
+        let mask: Vec<f64> = weights
+            .iter()
+            .map(|&w| if w > 0.0 { 1.0 } else { 0.0 })
+            .collect();
+        f.push(mask.iter().sum::<f64>() / mask.len().max(1) as f64);
+        f.push(gap_spread(&self.long_slots(x), self.sprag_count) / self.sprag_count.max(1) as f64);
+        f.extend(self.layout_features(&mask));
         let vars = x.len().max(1) as f64;
-        loads.extend(
+        f.extend(
             (1..=self.types.len() as u16)
                 .map(|level| x.iter().filter(|&&l| l == level).count() as f64 / vars),
         );
         let long: Vec<f64> = weights.iter().copied().filter(|&w| w > 0.0).collect();
         let spread = long.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - long.iter().copied().fold(f64::INFINITY, f64::min);
-        loads.push(if long.is_empty() { 0.0 } else { spread });
+        f.push(if long.is_empty() { 0.0 } else { spread });
+        f
+    }
+
+    /// Each sector's share of `mask` (its sum over the sector's variables, divided by its
+    /// allowed slots), sorted descending, then the magnitudes of the first three circular
+    /// harmonics of `mask` round the ring. `mask` holds one value per variable.
+    fn layout_features(&self, mask: &[f64]) -> Vec<f64> {
+        let a = self.allowed.len().max(1);
+        let mut loads: Vec<f64> = mask
+            .chunks(a)
+            .map(|c| c.iter().sum::<f64>() / a as f64)
+            .collect();
+        loads.sort_by(|p, q| q.total_cmp(p));
+        let n = self.sprag_count.max(1) as f64;
+        let slots: Vec<Vec<usize>> = (0..mask.len()).map(|v| self.slots_of(v)).collect();
+        loads.extend((1..=3).map(|m| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (&u, slots_of_v) in mask.iter().zip(&slots) {
+                for &s in slots_of_v {
+                    let phase = std::f64::consts::TAU * (m * s) as f64 / n;
+                    re += u * phase.cos();
+                    im += u * phase.sin();
+                }
+            }
+            re.hypot(im) / n
+        }));
         loads
     }
 
@@ -453,8 +488,11 @@ impl Encoding<Design> for ClutchEncoding {
         (self.is_valid(&x) && self.decode(&x) == *design).then_some(x)
     }
 
+    /// With sector symmetry: the variables' `Δ/Δmax` (0 when short), sorted descending, and
+    /// the gap spread of the long slots over the ring's slot count. Without it:
+    /// [`ring_features`](Self::ring_features).
     fn features(&self, x: &[u16]) -> Vec<f64> {
-        let mut f: Vec<f64> = x
+        let weights: Vec<f64> = x
             .iter()
             .map(|&l| {
                 if l == 0 {
@@ -464,12 +502,12 @@ impl Encoding<Design> for ClutchEncoding {
                 }
             })
             .collect();
-        let by_variable = f.clone();
+        if !self.symmetric {
+            return self.ring_features(x, &weights);
+        }
+        let mut f = weights;
         f.sort_by(|a, b| b.total_cmp(a));
         f.push(gap_spread(&self.long_slots(x), self.sprag_count) / self.sprag_count.max(1) as f64);
-        if !self.symmetric {
-            f.extend(self.placement_features(x, &by_variable));
-        }
         f
     }
 
@@ -619,5 +657,46 @@ mod tests {
         let mut empty = x.clone();
         empty[0..4].fill(0);
         assert!(!enc.is_valid(&empty));
+    }
+
+    #[test]
+    fn ring_features_keep_the_long_layout_apart_from_the_types() {
+        let enc = ClutchEncoding::new(&load("asymmetric.toml"));
+        // Levels 1-5 are A-E by Δ. Features 0-11: excess over A's Δ, sorted; 12: long
+        // share; 13: gap spread; 14-16: sector long shares; 17-19: harmonics of the mask.
+        let layout = 12..20;
+        let all_a = vec![1u16; 12];
+        let all_e = vec![5u16; 12];
+        let mix: Vec<u16> = (0..12).map(|v| 1 + (v % 5) as u16).collect();
+        let (fa, fe, fm) = (
+            enc.features(&all_a),
+            enc.features(&all_e),
+            enc.features(&mix),
+        );
+        // The same long slots give the same layout features whatever the types.
+        assert_eq!(fa[layout.clone()], fe[layout.clone()]);
+        assert_eq!(fa[layout.clone()], fm[layout.clone()]);
+        // The smallest type has no excess, the largest the whole span.
+        assert!(fa[..12].iter().all(|&v| v == 0.0));
+        assert!(fe[..12].iter().all(|&v| v == 1.0));
+        // Making one A short changes the long share and the layout, not the excess list.
+        let mut fewer = all_a.clone();
+        fewer[3] = 0;
+        let ff = enc.features(&fewer);
+        assert_eq!(ff[..12], fa[..12]);
+        assert!((fa[12] - ff[12] - 1.0 / 12.0).abs() < 1e-12);
+        assert_ne!(ff[13..20], fa[13..20]);
+        // Turning the ring by a sector leaves every feature unchanged.
+        let mut rng = SplitMix64::new(11);
+        for _ in 0..50 {
+            let x = enc.sample(&mut rng).unwrap();
+            let turned: Vec<u16> = x[4..].iter().chain(&x[..4]).copied().collect();
+            let (f, g) = (enc.features(&x), enc.features(&turned));
+            assert_eq!(f.len(), g.len());
+            assert!(
+                f.iter().zip(&g).all(|(a, b)| (a - b).abs() < 1e-12),
+                "{x:?}"
+            );
+        }
     }
 }
