@@ -7,7 +7,7 @@
 //!     [--seed N] [--acquisition parego|ehvi] [--budget N] [--jobs N] [--end-slots N]
 //! ```
 //!
-//! `--end-slots` overrides `SurrogateSettings::end_slots` (EHVI slots per batch given to the
+//! `--end-slots` overrides the study's `[search] end_slots` (EHVI slots per batch given to the
 //! front's ends; 0 measures the search without them).
 //!
 //! Prints one JSON object on stdout: the settings, `search_wall_s` (the executor's run, from
@@ -117,7 +117,7 @@ fn run() -> Result<(), String> {
     let s = &problem.setup.study.search;
     let kind = strategy.unwrap_or(s.strategy);
     let acquisition = acquisition.unwrap_or(s.acquisition);
-    let end_slots = end_slots.unwrap_or(SurrogateSettings::default().end_slots);
+    let end_slots = end_slots.unwrap_or(s.end_slots);
     let strat = match kind {
         StrategyKind::Exhaustive => Strategy::Exhaustive,
         StrategyKind::Surrogate => Strategy::Surrogate(SurrogateSettings {

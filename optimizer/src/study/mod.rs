@@ -311,6 +311,10 @@ pub struct SearchSpec {
     pub proposal: Proposal,
     /// Hypervolume reference point, in objective units, if declared.
     pub hypervolume_reference: Option<Vec<f64>>,
+    /// Slots of each EHVI batch of the encoded search given to the two ends of the front
+    /// (0-2; [`SurrogateSettings::end_slots`](crate::search::SurrogateSettings::end_slots)).
+    /// Default 0.
+    pub end_slots: usize,
     /// Robustness samples (0 disables).
     pub robustness_samples: usize,
     /// Relative spread of the robustness perturbations.

@@ -85,6 +85,7 @@ pub const SEARCH: &[&str] = &[
     "acquisition",
     "proposal",
     "hypervolume_reference",
+    "end_slots",
     "robustness_samples",
     "robustness_spread",
 ];

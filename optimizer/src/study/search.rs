@@ -1,4 +1,4 @@
-//! `[search]`: the strategy, its budget and seed, the surrogate's acquisition and proposal,
+//! `[search]`: the strategy, its budget and seed, the surrogate's acquisition, proposal and end slots,
 //! the hypervolume reference and the robustness settings, read into a [`SearchSpec`].
 
 use crate::surrogate::Acquisition;
@@ -43,6 +43,9 @@ impl SearchSpec {
             .count(search_t, "search", "seed", 0, i64::MAX as usize, true)
             .unwrap_or(0) as u64;
         let acquisition = acquisition(r, search_t);
+        let end_slots = r
+            .count(search_t, "search", "end_slots", 0, 2, false)
+            .unwrap_or(0);
         let proposal = proposal(r, search_t, open_space);
         if open_space && strategy == Some(StrategyKind::Exhaustive) {
             r.bad(
@@ -97,6 +100,7 @@ impl SearchSpec {
             acquisition,
             proposal,
             hypervolume_reference: hv_ref,
+            end_slots,
             robustness_samples,
             robustness_spread,
         })

@@ -455,6 +455,7 @@ fn random_study(u: &[u32], f: &[f64], description: &str) -> Study {
         hypervolume_reference: p
             .bool()
             .then(|| objectives.iter().map(|_| p.range(0.1, 1e6)).collect()),
+        end_slots: p.int(0, 2),
         robustness_samples: p.int(0, 100),
         robustness_spread: p.range(0.0, 0.89),
     };

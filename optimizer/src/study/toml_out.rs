@@ -242,6 +242,7 @@ fn search_into(root: &mut toml::Table, study: &Study) {
             V::Array(h.iter().map(|&x| V::Float(x)).collect()),
         );
     }
+    t.insert("end_slots".into(), int(se.end_slots));
     t.insert("robustness_samples".into(), int(se.robustness_samples));
     t.insert("robustness_spread".into(), V::Float(se.robustness_spread));
     root.insert("search".into(), V::Table(t));
