@@ -417,9 +417,10 @@ def main():
                     help="run nothing: re-print the tables of a report saved with --json (e.g. under another --reference)")
     ap.add_argument("--strategies", default="exhaustive,nsga2,parego,ehvi",
                     help="which to run (comma list of exhaustive, nsga2, parego, ehvi; exhaustive on extended only)")
-    ap.add_argument("--reference-from", default=None, metavar="FILE",
-                    help="join the reference front with every design of a report saved with --json (its runs and "
-                         "long NSGA-II run) instead of running a new long NSGA-II run: e.g. more seeds of one strategy")
+    ap.add_argument("--reference-from", action="append", default=None, metavar="FILE",
+                    help="join the reference front with every design of a report saved with --json (its runs, "
+                         "long NSGA-II run and reference check) instead of running a new long NSGA-II run: e.g. more "
+                         "seeds of one strategy; may be given more than once (every report is joined)")
     ap.add_argument("--reference", choices=["feasible", "front"], default="feasible",
                     help="hypervolume reference point: worst + 10 %% over every feasible design of the reference "
                          "(as the optimizer's summary; default), or over the reference front's points only")
@@ -440,8 +441,10 @@ def main():
         sys.exit(f"--strategies: unknown {', '.join(sorted(unknown))}")
     saved = None
     if a.reference_from:
-        with open(a.reference_from) as f:
-            saved = json.load(f)
+        saved = []
+        for path in a.reference_from:
+            with open(path) as f:
+                saved.append(json.load(f))
     report = {}
     for name in a.studies.split(","):
         study, lo, hi, decode, enumerable, encode = STUDIES[name]
@@ -456,15 +459,17 @@ def main():
             runs["surrogate EHVI"] = [rust_search(study, "surrogate", s, "ehvi") for s in seeds]
         long_seq = None
         if saved is not None:
-            if name not in saved:
-                sys.exit(f"--reference-from {a.reference_from}: no study {name} in it")
-            rec = saved[name]
-            old = [p for row in rec["rows"].values() for seq in row["sequences"] for ok, p in seq if ok]
-            old += [p for ok, p in rec.get("long_sequence") or [] if ok]
-            old += (rec.get("reference_check") or {}).get("points") or []
+            old = []
+            for path, rep in zip(a.reference_from, saved):
+                if name not in rep:
+                    sys.exit(f"--reference-from {path}: no study {name} in it")
+                rec = rep[name]
+                old += [p for row in rec["rows"].values() for seq in row["sequences"] for ok, p in seq if ok]
+                old += [p for ok, p in rec.get("long_sequence") or [] if ok]
+                old += (rec.get("reference_check") or {}).get("points") or []
             ref_pts = [tuple(p) for p in old] + [p for r in sum(runs.values(), []) for ok, p in r["seq"] if ok]
-            ref_note = (f"reference front: every design of {a.reference_from} (its runs and long NSGA-II run) "
-                        f"together with the runs below")
+            ref_note = (f"reference front: every design of {', '.join(a.reference_from)} (runs, long NSGA-II run, "
+                        f"reference check) together with the runs below")
         elif enumerable:
             ref_pts = [p for ok, p in runs["exhaustive"][0]["seq"] if ok]
             ref_note = "reference front: the exhaustive search (every candidate simulated)"
@@ -482,12 +487,12 @@ def main():
             for r in sources:
                 for d, (ok, p) in zip(r.get("designs") or [], r["seq"]):
                     known[d] = tuple(p) if ok else None
-            if saved is not None:
-                for row in saved[name]["rows"].values():
+            for rep in saved or []:
+                for row in rep[name]["rows"].values():
                     for ds, seq in zip(row.get("designs") or [], row["sequences"]):
                         for d, (ok, p) in zip(ds, seq):
                             known[d] = tuple(p) if ok else None
-                for d, (ok, p) in zip(saved[name].get("long_designs") or [], saved[name].get("long_sequence") or []):
+                for d, (ok, p) in zip(rep[name].get("long_designs") or [], rep[name].get("long_sequence") or []):
                     known[d] = tuple(p) if ok else None
             with_design = {p for p in known.values() if p is not None}
             extra = [p for p in ref_pts if p not in with_design]
