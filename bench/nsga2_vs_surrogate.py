@@ -494,6 +494,9 @@ def main():
                             known[d] = tuple(p) if ok else None
                 for d, (ok, p) in zip(rep[name].get("long_designs") or [], rep[name].get("long_sequence") or []):
                     known[d] = tuple(p) if ok else None
+                checked = rep[name].get("reference_check") or {}
+                for d, p in zip(checked.get("designs") or [], checked.get("points") or []):
+                    known[d] = tuple(p)
             with_design = {p for p in known.values() if p is not None}
             extra = [p for p in ref_pts if p not in with_design]
             without = len(set(front(ref_pts)) - with_design)
@@ -501,11 +504,13 @@ def main():
             had = set(known)
             sims, rounds, before, after = check_reference(study, lo, hi, decode, encode, known, extra, rp_of,
                                                           a.check_reference)
-            found = [known[d] for d in known if d not in had and known[d] is not None]
+            found_designs = [d for d in known if d not in had and known[d] is not None]
+            found = [known[d] for d in found_designs]
             ref_pts = list(ref_pts) + found
-            # The check's feasible points are kept so that --from-json rebuilds the same reference.
+            # The check's feasible points (and their designs, so that a later check can expand them) are
+            # kept so that --from-json rebuilds the same reference.
             check = {"simulations": sims, "rounds": rounds, "hv_before": before, "hv_after": after,
-                     "front_points_without_design": without, "points": found}
+                     "front_points_without_design": without, "points": found, "designs": found_designs}
             ref_note += (f"; checked for local completeness (every design one variable away from a front design "
                          f"simulated, {rounds} round(s), {sims} simulations): the front's hypervolume grew by "
                          f"{(after / before - 1) * 100:.3f} %")
