@@ -92,9 +92,11 @@ pub struct SurrogateSettings {
     /// for the global model). Each picks, among the designs within two moves of the front's
     /// best design in its objective, the best expected hypervolume improvement under GPs fitted
     /// on the `end_neighbours` simulated designs nearest to that design (features). ParEGO and
-    /// the list proposal do not use them. Default 0 (off): on studies/asymmetric.toml two end
-    /// slots raised the final hypervolume share a little but did not bring 99 % sooner, within
-    /// the seeds' scatter, and cost about a third more wall time (README "Search at scale").
+    /// the list proposal do not use them. Default 0 (off); a study sets it with
+    /// `[search] end_slots`. studies/asymmetric.toml sets 2: there, with the session-11
+    /// encoding features, EHVI reached 99 % of the checked reference in fewer simulations with
+    /// them than without (README "Search at scale"). Off, the search is unchanged on the
+    /// studies it was not measured on.
     pub end_slots: usize,
     /// Simulated feasible designs, nearest in feature space, that each end's GPs are fitted
     /// on. Default 60.
