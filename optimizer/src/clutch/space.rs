@@ -343,13 +343,13 @@ impl ClutchEncoding {
     /// Features of a point of a space without sector symmetry, where the count of long
     /// sprags ranges over the whole ring (3-12 on studies/asymmetric.toml). What a long sprag
     /// is and how long it is are kept apart, because they act apart: the long count and where
-    /// the long sprags sit set the engagement (twelve long sprags of any mix of A-E engage
-    /// within 0.3 rad/s² and 0.2 ms of each other there), and the Δ mix changes it less.
-    /// With one sorted Δ list, as the symmetric spaces use, the step from short to the
-    /// smallest Δ and the steps between types share a length-scale: the GP fitted that
-    /// step with a short one and then saw every mix of the same layout as far apart, 15-18
-    /// rad/s² uncertain, and spent about half its picks there (README "Search at scale",
-    /// session 11). In order:
+    /// the long sprags sit set the engagement (there, twelve long sprags of one type engage
+    /// within 0.7 rad/s² and 0.25 ms of each other whichever type it is), and the Δ mix
+    /// changes it less. With one sorted Δ list, as the symmetric spaces use, the step from
+    /// short to the smallest Δ and the steps between types share a length-scale: the GP
+    /// fitted a short one and saw the mixes of one layout as far apart (up to 20 rad/s²
+    /// uncertain), and about half the model's simulations went to twelve-long mixes (README
+    /// "Search at scale", session 11). In order:
     /// - each variable's excess over the smallest long Δ, `(w − w_min)/(1 − w_min)` with
     ///   `w = Δ/Δmax` (0 when short), sorted descending;
     /// - the share of variables holding a long sprag;

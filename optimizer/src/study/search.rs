@@ -1,5 +1,6 @@
-//! `[search]`: the strategy, its budget and seed, the surrogate's acquisition, proposal and end slots,
-//! the hypervolume reference and the robustness settings, read into a [`SearchSpec`].
+//! `[search]`: the strategy, its budget and seed, the surrogate's acquisition, proposal and
+//! end slots, the hypervolume reference and the robustness settings, read into a
+//! [`SearchSpec`].
 
 use crate::surrogate::Acquisition;
 

@@ -210,6 +210,31 @@ fn study_hostile_inputs_are_rejected_without_panicking() {
 }
 
 #[test]
+fn end_slots_out_of_range_is_reported_at_its_key_and_line() {
+    let path = bundled_path();
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("[search]\n", "[search]\nend_slots = 3\n");
+    let dir = path.parent().unwrap();
+    let problems = expect_problems(text.as_bytes(), dir);
+    let p = problems
+        .iter()
+        .find(|p| p.key == "search.end_slots")
+        .unwrap_or_else(|| panic!("no problem at search.end_slots: {problems:?}"));
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("end_slots = 3"))
+        .unwrap()
+        + 1;
+    assert_eq!(p.line, line);
+    // The default (0) loads without the key; a valid value is kept.
+    assert_eq!(bundled().search.end_slots, 0);
+    let two = text.replace("end_slots = 3", "end_slots = 2");
+    let study = load_bytes(two.as_bytes(), &dir.join("two.toml")).unwrap();
+    assert_eq!(study.search.end_slots, 2);
+}
+
+#[test]
 fn study_mutants_of_the_bundled_study_never_panic() {
     // Every line deleted, every line doubled, and the file cut at many points: each
     // variant either loads or lists at least one problem with a message.
