@@ -213,9 +213,17 @@ pub fn unit_of_key(key: &str) -> String {
 }
 
 /// The inputs the analyses perturb: the study's assumptions with their stated ranges, then the
-/// calibrated unknowns (`uncertainty.calibrated`, else `fitted`: the calibration's fitted
-/// parameter names, as keys of `[engine]`) within `± spread`. Every problem is listed.
-pub fn inputs(problem: &ClutchProblem, fitted: &[String], spread: f64) -> Result<Vec<Input>> {
+/// calibrated unknowns (`uncertainty.calibrated`, else the calibration's fitted parameters, as
+/// keys of `[engine]`). A fitted parameter whose uncertainty the fit estimated (relative
+/// standard deviation σ of ln p from its covariance) ranges over `p·e^{±2σ}` within its
+/// calibration bounds; any other calibrated unknown (no estimate: the fit had no degrees of
+/// freedom or a singular Jacobian, or the study lists it itself) falls back to `± spread`,
+/// and the input's source says which. Every problem is listed.
+pub fn inputs(
+    problem: &ClutchProblem,
+    fitted: &[model::calibration::FittedParam],
+    spread: f64,
+) -> Result<Vec<Input>> {
     let study = &problem.setup.study;
     let mut out = Vec::new();
     let mut problems = Vec::new();
@@ -237,33 +245,55 @@ pub fn inputs(problem: &ClutchProblem, fitted: &[String], spread: f64) -> Result
         }
     }
     let calibrated: Vec<String> = if study.uncertainty.calibrated.is_empty() {
-        fitted.iter().map(|n| format!("engine.{n}")).collect()
+        fitted
+            .iter()
+            .map(|f| format!("engine.{}", f.name))
+            .collect()
     } else {
         study.uncertainty.calibrated.clone()
     };
-    if spread > 0.0 {
-        for key in calibrated {
-            match uncertainty::nominal_value(problem, &key) {
-                Some(nominal) => {
-                    let (a, b) = (nominal * (1.0 - spread), nominal * (1.0 + spread));
-                    out.push(Input {
-                        unit: unit_of_key(&key),
-                        key,
-                        nominal,
-                        low: a.min(b),
-                        high: a.max(b),
-                        source: format!(
-                            "calibrated; ±{:.0} % (search.robustness_spread)",
+    for key in calibrated {
+        let estimate = fitted
+            .iter()
+            .find(|f| key.strip_prefix("engine.") == Some(f.name.as_str()))
+            .and_then(|f| f.relative_std.map(|s| (s, f.lower, f.upper)));
+        if estimate.is_none() && spread <= 0.0 {
+            continue;
+        }
+        match uncertainty::nominal_value(problem, &key) {
+            Some(nominal) => {
+                let (a, b, source) = match estimate {
+                    Some((s, lo, hi)) => (
+                        (nominal * (-2.0 * s).exp()).max(lo),
+                        (nominal * (2.0 * s).exp()).min(hi),
+                        format!(
+                            "calibrated; ±2σ of the fit's covariance (σ = {:.1} % relative), within the calibration bounds",
+                            100.0 * s
+                        ),
+                    ),
+                    None => (
+                        nominal * (1.0 - spread),
+                        nominal * (1.0 + spread),
+                        format!(
+                            "calibrated, no uncertainty estimate from the fit: ±{:.0} % (search.robustness_spread, fallback)",
                             100.0 * spread
                         ),
-                        calibrated: true,
-                    });
-                }
-                None => problems.push(study.problem_at(
-                    "uncertainty.calibrated",
-                    format!("`{key}` names no number of the study or its parameters"),
-                )),
+                    ),
+                };
+                out.push(Input {
+                    unit: unit_of_key(&key),
+                    key,
+                    nominal,
+                    low: a.min(b),
+                    high: a.max(b),
+                    source,
+                    calibrated: true,
+                });
             }
+            None => problems.push(study.problem_at(
+                "uncertainty.calibrated",
+                format!("`{key}` names no number of the study or its parameters"),
+            )),
         }
     }
     if problems.is_empty() {

@@ -19,7 +19,8 @@ fn n_long_sprags_at_their_limit_need_the_take_up_of_the_load_sharing_program() {
     let p = EngineParams {
         motor_torque_n_m: 0.0,
         load_torque_n_m: 0.0,
-        restitution: 1.0,
+        contact_damping_s_per_m: 0.0,
+        contact_viscous_time_s: 0.0,
         ..EngineParams::default()
     };
     let sc = Scenario {

@@ -2,8 +2,8 @@
 //! four B+D mixes (engine defaults, real compliance chain with coupled ring bending).
 //! `cargo run --release -p model --example engine_validation [-- --tight] [--sprags]
 //! [--episodes] [--only NAME]
-//! [--params I_o,T_L,T_m,omega_c0,e]` (the last overrides the calibrated values, for
-//! exploration only).
+//! [--set key=value,...] [--max-steps N]` (the last overrides engine parameters by key, for exploration
+//! only).
 
 use model::engine::*;
 use model::params::ModelParams;
@@ -42,11 +42,14 @@ fn main() {
         .position(|a| a == "--only")
         .map(|i| args[i + 1].clone());
     let scenario = Scenario::default();
-    let settings = if tight {
+    let mut settings = if tight {
         SolverSettings::default().tightened(0.1)
     } else {
         SolverSettings::default()
     };
+    if let Some(i) = args.iter().position(|a| a == "--max-steps") {
+        settings.max_steps = args[i + 1].parse().expect("a step count");
+    }
     let designs = study_designs(&inst);
     print_header(&comp);
     let mut base_m: Option<Metrics> = None;
@@ -72,15 +75,15 @@ fn main() {
     }
 }
 
-/// `--params I_o,T_L,T_m,omega_c0,e` overrides the calibrated values (exploration only).
+/// `--set key=value,key=value` overrides engine parameters by their key (exploration only).
 fn apply_params_override(args: &[String], params: &mut EngineParams) {
-    if let Some(i) = args.iter().position(|a| a == "--params") {
-        let v: Vec<f64> = args[i + 1].split(',').map(|x| x.parse().unwrap()).collect();
-        params.outer_inertia_kg_m2 = v[0];
-        params.load_torque_n_m = v[1];
-        params.motor_torque_n_m = v[2];
-        params.baseline_critical_speed_rad_s = v[3];
-        params.restitution = v[4];
+    if let Some(i) = args.iter().position(|a| a == "--set") {
+        let mut v = serde_json::to_value(*params).unwrap();
+        for kv in args[i + 1].split(',') {
+            let (k, x) = kv.split_once('=').expect("key=value");
+            v[k] = serde_json::json!(x.parse::<f64>().expect("a number"));
+        }
+        *params = serde_json::from_value(v).expect("known keys");
     }
 }
 

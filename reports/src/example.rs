@@ -463,21 +463,33 @@ fn calibration() -> Option<CalibrationInfo> {
                 name: "contact_stiffness".into(),
                 value: 2.1e9,
                 unit: "N/m^1.1".into(),
+                bounds: None,
+                at_bound: None,
+                relative_std: None,
             },
             CalibrationParameter {
                 name: "contact_damping".into(),
                 value: 1.2e4,
                 unit: "N·s/m".into(),
+                bounds: None,
+                at_bound: None,
+                relative_std: None,
             },
             CalibrationParameter {
                 name: "friction_coefficient".into(),
                 value: 0.08,
                 unit: "1".into(),
+                bounds: None,
+                at_bound: None,
+                relative_std: None,
             },
             CalibrationParameter {
                 name: "load_torque".into(),
                 value: 850.0,
                 unit: "N·m".into(),
+                bounds: None,
+                at_bound: None,
+                relative_std: None,
             },
         ],
         residuals: [
@@ -495,6 +507,9 @@ fn calibration() -> Option<CalibrationInfo> {
             relative: (model - target) / target,
         })
         .collect(),
+        degrees_of_freedom: None,
+        identifiability: None,
+        leave_one_out: Vec::new(),
     })
 }
 

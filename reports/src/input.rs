@@ -198,6 +198,26 @@ pub struct CalibrationInfo {
     pub parameters: Vec<CalibrationParameter>,
     /// Residuals of the fit against the reference data.
     pub residuals: Vec<Residual>,
+    /// Targets minus free parameters, where the fit reports it.
+    #[serde(default)]
+    pub degrees_of_freedom: Option<i64>,
+    /// Identifiability at the optimum, in words (singular values, condition number).
+    #[serde(default)]
+    pub identifiability: Option<String>,
+    /// Leave-one-type-out predictions (a refit without the type predicts its targets).
+    #[serde(default)]
+    pub leave_one_out: Vec<LeaveOneOutRow>,
+}
+
+/// One target of a leave-one-type-out check.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeaveOneOutRow {
+    /// The target (`A.peak_outer_accel_rad_s2` …).
+    pub name: String,
+    /// The study's change against the baseline (fraction).
+    pub study_change: f64,
+    /// The change predicted by the fit without this type (fraction).
+    pub predicted_change: f64,
 }
 
 /// One fitted model parameter.
@@ -209,6 +229,15 @@ pub struct CalibrationParameter {
     pub value: f64,
     /// Unit of `value`, as text (e.g. "N/m").
     pub unit: String,
+    /// The fit's bounds, where it has them.
+    #[serde(default)]
+    pub bounds: Option<(f64, f64)>,
+    /// "lower" or "upper" when the fitted value sits at that bound.
+    #[serde(default)]
+    pub at_bound: Option<String>,
+    /// Estimated relative standard deviation from the fit's covariance.
+    #[serde(default)]
+    pub relative_std: Option<f64>,
 }
 
 /// One residual of a calibration fit.
@@ -222,7 +251,8 @@ pub struct Residual {
     pub model: f64,
     /// Unit of `target` and `model`.
     pub unit: String,
-    /// Relative residual (model − target) / target, dimensionless.
+    /// Residual, dimensionless: (model − target) / target for a value, model change − target
+    /// change for a change against the baseline.
     pub relative: f64,
 }
 

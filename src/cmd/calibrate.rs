@@ -1,9 +1,14 @@
-//! `optimize calibrate FILE`: fits the engine's unknowns to the baseline reference data and
-//! writes the parameter file the study includes.
+//! `optimize calibrate FILE`: fits the engine's physical unknowns to the baseline reference
+//! data and the study's per-type long-sprag averages, and writes the parameter file the study
+//! includes (plus a JSON sidecar with the residuals, identifiability and parameter
+//! uncertainty for the reports and the robustness analysis).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
+use model::calibration::{
+    CalibrationCase, CalibrationResult, CalibrationSetup, CalibrationTargets, FreeParam,
+};
 
 use crate::shared::{self, read_toml, write_file_atomic};
 
@@ -12,8 +17,8 @@ use crate::shared::{self, read_toml, write_file_atomic};
 #[serde(deny_unknown_fields)]
 struct CalibrationFile {
     calibration: CalibrationMeta,
-    targets: model::calibration::CalibrationTargets,
-    free: Vec<model::calibration::FreeParam>,
+    targets: CalibrationTargets,
+    free: Vec<FreeParam>,
     fixed: model::engine::EngineParams,
     settings: FitSettings,
 }
@@ -32,11 +37,11 @@ struct FitSettings {
     max_iters: u64,
     restarts: u32,
     simplex_step: f64,
-    robust_tightening: Option<f64>,
+    /// Nelder–Mead iterations of each leave-one-type-out refit (0: no check).
+    leave_one_type_out_iters: u64,
 }
 
-/// `optimize calibrate FILE`: fits the engine's unknowns to the baseline data and writes the
-/// parameter file the study includes (plus a JSON sidecar with the residuals for reports).
+/// `optimize calibrate FILE`: fits, writes the parameter file and its sidecar, prints the fit.
 pub fn calibrate(path: &Path) -> Result<u8> {
     let file: CalibrationFile = read_toml(path)?;
     if file.calibration.unit_reading != "rad" {
@@ -53,92 +58,141 @@ pub fn calibrate(path: &Path) -> Result<u8> {
     let clutch = model::engine::ClutchModel::from_installed(setup.clutch(), &compliance);
     let problem = optimizer::clutch::problem::ClutchProblem::new(setup.clone())
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let cal = model::calibration::CalibrationSetup {
+    // The designs behind the type averages: each type at each count in the study's default
+    // layout (the SPEC `6E` is six E sprags in that layout).
+    let layout_of = |spec: &str| -> Result<model::engine::Layout> {
+        let d = problem
+            .parse_design(spec)
+            .map_err(|e| anyhow::anyhow!("{}: targets.type_average: {e}", path.display()))?;
+        problem
+            .layout(&d)
+            .map_err(|e| anyhow::anyhow!("{}: design {spec}: {e}", path.display()))
+    };
+    let mut cases = Vec::new();
+    for ta in &file.targets.type_average {
+        for &c in &ta.counts {
+            cases.push(CalibrationCase {
+                type_name: ta.type_name.clone(),
+                count: c,
+                layout: layout_of(&format!("{c}{}", ta.type_name))?,
+            });
+        }
+    }
+    let cal = CalibrationSetup {
         targets: file.targets,
         free: file.free,
         fixed: file.fixed,
         scenario: problem.scenario,
         settings: problem.solver,
+        baseline_layout: layout_of("baseline")?,
+        cases,
         max_iters: file.settings.max_iters,
         restarts: file.settings.restarts,
         simplex_step: file.settings.simplex_step,
-        robust_tightening: file.settings.robust_tightening,
+        leave_one_type_out: (file.settings.leave_one_type_out_iters > 0)
+            .then_some(file.settings.leave_one_type_out_iters),
     };
     let started = std::time::Instant::now();
-    let result = model::calibration::calibrate(&clutch, setup.study.clutch.sprag_count, &cal)
+    let result = model::calibration::calibrate(&clutch, &cal)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let out = base.join(&file.calibration.output);
-    let p = &result.params;
-    let mut text = String::new();
-    text.push_str(&format!(
-        "# Written by `optimize calibrate {}`; do not edit by hand.\n# Unit reading: rad. Objective {:.6} (sum of squared relative residuals), {} Nelder–Mead iterations, {} engine runs.\n",
-        path.display(),
-        result.objective,
-        result.iterations,
-        result.evaluations
-    ));
-    for r in &result.residuals {
-        text.push_str(&format!(
-            "# residual {}: target {} model {:.6} ({:+.2} %)\n",
-            r.name,
-            r.target,
-            r.model,
-            100.0 * r.relative
-        ));
-    }
-    text.push_str(&format!(
-        "\n[engine]\ninner_inertia_kg_m2 = {:?}\nouter_inertia_kg_m2 = {:?}\nmotor_torque_n_m = {:?}\nload_torque_n_m = {:?}\nbaseline_critical_speed_rad_s = {:?}\nrestitution = {:?}\nstatic_friction = {:?}\nkinetic_friction = {:?}\n",
-        p.inner_inertia_kg_m2,
-        p.outer_inertia_kg_m2,
-        p.motor_torque_n_m,
-        p.load_torque_n_m,
-        p.baseline_critical_speed_rad_s,
-        p.restitution,
-        p.static_friction,
-        p.kinetic_friction
-    ));
-    write_file_atomic(&out, text.as_bytes())?;
-    let sidecar = serde_json::json!({
-        "calibration_file": path.display().to_string(),
-        "unit_reading": result.unit_reading,
-        "objective": "sum of weighted squared relative residuals (weights 1, 1, 1, 1, 100) over response time, engagement time, peak outer-ring acceleration, maximum speed difference and the re-bond speed",
-        "optimiser": "argmin Nelder-Mead on logistic-transformed bounded parameters, fixed start and restarts",
-        "objective_value": result.objective,
-        "iterations": result.iterations,
-        "engine_runs": result.evaluations,
-        "accepted": result.accepted,
-        "fitted": result.fitted.iter().map(|(k, v)| serde_json::json!({"name": k.key(), "value": v})).collect::<Vec<_>>(),
-        "params": result.params,
-        "residuals": result.residuals,
-    });
+    write_file_atomic(&out, parameter_file(path, &result).as_bytes())?;
+    let sidecar = result.record(&path.display().to_string());
     write_file_atomic(
         &out.with_extension("json"),
         serde_json::to_string_pretty(&sidecar)?.as_bytes(),
     )?;
-    println!(
-        "calibration of the baseline engagement (unit reading: rad), {:.1} s:",
-        started.elapsed().as_secs_f64()
-    );
-    println!(
-        "  {:<28} {:>12} {:>12} {:>9}",
-        "quantity", "target", "model", "residual"
+    print_fit(&result, started.elapsed().as_secs_f64());
+    println!("wrote {}", out.display());
+    Ok(0)
+}
+
+/// The parameter file the study includes: the fitted `[engine]` table, with the fit's
+/// residuals as comments.
+fn parameter_file(path: &Path, result: &CalibrationResult) -> String {
+    let mut text = format!(
+        "# Written by `optimize calibrate {}`; do not edit by hand.\n# Unit reading: rad. Objective {:.6} (weighted squared residuals), {} degrees of freedom, {} Nelder–Mead iterations, {} engine runs.\n",
+        path.display(),
+        result.objective,
+        result.degrees_of_freedom,
+        result.iterations,
+        result.evaluations
     );
     for r in &result.residuals {
-        println!(
-            "  {:<28} {:>12.6} {:>12.6} {:>+8.2}%",
+        text.push_str(&format!(
+            "# residual {}: target {:.6} model {:.6} ({:+.2} %)\n",
             r.name,
             r.target,
             r.model,
-            100.0 * r.relative
+            100.0 * r.residual
+        ));
+    }
+    let table = toml::to_string(&result.params).unwrap_or_default();
+    text.push_str("\n[engine]\n");
+    text.push_str(&table);
+    text
+}
+
+fn print_fit(result: &CalibrationResult, seconds: f64) {
+    println!(
+        "calibration of the engine (unit reading: rad) on the baseline and the long types' averages, {seconds:.1} s:"
+    );
+    println!(
+        "  {:<38} {:>12} {:>12} {:>10}",
+        "target", "study", "model", "residual"
+    );
+    for r in &result.residuals {
+        println!(
+            "  {:<38} {:>12.6} {:>12.6} {:>+9.2}%",
+            r.name,
+            r.target,
+            r.model,
+            100.0 * r.residual
         );
     }
     println!(
-        "  objective {:.6}, {} iterations, {} engine runs, accepted (|r| ≤ 15 % on t_r, t_e, peak, Δω_max): {}",
-        result.objective, result.iterations, result.evaluations, result.accepted
+        "  objective {:.6}, {} degrees of freedom, {} iterations, {} engine runs, accepted (baseline |r| ≤ 5 %, type changes within 10 points): {}",
+        result.objective,
+        result.degrees_of_freedom,
+        result.iterations,
+        result.evaluations,
+        result.accepted
     );
-    for (k, v) in &result.fitted {
-        println!("  fitted {:<24} {:.6e}", k.key(), v);
+    for f in &result.fitted {
+        println!(
+            "  fitted {:<30} {:.6e} in [{:e}, {:e}]{}{}",
+            f.name,
+            f.value,
+            f.lower,
+            f.upper,
+            f.at_bound
+                .as_ref()
+                .map(|b| format!(" AT THE {b} BOUND"))
+                .unwrap_or_default(),
+            f.relative_std
+                .map(|s| format!(", relative std {:.3}", s))
+                .unwrap_or_default()
+        );
     }
-    println!("wrote {}", out.display());
-    Ok(0)
+    let id = &result.identifiability;
+    println!(
+        "  identifiability: singular values {:?}, condition number {:.3e}",
+        id.singular_values
+            .iter()
+            .map(|v| format!("{v:.3e}"))
+            .collect::<Vec<_>>(),
+        id.condition_number
+    );
+    for l in &result.leave_one_type_out {
+        println!("  leave out {}:", l.type_name);
+        for r in &l.predicted {
+            println!(
+                "    {:<36} study {:>+8.2}% predicted {:>+8.2}% residual {:>+8.2}%",
+                r.name,
+                100.0 * r.target,
+                100.0 * r.model,
+                100.0 * r.residual
+            );
+        }
+    }
 }

@@ -57,6 +57,9 @@ pub fn run_json(
             "first_stage_limit_margin": r.metrics.first_stage_limit_margin,
             "saturation_episodes": r.metrics.saturation_episodes,
             "saturation_time_s": r.metrics.saturation_time_s,
+            // The engagement time read out with half and double its window and its dwell
+            // (the read-out settings never change the run itself).
+            "engagement_time_readout": r.metrics.engagement_time_readout,
         })
     });
     serde_json::json!({
@@ -236,6 +239,20 @@ pub fn simulate(path: &Path, spec: &str, json: bool, trace: Option<&Path>) -> Re
             f(&m["max_speed_difference_rad_s"]),
             f(&m["peak_clutch_torque_n_m"])
         );
+        if let Some(r) = &run {
+            let ro = &r.metrics.engagement_time_readout;
+            let ms =
+                |v: Option<f64>| v.map_or("not held".to_string(), |t| format!("{:.2}", t * 1e3));
+            println!(
+                "  engagement time read-out (window {} rad/s, dwell {} ms): {} ms at half the window, {} ms at double, {} ms at half the dwell, {} ms at double",
+                ro.window_rad_s,
+                ro.hold_s * 1e3,
+                ms(ro.half_window_s),
+                ms(ro.double_window_s),
+                ms(ro.half_hold_s),
+                ms(ro.double_hold_s)
+            );
+        }
         if let Some(r) = &run {
             println!(
                 "  solver: {} steps, {} rejected, {} RHS evaluations; engine wall time {:.2} ms",

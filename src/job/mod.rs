@@ -137,7 +137,7 @@ struct Analyses {
 }
 
 /// The calibration sidecar (`<included parameter file>.json`) and the file it belongs to.
-type CalibrationSidecar = Option<(serde_json::Value, PathBuf)>;
+type CalibrationSidecar = Option<(model::calibration::CalibrationRecord, PathBuf)>;
 
 /// Everything the report steps read.
 struct Results<'a> {
@@ -257,7 +257,7 @@ fn select(
 fn calibration_sidecar(study: &Study) -> CalibrationSidecar {
     study.includes.iter().find_map(|inc| {
         let text = std::fs::read_to_string(inc.with_extension("json")).ok()?;
-        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        let v: model::calibration::CalibrationRecord = serde_json::from_str(&text).ok()?;
         Some((v, inc.clone()))
     })
 }
@@ -282,17 +282,14 @@ fn analyse(
         seed,
     } = *job;
     let (eps, chosen_idx, runner_idx) = (choice.eps, choice.chosen_idx, choice.runner_idx);
-    let fitted: Vec<String> = calibration
+    let fitted: &[model::calibration::FittedParam] = calibration
         .as_ref()
-        .and_then(|(v, _)| v["fitted"].as_array())
-        .into_iter()
-        .flatten()
-        .filter_map(|p| p["name"].as_str().map(str::to_string))
-        .collect();
+        .map(|(v, _)| v.fitted.as_slice())
+        .unwrap_or_default();
 
     // Robustness, sensitivity and manufacturing scatter: the whole search re-run under changed
     // inputs (through the cache), see `crate::decision`.
-    let inputs = crate::decision::inputs(problem, &fitted, study.search.robustness_spread)?;
+    let inputs = crate::decision::inputs(problem, fitted, study.search.robustness_spread)?;
     let nominal_design = chosen_idx.map(|ci| outcome.records[ci].record.design.clone());
     let searcher = crate::decision::Searcher {
         problem,

@@ -44,15 +44,13 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
         .map(|i| &outcome.records[i].record.outcome);
     let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
     let front_set: BTreeSet<usize> = outcome.front.iter().copied().collect();
+    // The baseline's residuals: the calibration's resolution on the quantities the rule reads.
     let residual_max = calibration.as_ref().and_then(|(v, _)| {
-        v["residuals"]
-            .as_array()?
+        v.residuals
             .iter()
             .filter_map(|r| {
-                Some((
-                    r["relative"].as_f64()?.abs(),
-                    r["name"].as_str()?.to_string(),
-                ))
+                let name = r.name.strip_prefix("baseline.")?;
+                Some((r.residual.abs(), name.to_string()))
             })
             .max_by(|a, b| a.0.total_cmp(&b.0))
     });

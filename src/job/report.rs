@@ -169,44 +169,63 @@ fn statics_rows(statics: &StaticsReport) -> Vec<ri::StaticsRow> {
         .collect()
 }
 
-/// The calibration's objective, optimiser, fitted parameters and residuals, from its sidecar.
+/// The calibration's objective, optimiser, fitted parameters, residuals, identifiability and
+/// leave-one-type-out checks, from its sidecar.
 fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
     let calibration = &r.calibration;
-    calibration.as_ref().map(|(v, _)| ri::CalibrationInfo {
-        objective: v["objective"].as_str().unwrap_or("").to_string(),
-        optimiser: v["optimiser"].as_str().unwrap_or("").to_string(),
-        parameters: v["fitted"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|p| {
-                let name = p["name"].as_str().unwrap_or("").to_string();
-                let unit = name
-                    .rsplit_once('_')
-                    .map(|_| crate::decision::unit_of_key(&name))
-                    .unwrap_or_default();
-                ri::CalibrationParameter {
-                    value: p["value"].as_f64().unwrap_or(f64::NAN),
-                    name,
-                    unit,
-                }
-            })
-            .collect(),
-        residuals: v["residuals"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|r| {
-                let name = r["name"].as_str().unwrap_or("").to_string();
-                ri::Residual {
-                    unit: crate::decision::unit_of_key(&name),
-                    name,
-                    target: r["target"].as_f64().unwrap_or(f64::NAN),
-                    model: r["model"].as_f64().unwrap_or(f64::NAN),
-                    relative: r["relative"].as_f64().unwrap_or(f64::NAN),
-                }
-            })
-            .collect(),
+    calibration.as_ref().map(|(v, _)| {
+        let id = &v.identifiability;
+        ri::CalibrationInfo {
+            objective: v.objective.clone(),
+            optimiser: v.optimiser.clone(),
+            parameters: v
+                .fitted
+                .iter()
+                .map(|p| ri::CalibrationParameter {
+                    value: p.value,
+                    unit: crate::decision::unit_of_key(&p.name),
+                    name: p.name.clone(),
+                    bounds: Some((p.lower, p.upper)),
+                    at_bound: p.at_bound.clone(),
+                    relative_std: p.relative_std,
+                })
+                .collect(),
+            residuals: v
+                .residuals
+                .iter()
+                .map(|r| ri::Residual {
+                    unit: if r.name.starts_with("baseline.") {
+                        crate::decision::unit_of_key(&r.name)
+                    } else {
+                        "change against the baseline".to_string()
+                    },
+                    name: r.name.clone(),
+                    target: r.target,
+                    model: r.model,
+                    relative: r.residual,
+                })
+                .collect(),
+            degrees_of_freedom: Some(v.degrees_of_freedom),
+            identifiability: Some(format!(
+                "singular values of the weighted residuals' Jacobian in ln p {}, condition number {:.3e}",
+                id.singular_values
+                    .iter()
+                    .map(|s| format!("{s:.3e}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                id.condition_number
+            )),
+            leave_one_out: v
+                .leave_one_type_out
+                .iter()
+                .flat_map(|l| l.predicted.iter())
+                .map(|r| ri::LeaveOneOutRow {
+                    name: r.name.clone(),
+                    study_change: r.target,
+                    predicted_change: r.model,
+                })
+                .collect(),
+        }
     })
 }
 
@@ -535,7 +554,7 @@ fn assumptions(problem: &ClutchProblem) -> Vec<String> {
         format!("Speed scale: {}.", crate::shared::speed_scale_note(problem)),
         start_angle_note(&problem.scenario),
         "Sprags in contact are reduced quasi-statically (contact modes ~100 kHz vs ring mode tens of Hz); ring bending is coupled between the loaded sprags at their slot angles; rings are rigid bodies; explicit Dormand–Prince 5(4) with event location.".into(),
-        format!("Calibrated on the baseline engagement only ({} reading, the run's speed scale; five unknowns against five targets, so the residuals are ≈ 0 and say nothing of the model's adequacy): I_o = {:.4e} kg·m², T_L = {:.3} N·m, T_m = {:.3} N·m, baseline critical speed ω_c0 = {:.1} rad/s, restitution e = {:.3}; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.motor_torque_n_m, e.baseline_critical_speed_rad_s, e.restitution, e.inner_inertia_kg_m2),
+        format!("Calibrated on the baseline engagement only ({} reading, the run's speed scale; five unknowns against five targets, so the residuals are ≈ 0 and say nothing of the model's adequacy): I_o = {:.4e} kg·m², T_L = {:.3} N·m, T_m = {:.3} N·m, baseline critical speed ω_c0 = {:.1} rad/s, contact viscous time τ = {:.3e} s; I_i = {:.2e} kg·m² assumed.", problem.setup.study.unit_reading.tag(), e.outer_inertia_kg_m2, e.load_torque_n_m, e.motor_torque_n_m, e.baseline_critical_speed_rad_s, e.contact_viscous_time_s, e.inner_inertia_kg_m2),
         "Contact damping is Hunt–Crossley per contact episode, χ = (1 − e)/v⁻ with v⁻ the approach rate when the contact was made (floored at the lock-up tolerance): a hard impact is lightly damped, a gentle one heavily. A set that popped over drops back to its touch attitude when the slip ends (its elastic energy is lost in the flip).".into(),
         format!("Lift budget B = take-up of 15 baseline sprags at the design torque (the study's static table is the loaded limit state); installed attitude follows from it. Ring sizes assumed: outer ring outer radius {:.1} mm, inner ring bore {:.1} mm, width {:.2} mm.", p.rings.outer_ring_outer_radius_m * 1e3, p.rings.inner_ring_bore_radius_m * 1e3, p.rings.ring_width_m * 1e3),
         if declared_treq {
@@ -574,7 +593,7 @@ fn reference_rows(
     study: &optimizer::study::Study,
     base: Option<&Outcome>,
     statics: &StaticsReport,
-    calibration: Option<&(serde_json::Value, PathBuf)>,
+    calibration: Option<&(model::calibration::CalibrationRecord, PathBuf)>,
 ) -> Vec<ri::ReferenceComparison> {
     let b = |k: &str| base.and_then(|o| o.metrics.get(k).copied());
     // The baseline type's statics (the first of the catalogue); a non-finite value is absent.
@@ -617,8 +636,9 @@ fn reference_rows(
         ),
     ];
     if let Some((v, path)) = calibration {
-        for r in v["residuals"].as_array().into_iter().flatten() {
-            let (Some(name), Some(target)) = (r["name"].as_str(), r["target"].as_f64()) else {
+        for r in &v.residuals {
+            // The baseline's targets only: a type's target is a change, not a baseline value.
+            let Some(name) = r.name.strip_prefix("baseline.") else {
                 continue;
             };
             // The calibration names the engine's metric; the study's outcome its objective.
@@ -626,14 +646,20 @@ fn reference_rows(
                 "peak_outer_accel_rad_s2" => "peak_accel_rad_s2",
                 other => other,
             };
+            let model = b(metric).or_else(|| (name == "rebond_speed_rad_s").then_some(r.model));
             rows.push(row(
                 &format!("{} (baseline)", metric_label(metric)),
-                target,
-                b(metric),
+                r.target,
+                model,
                 &crate::decision::unit_of_key(name),
                 format!(
-                    "calibration target ({}), baseline run of this study",
-                    path.display()
+                    "calibration target ({}), {}",
+                    path.display(),
+                    if b(metric).is_some() {
+                        "baseline run of this study"
+                    } else {
+                        "the calibration's baseline run (not an objective of this study)"
+                    }
                 ),
             ));
         }

@@ -1,7 +1,9 @@
-//! Per-sprag dynamic engagement engine, v3 (PHYSICS.md §5, §5a): the study's engagement run
-//! (outer ring spun up and speed-driven in overrun, inner ring spinning up, release at 90 %,
-//! engagement under a constant load) for any sprag layout, with per-sprag contact states
-//! gated by **speed** (the centrifugal lift-off moment balance), not by a common free play.
+//! Per-sprag dynamic engagement engine, v4 (PHYSICS.md §5, §5a, §5b): the study's engagement
+//! run (outer ring spun up and speed-driven in overrun, inner ring spinning up, release at
+//! 90 %, engagement under a constant load) for any sprag layout, with per-sprag contact states
+//! gated by **speed** (each sprag's own centrifugal lift-off balance at its own gravity phase),
+//! sprags coupled through **one cage** (pocket push), and contact damping from material
+//! constants. Nothing is averaged over a type.
 //!
 //! # Unit reading: "rad"
 //!
@@ -17,23 +19,30 @@
 //! works on the **run's** scale: the energising (spring) moment of the lift-off model
 //! ([`crate::liftoff`], calibrated to the band's shape) is scaled by one factor so that the
 //! baseline sprag's critical speed at rest is [`EngineParams::baseline_critical_speed_rad_s`],
-//! which the calibration fits to the baseline run's 1900 rad/s re-bond (baseline data only).
-//! Every type's spring moment is scaled by the same factor, so the long types' thresholds
-//! follow from the model's own Δ-dependence (≈ +2 % per 0.005 mm). The gravity and Euler
-//! moments are the lift-off model's, unscaled. The wear check uses the same scale.
+//! which the calibration fits (the baseline's first re-bond at 1900 rad/s is one of its
+//! targets). Every type's spring moment is scaled by the same factor, so the long types'
+//! thresholds follow from the model's own Δ-dependence (≈ +2 % per 0.005 mm). The gravity and
+//! Euler moments are the lift-off model's, unscaled. The wear check uses the same scale.
 //!
 //! # Model
 //!
-//! **Rings.** Inner ring (I_i) under a constant motor torque T_m; outer ring (I_o) speed-
-//! driven along a spin-up ramp to ω_o0, held there until ω_i = r·ω_o (r = 0.9), then free under
-//! the constant load T_L and the clutch torque T_c: `I_i ω̇_i = T_m − T_c`,
-//! `I_o ω̇_o = T_c − T_L`. Cage and sprags ride with the outer ring: the centrifugal speed is
-//! ω_o, the gravity phase of slot k is `cos(2πk/n + φ_o)`, φ_o the outer ring's angle.
+//! **Rings and cage.** Inner ring (I_i) under a constant motor torque T_m; outer ring (I_o)
+//! speed-driven along a spin-up ramp to ω_o0, held there until ω_i = r·ω_o (r = 0.9), then
+//! free under the constant load T_L and the clutch torque T_c. The cage (I_c, sprags
+//! included) is one rotating body: it rides with the outer ring while no sprag is wedged
+//! (the unloaded sprags' outer contacts hold it; their friction capacity is hundreds of
+//! times what its inertia needs), and rolls with the wedged sprags while any is,
+//! `ω_c = ω_o + f Δω`, `f = (r_o/R_o)/(r_i/R_i + r_o/R_o)` (rolling at both races). Its
+//! inertia enters the ring equations through that kinematics (a 2 × 2 mass matrix), its oil
+//! drag `c_d (ω_c − ω_o)` acts on both rings through it, and a change of kinematics is a
+//! perfectly plastic exchange of momentum (the loss booked). The sprags' centrifugal speed is
+//! the cage's, their Euler term the cage's acceleration, and slot k's gravity phase is
+//! `cos(2πk/n + φ_c)`, φ_c the cage angle (a state).
 //!
 //! **Per-sprag contact state** (each change a located event, per slot):
-//! - *lifted*: the lift-off balance `M = M_T + g_k M_G + M_E(ω̇_o) − m r_G L_c ω_o²` is
+//! - *lifted*: its own lift-off balance `M_k = M_T + g_k M_G + M_E(ω̇_c) − m r_G L_c ω_c²` is
 //!   negative (centrifugal wins); no contact;
-//! - *rubbing*: on the inner race, held by its spring with the normal force `M / l`,
+//! - *rubbing*: on the inner race, held by its spring with the normal force `M_k / l`,
 //!   unloaded; in overrun it drags `μ_k N R_i` (wear), it follows the gap;
 //! - *wedged*: the inner race overtakes (Δω > 0): the sprag rolls from its touch attitude
 //!   θ_t (where it just spans the gap, centrifugal growth included) by the wind-up
@@ -45,12 +54,17 @@
 //! - *popped over*: every loaded sprag at its limit while the inner race still overtakes:
 //!   the clutch torque is saturated and the races slip (the study's overload deflection).
 //!
-//! Transitions: lifted → rubbing/wedged when M turns positive (*re-bond*; wedged if Δω > 0);
-//! rubbing → lifted when M turns negative (*detach*); rubbing → wedged when Δω turns positive
-//! (*first sync* or later); wedged → rubbing when u returns to 0 (*unload*; lifted at once if
-//! M < 0); wedged → at limit at u = u_lim (*limit*); at limit → wedged when Δω reverses
-//! (*regrip*). A loaded sprag does not lift: its contact force holds it. There is no common
-//! free play and no cage gate: the cage stop only bounds a lifted sprag's tilt.
+//! Transitions: lifted → rubbing/wedged when M_k turns positive (*re-bond*; wedged if Δω > 0);
+//! lifted → wedged when the cage pushes it (*pocket push*: the cage follows the most wound-up
+//! loaded sprag, and a sprag's attitude may lag that sprag's by at most the pocket free play
+//! [`EngineParams::pocket_free_play_rad`]; past it the pocket wall forces it onto the inner
+//! race, whatever its balance); rubbing → lifted when M_k turns negative (*detach*); rubbing
+//! → wedged when Δω turns positive (*first sync* or later); wedged → rubbing when u returns
+//! to 0 (*unload*; lifted at once if M_k < 0); wedged → at limit at u = u_lim (*limit*); at
+//! limit → wedged when Δω reverses (*regrip*). A sprag that joins while the races slip
+//! (re-bond or push) starts from zero interference at the relative rotation and speed it
+//! meets: its contact law carries the impact that follows (a second-stage impact where the
+//! physics makes one). A loaded sprag does not lift: its contact force holds it.
 //!
 //! **Load solve, ring bending coupled.** The loaded sprags' local approaches x solve
 //! `x + C F(x) = d` with F the local contact + strut law and `C = B + c_g 1 1ᵀ`, B the
@@ -58,35 +72,47 @@
 //! ([`SpragCompliance::ring_bending_influence_m_per_n`]) and c_g the Lamé ring growth: the
 //! statics' load sharing, solved by a semismooth Newton warm-started from the last solution
 //! in every right-hand-side evaluation (F = 0 for x ≤ 0, so an opened contact carries
-//! nothing). Layout therefore matters through ring bending (and through each slot's gravity
-//! phase), no more. The elastic torque is `Σ N_k ∂d_k/∂ψ` (virtual work).
+//! nothing). The elastic torque is `Σ N_k ∂d_k/∂ψ` (virtual work).
 //!
-//! **Damping**: Hunt–Crossley on the local approach, `N = N_el (1 + 1.5 χ ẋ)`,
-//! `χ = (1 − e)/v_ref` from a coefficient of restitution e in a physical range, limited so a
-//! contact never pulls; enters the torque as a Rayleigh force `N_d ∂x/∂ψ` (power ≥ 0).
+//! **Damping, material constants only**: `N = N_el (1 + 1.5 α ẋ) + τ k ẋ` on the local
+//! approach: Hunt–Crossley with a constant α (s/m, a material constant, steel 0.08–0.32), so
+//! an impact at approach speed v⁻ has e ≈ 1 − α v⁻, plus a viscous (Kelvin–Voigt) part with
+//! the retardation time τ = c/k of the lubricated contact, the damping of a contact that
+//! closes slowly; limited so a contact never pulls; it enters the torque as a Rayleigh force
+//! `N_d ∂x/∂ψ` (power ≥ 0). No read-out setting enters the equations.
 //! **Friction**: tan V ≤ tan V_lim = 0.063 < μ_s, so a wedged inner contact always grips
 //! (no slide state); slip happens only at the limit and while rubbing.
 //!
 //! Why quasi-static sprags: the radial contact mode of a sprag is ~100 kHz against a ring mode
 //! of tens of Hz (`examples/engine_measurements.rs`); the tilt of a lifted sprag is not
-//! integrated (it rests at the cage stop), its return is taken as instantaneous.
+//! integrated (it rests at the cage stop), its return is taken as instantaneous. Sprag–sprag
+//! contact is not modelled: the pocket push already moves every unloaded sprag with the cage,
+//! which is what the sprags' touching each other would add at this level of detail.
 //!
 //! # Numerics
 //!
-//! State (ψ, ω_i, Δω, φ_o) plus energy quadratures (damping, slip, motor, load, drives,
-//! centrifugal exchange). Dormand–Prince 5(4) with dense output (`engine/dopri.rs`); every
-//! mode change only at a located event (Illinois on the dense output, state placed on the
-//! event's new side); `Dopri5::step` returns why it stopped. Largest step 0.5 ms so the gravity
-//! phase (one revolution ≈ 3 ms) is sampled finely. Runs are deterministic (no parallelism,
-//! no hash maps, pure right-hand side with a bitwise memo): reruns are bit-identical.
+//! State (ψ, ω_i, Δω, φ_c) plus energy quadratures (damping, slip, motor, load, drives,
+//! centrifugal exchange, cage losses). Dormand–Prince 5(4) with dense output
+//! (`engine/dopri.rs`); every mode change only at a located event (Illinois on the dense
+//! output, state placed on the event's new side); `Dopri5::step` returns why it stopped.
+//! Largest step 0.5 ms so the gravity phase (one revolution ≈ 3 ms) is sampled finely. Runs
+//! are deterministic (no parallelism, no hash maps, pure right-hand side with a bitwise memo):
+//! reruns are bit-identical.
 //!
-//! # Metrics (after the first synchronisation t_s)
+//! # Metrics (after the first synchronisation t_s): read-outs of the run
 //!
-//! `t_r` (to the Δω maximum, on the dense output), `t_e` (entry into the lock-up window that
-//! was then held `lockup_hold_s`), peak |ω̇_o|, Δω_max, peak torque, pop-over episodes; the
-//! re-bond speed; the first-stage limit margin of mixed layouts (the dynamic minimum-count
-//! check); per sprag: peak forces and p0, limit margin, first load, limit episodes, rubbing
-//! time, detach/re-bond counts; and `episodes`, the run's events in time order.
+//! `t_r` (to the Δω maximum, on the dense output), `t_e` (entry into the lock-up window
+//! `|Δω| < max(lockup_tolerance_rad_s, lockup_relative_tolerance · Δω_max)` after the first
+//! load, held to the end of the run and at least `lockup_hold_s`, read from Δω samples at
+//! eight points of every step; the run goes on until the window at half the tolerance was
+//! held `lockup_hold_s + settle_s`, and no read-out ever stops or shortens a step, so the
+//! trajectory is the same whatever the read-out settings), with its sensitivity to them
+//! ([`EngagementReadout`]: t_e at half and double the window and the dwell); peak ω̇_o,
+//! Δω_max, peak torque, pop-over episodes; the re-bond speed; the first-stage limit margin of
+//! mixed layouts (the dynamic minimum-count check); per sprag: peak forces and p0, limit
+//! margin, first load, limit episodes, rubbing time, detach/re-bond counts; and `episodes`,
+//! the run's events in time order (with the cage angle, so each sprag's gravity phase can be
+//! read).
 //!
 //! [`scenarios`] holds the lift-off test and the impact scenario on the same state machine.
 //! [`ENGINE_VERSION`] goes into cache keys.
@@ -119,8 +145,8 @@ pub use chain::ChainCompliance;
 pub use compliance::{ProvisionalCompliance, SpragCompliance};
 pub use params::{EngineError, EngineParams, Scenario, SolverSettings};
 pub use result::{
-    EnergyBalance, Episode, EpisodeKind, EventCounts, Metrics, RunResult, SolverStats, SpragResult,
-    SpragState, Trace, TracePoint,
+    EnergyBalance, EngagementReadout, Episode, EpisodeKind, EventCounts, Metrics, RunResult,
+    SolverStats, SpragResult, SpragState, Trace, TracePoint,
 };
 pub use run::simulate;
 pub use scenarios::{LiftoffResult, LiftoffTest, ReleaseStage, SlotRelease, impact, liftoff_test};
@@ -130,7 +156,7 @@ use crate::geometry::{ClutchGeometry, SpragGeometry};
 use params::Problems;
 
 /// Version of the engine's results; part of every cache key. Bump whenever results change.
-pub const ENGINE_VERSION: &str = "engine-3";
+pub const ENGINE_VERSION: &str = "engine-4";
 
 /// Sprag layout of one design: the types and which type sits in each slot.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

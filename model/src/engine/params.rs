@@ -69,12 +69,37 @@ pub struct EngineParams {
     /// baseline's re-bond at 1900 rad/s, see [`crate::calibration`]); this is the one speed
     /// scale of the engine (README "Speed scale").
     pub baseline_critical_speed_rad_s: f64,
-    /// Coefficient of restitution e of a sprag–race contact (–), in the physical range
-    /// [0.2, 0.95]: Hunt–Crossley damping `N = N_el (1 + 1.5 χ ẋ)` with `χ = (1 − e)/v⁻`,
-    /// v⁻ the approach rate when the contact episode began (floored at the rate of the
-    /// lock-up tolerance). An impact at speed is lightly damped, a contact made gently is
-    /// heavily damped, as in Hunt and Crossley's law. Calibrated.
-    pub restitution: f64,
+    /// Hunt–Crossley damping constant α of a sprag–race contact (s/m): the contact force is
+    /// `N = N_el (1 + 1.5 α ẋ) + τ k ẋ` (ẋ the local approach rate, k the local stiffness).
+    /// α is a material constant: 0.08–0.32 s/m for steel, bronze and ivory (Hunt & Crossley,
+    /// J. Appl. Mech. 42, 1975, from Goldsmith's impact data); an impact at approach speed v⁻
+    /// then has the restitution e ≈ 1 − α v⁻, and a contact that closes slowly is barely
+    /// damped by this term. Default 0.2 (middle of the range; fixed: at the engagement's
+    /// approach speeds, ≤ 0.04 m/s, it damps ≤ 1 % of the elastic force, and a fit with it free
+    /// left it unidentified).
+    pub contact_damping_s_per_m: f64,
+    /// Viscous (Kelvin–Voigt) retardation time τ of the lubricated contact (s): the oil film
+    /// and the structure's loss, `τ k ẋ`, the damping of contacts that close at a near-zero
+    /// approach speed, where Hunt–Crossley gives almost none. Its loss factor at the engaged
+    /// clutch's torsional mode (ω ≈ 100–300 rad/s) is η = ω τ. Bounds [1e-5, 1e-2] s: the
+    /// study's multibody "impact" contact has a damping it does not print, and multibody
+    /// practice sets the damping coefficient at 0.1–1 % of the stiffness per mm/s, i.e.
+    /// τ = c/k ≈ 1e-3–1e-2 s; the lower end reaches a dry steel contact. Calibrated (it lands
+    /// at 9.1e-3 s, near the upper bound: the fit wants a heavily damped contact).
+    pub contact_viscous_time_s: f64,
+    /// Free play of a sprag in its cage pocket, as sprag attitude (rad): an unloaded sprag's
+    /// attitude may lag the attitude of the most wound-up loaded sprag by at most this; at
+    /// that lag the pocket wall pushes it onto the inner race whatever its moment balance.
+    /// Bounds [0.005, 0.5] rad (a pocket clearance of a few µm to ≈ 0.3 mm at the sprag's
+    /// ≈ 0.6 mm cage lever; assumed, stated). Calibrated (0.14 rad).
+    pub pocket_free_play_rad: f64,
+    /// Polar inertia of the cage with its sprags I_c (kg·m²). Default 3e-6 (derived: a steel
+    /// cage of ≈ 10 g and 15 sprags of ≈ 1 g at the 11 mm pitch radius).
+    pub cage_inertia_kg_m2: f64,
+    /// Oil drag of the cage against the outer ring (N·m·s per rad/s of relative speed).
+    /// Default 1e-5 (assumed: a thin oil film between the cage rims and the outer race; it
+    /// acts only while the cage rolls with wedged sprags and so turns relative to the ring).
+    pub cage_drag_n_m_s: f64,
     /// Static friction coefficient μ_s at the inner contact (grip check `tan V ≤ μ_s`).
     /// Default 0.10 (handbook: lubricated hardened steel 0.08–0.11).
     pub static_friction: f64,
@@ -90,17 +115,23 @@ impl Default for EngineParams {
 }
 
 impl EngineParams {
-    /// Parameters of the default calibration: the result of the calibration module's
-    /// `CalibrationSetup::study_baseline` fit with the default clutch, reproduced bit for bit
-    /// by its test `default_calibration_is_reproduced_and_accepted` (the calibration module
-    /// re-exports them as `DEFAULT_CALIBRATED`; it depends on the engine, not the reverse).
+    /// Parameters of the default calibration: the result of `optimize calibrate
+    /// studies/calibration/baseline.toml` (the same numbers as
+    /// `studies/calibration/baseline_fit.toml`; the calibration module's test
+    /// `default_calibration_is_a_local_optimum` checks that no free parameter moved by ±10 %
+    /// lowers its objective; the module re-exports them as `DEFAULT_CALIBRATED`; it depends on
+    /// the engine, not the reverse).
     pub const DEFAULT_CALIBRATED: EngineParams = EngineParams {
         inner_inertia_kg_m2: 4.7e-3,
-        outer_inertia_kg_m2: 0.005196381378785082,
-        motor_torque_n_m: 12.076946464032824,
-        load_torque_n_m: 7.739037243694797,
-        baseline_critical_speed_rad_s: 1864.354024804106,
-        restitution: 0.8056962431002117,
+        outer_inertia_kg_m2: 0.004710380255351181,
+        motor_torque_n_m: 19.058791607780098,
+        load_torque_n_m: 8.676665992236112,
+        baseline_critical_speed_rad_s: 1851.9387453551115,
+        contact_damping_s_per_m: 0.2,
+        contact_viscous_time_s: 0.009074530940411827,
+        pocket_free_play_rad: 0.1398274319766237,
+        cage_inertia_kg_m2: 3e-6,
+        cage_drag_n_m_s: 1e-5,
         static_friction: 0.10,
         kinetic_friction: 0.08,
     };
@@ -121,11 +152,14 @@ impl EngineParams {
             "params.baseline_critical_speed_rad_s",
             self.baseline_critical_speed_rad_s,
         );
-        p.check(
-            self.restitution.is_finite() && self.restitution > 0.0 && self.restitution <= 1.0,
-            "params.restitution",
-            format!("must be in (0, 1], got {}", self.restitution),
+        p.non_negative(
+            "params.contact_damping_s_per_m",
+            self.contact_damping_s_per_m,
         );
+        p.non_negative("params.contact_viscous_time_s", self.contact_viscous_time_s);
+        p.non_negative("params.pocket_free_play_rad", self.pocket_free_play_rad);
+        p.non_negative("params.cage_inertia_kg_m2", self.cage_inertia_kg_m2);
+        p.non_negative("params.cage_drag_n_m_s", self.cage_drag_n_m_s);
 
         p.positive("params.static_friction", self.static_friction);
         p.non_negative("params.kinetic_friction", self.kinetic_friction);
@@ -162,8 +196,16 @@ pub struct Scenario {
     /// Inner ring speed at t = 0 (rad/s). Default 1600 (assumed; only shifts the spin-up,
     /// which is integrated exactly in a few steps).
     pub initial_inner_speed_rad_s: f64,
-    /// Lock-up window: |Δω| below this (rad/s). Default 0.5 (assumed).
+    /// Lock-up window: |Δω| below this (rad/s). Default 0.5 (assumed). A read-out setting:
+    /// it reads the run and never enters the equations of motion (the trace is the same at
+    /// any value; the run only goes on until the window at half this value has been held
+    /// `lockup_hold_s + settle_s`, so that the read-out at half and at double the tolerance
+    /// can be reported beside the nominal one).
     pub lockup_tolerance_rad_s: f64,
+    /// Lock-up window relative to the run's maximum speed difference: the window is
+    /// `max(lockup_tolerance_rad_s, lockup_relative_tolerance · Δω_max)`. Default 0 (the
+    /// absolute window alone). A read-out setting, like the absolute one.
+    pub lockup_relative_tolerance: f64,
     /// Lock-up: |Δω| must stay inside the window this long (s). Default 5 ms (assumed).
     pub lockup_hold_s: f64,
     /// Run on this long after lock-up is confirmed (s). Default 5 ms.
@@ -196,6 +238,7 @@ impl Default for Scenario {
             release_ratio: 0.9,
             initial_inner_speed_rad_s: 1600.0,
             lockup_tolerance_rad_s: 0.5,
+            lockup_relative_tolerance: 0.0,
             lockup_hold_s: 5e-3,
             settle_s: 5e-3,
             max_engagement_s: 0.3,
@@ -252,6 +295,12 @@ impl Scenario {
         p.positive(
             "scenario.lockup_tolerance_rad_s",
             self.lockup_tolerance_rad_s,
+        );
+        p.check(
+            self.lockup_relative_tolerance.is_finite()
+                && (0.0..1.0).contains(&self.lockup_relative_tolerance),
+            "scenario.lockup_relative_tolerance",
+            format!("must be in [0, 1), got {}", self.lockup_relative_tolerance),
         );
         p.positive("scenario.lockup_hold_s", self.lockup_hold_s);
         p.non_negative("scenario.settle_s", self.settle_s);

@@ -27,9 +27,13 @@ pub struct Metrics {
     pub first_stage_limit_margin: Option<f64>,
     /// Response time t_r (s): first synchronisation → maximum of Δω = ω_i − ω_o after it.
     pub response_time_s: Option<f64>,
-    /// Engagement time t_e (s): first synchronisation → entry into the lock-up window that
-    /// was then held for `lockup_hold_s`.
+    /// Engagement time t_e (s): first synchronisation → entry into the lock-up window
+    /// (`|Δω| < max(lockup_tolerance_rad_s, lockup_relative_tolerance · Δω_max)`, after the
+    /// first sprag took load) that was then held to the end of the run and at least
+    /// `lockup_hold_s`. A read-out of the run: its settings never enter the equations.
     pub engagement_time_s: Option<f64>,
+    /// The engagement time's sensitivity to its read-out settings.
+    pub engagement_time_readout: EngagementReadout,
     /// Peak outer-ring angular acceleration ω̇_o after the first synchronisation (rad/s²),
     /// the impact on the output (largest positive value; the free deceleration under the load
     /// is not an impact), from the right-hand side at every accepted step end, at both sides
@@ -46,6 +50,24 @@ pub struct Metrics {
     pub saturation_time_s: f64,
     /// End time of the run (s).
     pub end_time_s: f64,
+}
+
+/// The engagement time read out with other settings from the same run (s after the first
+/// synchronisation; None where that window was not held in the run).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EngagementReadout {
+    /// The nominal window (rad/s).
+    pub window_rad_s: f64,
+    /// The nominal dwell (s).
+    pub hold_s: f64,
+    /// t_e with half the window.
+    pub half_window_s: Option<f64>,
+    /// t_e with double the window.
+    pub double_window_s: Option<f64>,
+    /// t_e with half the dwell.
+    pub half_hold_s: Option<f64>,
+    /// t_e with double the dwell.
+    pub double_hold_s: Option<f64>,
 }
 
 /// State of one sprag.
@@ -103,8 +125,11 @@ pub enum EpisodeKind {
     /// The races stopped slipping (Δω reversed): sprags at their limit re-grip there; a set
     /// that popped over drops back to its touch attitude (its elastic energy lost in the flip).
     Regrip,
-    /// Lock-up confirmed (at the time the window was entered).
+    /// Lock-up (at the time the window was entered; read out after the run).
     LockUp,
+    /// A lifted sprag pushed onto the inner race by its cage pocket (the cage follows the
+    /// most wound-up loaded sprag).
+    PocketPush,
 }
 
 /// One event of a run, in time order.
@@ -121,6 +146,10 @@ pub struct Episode {
     pub omega_inner_rad_s: f64,
     /// Outer ring speed (rad/s).
     pub omega_outer_rad_s: f64,
+    /// Cage angle (rad): slot k's gravity phase is `2πk/n` plus it. None for the lock-up,
+    /// which is read out after the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cage_angle_rad: Option<f64>,
 }
 
 /// Per-sprag results.
@@ -194,6 +223,11 @@ pub struct EventCounts {
     pub lock_window_leave: u32,
     /// Lock-up confirmed.
     pub lock_up: u32,
+    /// Lifted sprags pushed onto the inner race by their cage pocket.
+    pub pocket_push: u32,
+    /// Changes of the cage's kinematics (riding with the outer ring / rolling with the
+    /// wedged sprags).
+    pub cage_mode: u32,
 }
 
 /// Solver statistics of one run.
@@ -220,10 +254,11 @@ pub struct SolverStats {
 }
 
 /// Energy balance over the engagement window `[first sync, end]` (or the whole run if it
-/// never synchronised): `ΔKE + ΔU = W_motor − W_load + W_drive − E_damp − E_slip + W_cf`.
+/// never synchronised): `ΔKE + ΔU = W_motor − W_load + W_drive − E_damp − E_slip − E_cage + W_cf`
+/// (KE of the rings and the cage).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EnergyBalance {
-    /// Change of ring kinetic energy (J).
+    /// Change of the kinetic energy of the rings and the cage (J).
     pub kinetic_change_j: f64,
     /// Change of stored elastic energy (J).
     pub elastic_change_j: f64,
@@ -237,6 +272,9 @@ pub struct EnergyBalance {
     pub damping_dissipation_j: f64,
     /// Slip dissipation (limit slip, saturation, friction sliding, overrun drag) (J), ≥ 0.
     pub slip_dissipation_j: f64,
+    /// Cage losses: its oil drag and the plastic exchange when it starts or stops rolling
+    /// with the wedged sprags (J), ≥ 0.
+    pub cage_dissipation_j: f64,
     /// Elastic energy change from the speed-dependent centrifugal gap growth (J).
     pub centrifugal_exchange_j: f64,
     /// Residual = left − right (J).

@@ -46,6 +46,16 @@ struct Track {
     sat_time: f64,
     sat_since: Option<f64>,
     lock_entry: Option<f64>,
+    /// When the first sprag took load after the first synchronisation.
+    contact_time: Option<f64>,
+    /// Δω after the first synchronisation, `(t, Δω)` at every accepted step end, at eight
+    /// points inside every step (dense output) and at every event: the lock-up read-out's
+    /// input (it reads the run; it never stops or shortens a step).
+    samples: Vec<(f64, f64)>,
+    /// Since when |Δω| has stayed inside the run's end window (half the lock-up window).
+    end_since: Option<f64>,
+    /// Samples already looked at by [`run_is_over`].
+    end_checked: usize,
     events: EventCounts,
     sprags: Vec<SpragTrack>,
     episodes: Vec<Episode>,
@@ -66,6 +76,7 @@ impl Track {
             slot,
             omega_inner_rad_s: y[WI],
             omega_outer_rad_s: w_outer(y),
+            cage_angle_rad: Some(y[PHI]),
         });
     }
 }
@@ -102,6 +113,10 @@ impl Track {
             sat_time: 0.0,
             sat_since: None,
             lock_entry: None,
+            contact_time: None,
+            samples: Vec::new(),
+            end_since: None,
+            end_checked: 0,
             events: EventCounts::default(),
             sprags: vec![
                 SpragTrack {
@@ -175,7 +190,6 @@ pub(crate) fn sprag_data(
         lift.spring_moment_n_m *= scale;
         out.push(SpragData {
             slot,
-            group: ti,
             theta_lim: geom.limit_attitude(),
             geom,
             angle: 2.0 * std::f64::consts::PI * slot as f64 / n as f64,
@@ -211,7 +225,7 @@ pub(crate) fn run(
         compliance,
         clutch.installed_gap_m,
         r_i,
-        1.5 * (1.0 - params.restitution),
+        1.5 * params.contact_damping_s_per_m,
         *params,
         *scenario,
         load_rtol,
@@ -270,13 +284,16 @@ pub(crate) fn run(
         }
         if was_engaged {
             observe_step(&mut tr, &mut eng, &st, &mut ybuf);
-            window_recheck(&mut tr, &mut eng, &st, &mut ybuf);
+            sample_step(&mut tr, &st, &mut ybuf);
         }
         let (t, y) = (st.t, st.y.clone());
         match outcome {
             StepOutcome::Step => {
                 if let Some(tc) = trace.as_mut() {
                     push_trace(tc, &mut eng, t, &y);
+                }
+                if run_is_over(&mut tr, &eng, t, scenario) {
+                    break;
                 }
             }
             StepOutcome::Event(i) => {
@@ -286,6 +303,7 @@ pub(crate) fn run(
                 let y = st.y.clone();
                 if eng.mode.phase == Phase::Engaged {
                     observe_point(&mut tr, &mut eng, t, &y);
+                    tr.samples.push((t, y[DW]));
                 }
                 if let Some(tc) = trace.as_mut() {
                     push_trace(tc, &mut eng, t, &y);
@@ -298,7 +316,7 @@ pub(crate) fn run(
                 if let Some(tc) = trace.as_mut() {
                     push_trace(tc, &mut eng, t, &y);
                 }
-                if at_stop(&mut tr, &mut eng, &mut st, t, &y, scenario) {
+                if run_is_over(&mut tr, &eng, t, scenario) || t >= hard_end(&tr, scenario) {
                     break;
                 }
             }
@@ -313,7 +331,35 @@ pub(crate) fn run(
     eng.evaluate(t_end, &y_end);
     let energy = energy_balance(&tr, &mut eng, &y_end);
 
-    let engaged = matches!(eng.mode.window, Window::Locked { .. });
+    let (lock_entry, entries, leaves, readout_sensitivity) = {
+        let readout = Readout::of(&tr, scenario, t_end);
+        (
+            readout.entry_in(lockup_window(scenario, tr.dw_max), scenario.lockup_hold_s),
+            readout.entries,
+            readout.leaves,
+            readout.sensitivity(scenario, tr.sync),
+        )
+    };
+    tr.lock_entry = lock_entry;
+    tr.events.lock_window_enter = entries;
+    tr.events.lock_window_leave = leaves;
+    if let Some(t_lock) = tr.lock_entry {
+        tr.events.lock_up += 1;
+        let at = tr.episodes.partition_point(|e| e.time_s <= t_lock);
+        let (wi, wo) = trace_speeds_at(&tr, t_lock, &y_end);
+        tr.episodes.insert(
+            at,
+            Episode {
+                kind: EpisodeKind::LockUp,
+                time_s: t_lock,
+                slot: None,
+                omega_inner_rad_s: wi,
+                omega_outer_rad_s: wo,
+                cage_angle_rad: None,
+            },
+        );
+    }
+    let engaged = tr.lock_entry.is_some();
     let end = RunEnd {
         start,
         engaged,
@@ -323,7 +369,8 @@ pub(crate) fn run(
         dw_end: y_end[DW],
     };
     let (status, reason) = end.status(failure, &tr, scenario);
-    let metrics = run_metrics(&tr, mixed, engaged, t_end);
+    let mut metrics = run_metrics(&tr, mixed, engaged, t_end);
+    metrics.engagement_time_readout = readout_sensitivity;
     let sprags = sprag_results(&eng, &tr);
     let solver = solver_stats(&st, &eng, &tr);
     Ok(RunResult {
@@ -380,7 +427,7 @@ fn initial_state(eng: &mut Engine<'_>, start: Start, scenario: &Scenario) -> Vec
     eng.invalidate();
     eng.evaluate(0.0, &y0);
     for k in 0..n {
-        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].group_moment >= 0.0;
+        let on = matches!(start, Start::Impact { .. }) || eng.kin[k].moment >= 0.0;
         eng.mode.sprags[k].contact = if on {
             Contact::Rubbing
         } else {
@@ -417,6 +464,7 @@ fn run_metrics(tr: &Track, mixed: bool, engaged: bool, t_end: f64) -> Metrics {
             (Some(s), Some(t)) if engaged => Some(t - s),
             _ => None,
         },
+        engagement_time_readout: EngagementReadout::default(),
         peak_outer_accel_rad_s2: tr.peak_accel,
         max_speed_difference_rad_s: tr.dw_max,
         peak_clutch_torque_n_m: tr.peak_torque,
@@ -582,55 +630,55 @@ impl RunEnd {
     }
 }
 
-/// At a requested stop time `t`: confirms a lock-up whose window was held for
-/// `lockup_hold_s`; returns whether the run is over (lock-up confirmed without a settle time,
-/// settled after it, or the hard time limit reached).
-fn at_stop(
-    tr: &mut Track,
-    eng: &mut Engine<'_>,
-    st: &mut Dopri5,
-    t: f64,
-    y: &[f64],
-    scenario: &Scenario,
-) -> bool {
-    let mut hard = scenario.max_time_s;
-    if let Some(s) = tr.sync {
-        hard = hard.min(s + scenario.max_engagement_s);
-    }
-    match eng.mode.window {
-        Window::Inside { since } if t >= since + scenario.lockup_hold_s => {
-            eng.mode.window = Window::Locked {
-                since,
-                confirmed: t,
-            };
-            tr.lock_entry = Some(since);
-            tr.events.lock_up += 1;
-            tr.episode(EpisodeKind::LockUp, since, None, y);
-            eng.invalidate();
-            st.restart(eng);
-            scenario.settle_s <= 0.0
-        }
-        Window::Locked { confirmed, .. } if t >= confirmed + scenario.settle_s => true,
-        _ => t >= hard,
-    }
-}
-
-fn stop_time(tr: &Track, mode: &Mode, sc: &Scenario) -> f64 {
+/// The hard end of the run: `max_time_s`, or `max_engagement_s` after the first
+/// synchronisation.
+fn hard_end(tr: &Track, sc: &Scenario) -> f64 {
     let mut ts = sc.max_time_s;
     if let Some(s) = tr.sync {
         ts = ts.min(s + sc.max_engagement_s);
     }
-    match mode.window {
-        Window::Inside { since } => ts = ts.min(since + sc.lockup_hold_s),
-        Window::Locked { confirmed, .. } => ts = ts.min(confirmed + sc.settle_s),
-        Window::Outside => {}
-    }
     ts
 }
 
+/// The only stop time the run asks the integrator for: its hard end. The lock-up read-out
+/// never shortens a step, so the trajectory does not depend on the read-out's settings.
+fn stop_time(tr: &Track, _mode: &Mode, sc: &Scenario) -> f64 {
+    hard_end(tr, sc)
+}
+
+/// After an accepted step ending at `t`: whether the run is over. It ends when, after a sprag
+/// took load, |Δω| has stayed inside the end window (half the lock-up window, so the read-out
+/// at half the tolerance is also available) for `lockup_hold_s + settle_s`. Tracked on the
+/// recorded samples; only the length of the run depends on the read-out settings.
+fn run_is_over(tr: &mut Track, eng: &Engine<'_>, t: f64, sc: &Scenario) -> bool {
+    if eng.mode.phase != Phase::Engaged || !eng.mode.contact_seen {
+        return false;
+    }
+    let t_c = tr.contact_time.unwrap_or(t);
+    let window = 0.5 * lockup_window(sc, tr.dw_max);
+    for &(ts, dw) in &tr.samples[tr.end_checked..] {
+        if ts < t_c {
+            continue;
+        }
+        if dw.abs() >= window {
+            tr.end_since = None;
+        } else if tr.end_since.is_none() {
+            tr.end_since = Some(ts);
+        }
+    }
+    tr.end_checked = tr.samples.len();
+    tr.end_since
+        .is_some_and(|s| t >= s + sc.lockup_hold_s + sc.settle_s)
+}
+
+/// The lock-up window (rad/s): `max(tolerance, relative · Δω_max)`.
+fn lockup_window(sc: &Scenario, dw_max: f64) -> f64 {
+    sc.lockup_tolerance_rad_s
+        .max(sc.lockup_relative_tolerance * dw_max)
+}
+
 fn kinetic(eng: &Engine<'_>, y: &[f64]) -> f64 {
-    0.5 * eng.p.inner_inertia_kg_m2 * y[WI] * y[WI]
-        + 0.5 * eng.p.outer_inertia_kg_m2 * w_outer(y) * w_outer(y)
+    eng.kinetic_energy(y)
 }
 
 fn set_energy_origin(tr: &mut Track, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
@@ -651,8 +699,11 @@ fn energy_balance(tr: &Track, eng: &mut Engine<'_>, y: &[f64]) -> EnergyBalance 
     let damp = d(E_DAMP);
     let slip = d(E_SLIP);
     let cf = d(W_CF);
-    let residual = kinetic_change_j + elastic_change_j - (motor - load + drive - damp - slip + cf);
-    let scale = damp.abs() + slip.abs() + elastic_change_j.abs() + tr.peak_elastic.abs();
+    let cage = d(E_CAGE);
+    let residual =
+        kinetic_change_j + elastic_change_j - (motor - load + drive - damp - slip - cage + cf);
+    let scale =
+        damp.abs() + slip.abs() + cage.abs() + elastic_change_j.abs() + tr.peak_elastic.abs();
     EnergyBalance {
         kinetic_change_j,
         elastic_change_j,
@@ -661,6 +712,7 @@ fn energy_balance(tr: &Track, eng: &mut Engine<'_>, y: &[f64]) -> EnergyBalance 
         drive_work_j: drive,
         damping_dissipation_j: damp,
         slip_dissipation_j: slip,
+        cage_dissipation_j: cage,
         centrifugal_exchange_j: cf,
         residual_j: residual,
         relative_residual: if scale > 0.0 {
@@ -766,55 +818,129 @@ fn observe_step(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut [f
     observe_point(tr, eng, st.t, &y_end);
 }
 
-/// A brief excursion out of the lock-up window and back inside one step leaves both step
-/// ends inside, so no crossing is seen. Check the interior extremum of Δω on the dense output:
-/// if it left the window, the window was re-entered later in the step, at the located time.
-fn window_recheck(tr: &mut Track, eng: &mut Engine<'_>, st: &Dopri5, ybuf: &mut [f64]) {
-    let Window::Inside { since } = eng.mode.window else {
-        return;
-    };
+/// Records Δω at eight points inside the last accepted step and at its end (dense output):
+/// the lock-up read-out's samples.
+fn sample_step(tr: &mut Track, st: &Dopri5, ybuf: &mut [f64]) {
     let h = st.h_last;
     if h <= 0.0 {
         return;
     }
-    let tol = eng.sc.lockup_tolerance_rad_s;
     let th_end = ((st.t - st.t0) / h).clamp(0.0, 1.0);
-    let rate = |th: f64| st.dense_rate(th, DW);
-    let (r0, r1) = (st.f_start[DW], rate(th_end));
-    if r0 * r1 >= 0.0 || (r0 * r1).is_nan() {
-        return;
+    for j in 1..=8 {
+        let th = th_end * j as f64 / 8.0;
+        st.dense(th, ybuf);
+        tr.samples.push((st.t0 + th * h, ybuf[DW]));
     }
-    let (mut a, mut b) = (0.0, th_end);
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        if (rate(m) > 0.0) == (r0 > 0.0) {
-            a = m;
-        } else {
-            b = m;
+}
+
+/// Speeds at time `t` from the recorded samples' neighbourhood: the ring speeds are not
+/// sampled, so the run's end speeds shifted by the Δω change stand in (for the lock-up
+/// episode's speed columns only).
+fn trace_speeds_at(tr: &Track, t: f64, y_end: &[f64]) -> (f64, f64) {
+    let dw = Readout::interpolate(&tr.samples, t).unwrap_or(y_end[DW]);
+    let w_o = w_outer(y_end);
+    (w_o + dw, w_o)
+}
+
+/// The lock-up read-out over a finished run's Δω samples.
+struct Readout<'a> {
+    samples: &'a [(f64, f64)],
+    contact: Option<f64>,
+    t_end: f64,
+    dw_max: f64,
+    /// Crossings into and out of the nominal window after the first load.
+    entries: u32,
+    leaves: u32,
+}
+
+impl<'a> Readout<'a> {
+    fn of(tr: &'a Track, sc: &Scenario, t_end: f64) -> Self {
+        let mut r = Readout {
+            samples: &tr.samples,
+            contact: tr.contact_time,
+            t_end,
+            dw_max: tr.dw_max,
+            entries: 0,
+            leaves: 0,
+        };
+        let w = lockup_window(sc, tr.dw_max);
+        let mut inside: Option<bool> = None;
+        for &(t, dw) in r.samples {
+            if r.contact.is_none_or(|c| t < c) {
+                continue;
+            }
+            let now = dw.abs() < w;
+            match inside {
+                Some(was) if was != now => {
+                    if now {
+                        r.entries += 1;
+                    } else {
+                        r.leaves += 1;
+                    }
+                }
+                None if now => r.entries += 1,
+                _ => {}
+            }
+            inside = Some(now);
         }
+        r
     }
-    let th_x = 0.5 * (a + b);
-    let dw_at = |th: f64, y: &mut [f64]| {
-        st.dense(th, y);
-        y[DW]
-    };
-    if dw_at(th_x, ybuf).abs() < tol {
-        return;
-    }
-    let (mut a, mut b) = (th_x, th_end);
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        if dw_at(m, ybuf).abs() >= tol {
-            a = m;
-        } else {
-            b = m;
+
+    /// Δω at `t` by linear interpolation between the samples.
+    fn interpolate(samples: &[(f64, f64)], t: f64) -> Option<f64> {
+        let i = samples.partition_point(|s| s.0 < t);
+        if i == 0 || i >= samples.len() {
+            return samples.get(i).map(|s| s.1);
         }
+        let (a, b) = (samples[i - 1], samples[i]);
+        if b.0 <= a.0 {
+            return Some(b.1);
+        }
+        Some(a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0))
     }
-    let t_re = st.t0 + b * h;
-    if t_re > since {
-        tr.events.lock_window_leave += 1;
-        tr.events.lock_window_enter += 1;
-        eng.mode.window = Window::Inside { since: t_re };
+
+    /// Entry into the window `|Δω| < tolerance` (absolute, or relative to Δω_max as the
+    /// scenario says) that lasted to the end of the run and at least `hold` (s), after the
+    /// first load: the crossing located by linear interpolation between samples.
+    fn entry_in(&self, window: f64, hold: f64) -> Option<f64> {
+        let c = self.contact?;
+        let mut entry = None;
+        for w in self.samples.windows(2).rev() {
+            let ((t0, d0), (t1, d1)) = (w[0], w[1]);
+            if t1 < c {
+                break;
+            }
+            if d1.abs() >= window {
+                break;
+            }
+            if d0.abs() >= window || t0 < c {
+                // Crossing inside [t0, t1]: |Δω| falls through the window's edge.
+                entry = Some(if t0 < c {
+                    c.max(t0)
+                } else {
+                    let (a0, a1) = (d0.abs() - window, d1.abs() - window);
+                    t0 + (t1 - t0) * a0 / (a0 - a1)
+                });
+                break;
+            }
+            entry = Some(t0);
+        }
+        entry.filter(|&e| self.t_end - e >= hold)
+    }
+
+    /// The engagement time at half and double the window and at half and double the dwell.
+    fn sensitivity(&self, sc: &Scenario, sync: Option<f64>) -> EngagementReadout {
+        let w = lockup_window(sc, self.dw_max);
+        let h = sc.lockup_hold_s;
+        let te = |window: f64, hold: f64| self.entry_in(window, hold).zip(sync).map(|(e, s)| e - s);
+        EngagementReadout {
+            window_rad_s: w,
+            hold_s: h,
+            half_window_s: te(0.5 * w, h),
+            double_window_s: te(2.0 * w, h),
+            half_hold_s: te(w, 0.5 * h),
+            double_hold_s: te(w, 2.0 * h),
+        }
     }
 }
 

@@ -1,4 +1,4 @@
-//! The reduced engagement system of engine v3: state, per-sprag contact modes, the coupled
+//! The reduced engagement system of engine v4: state, per-sprag contact modes, the coupled
 //! quasi-static load solve, torques and event functions (see the module docs of [`super`]).
 //!
 //! One file on purpose: state layout, modes, load solve, torques and event functions are one
@@ -16,14 +16,15 @@ use crate::liftoff::SpragLiftoff;
 pub(crate) const PSI: usize = 0; // relative race rotation θ_i − θ_o (rad)
 pub(crate) const WI: usize = 1; // inner ring speed (rad/s)
 pub(crate) const DW: usize = 2; // relative speed Δω = ω_i − ω_o (rad/s)
-pub(crate) const PHI: usize = 3; // outer ring (and cage) angle (rad): gravity phase
+pub(crate) const PHI: usize = 3; // cage angle (rad): the sprags' gravity phase
 pub(crate) const E_DAMP: usize = 4; // damping dissipation (J)
 pub(crate) const E_SLIP: usize = 5; // slip dissipation (at the limit and rubbing) (J)
 pub(crate) const W_MOTOR: usize = 6; // motor work (J)
 pub(crate) const W_LOAD: usize = 7; // work against the load torque (J)
 pub(crate) const W_DRIVE: usize = 8; // work of the speed drives (J)
 pub(crate) const W_CF: usize = 9; // elastic energy change from centrifugal gap growth (J)
-pub(crate) const N_STATE: usize = 10;
+pub(crate) const E_CAGE: usize = 10; // cage drag and cage pick-up losses (J)
+pub(crate) const N_STATE: usize = 11;
 /// Error-controlled components (the rest are quadratures).
 pub(crate) const N_CONTROLLED: usize = 4;
 
@@ -38,12 +39,8 @@ pub(crate) const EV_RELEASE: usize = 1;
 pub(crate) const EV_SYNC: usize = 2;
 pub(crate) const EV_DW_UP: usize = 3;
 pub(crate) const EV_DW_DOWN: usize = 4;
-pub(crate) const EV_WIN_ENTER_HI: usize = 5;
-pub(crate) const EV_WIN_ENTER_LO: usize = 6;
-pub(crate) const EV_WIN_LEAVE_HI: usize = 7;
-pub(crate) const EV_WIN_LEAVE_LO: usize = 8;
-pub(crate) const EV_SPRAG_BASE: usize = 9;
-pub(crate) const EV_PER_SPRAG: usize = 4;
+pub(crate) const EV_SPRAG_BASE: usize = 5;
+pub(crate) const EV_PER_SPRAG: usize = 5;
 /// Lifted sprag: the lift-off moment balance turns energising (re-bond).
 pub(crate) const EV_REBOND: usize = 0;
 /// Rubbing sprag: the balance turns lifting (detach).
@@ -55,8 +52,17 @@ pub(crate) const EV_UNLOAD: usize = 2;
 /// rubbing sprag at Δω ≈ 0; without the band the noise of a locked Δω around zero would
 /// switch every touching sprag back and forth at every crossing (a Zeno cascade of events).
 pub(crate) const UNLOAD_HYSTERESIS_RAD: f64 = 1e-6;
+/// A sprag that re-gripped at its limit reaches the limit again only this far past it (rad).
+/// At a limit whose slip torque just exceeds what the rings need, Δω reverses, the set
+/// re-grips, and its damping (which the slipping set does not have) lets Δω turn forward
+/// again at once: without the band the limit and the re-grip would alternate with no time
+/// between them (a Zeno cascade). 1e-6 rad changes the elastic force by a few ppm.
+pub(crate) const LIMIT_HYSTERESIS_RAD: f64 = 1e-6;
 /// Wedged sprag: its wind-up reaches the limit attitude.
 pub(crate) const EV_LIMIT: usize = 3;
+/// Lifted sprag: the cage, driven by the most wound-up loaded sprag, has taken up the
+/// pocket's free play and pushes it onto the inner race.
+pub(crate) const EV_PUSH: usize = 4;
 
 /// Drive phase of the scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -96,9 +102,9 @@ pub(crate) struct SpragMode {
     pub k_roll: f64,
     /// Wind-up that brings the sprag to its limit attitude, `K (θ_lim − θ_touch)` (rad).
     pub u_lim: f64,
-    /// Hunt–Crossley `1.5 χ` of this contact episode (s/m), `χ = (1 − e)/v⁻` with v⁻ the
-    /// approach rate when the episode began.
-    pub chi15: f64,
+    /// Wind-up past `u_lim` at which the limit is reached again (rad): 0, or
+    /// [`LIMIT_HYSTERESIS_RAD`] after a re-grip at the limit.
+    pub limit_slack: f64,
 }
 
 impl SpragMode {
@@ -109,17 +115,9 @@ impl SpragMode {
             theta_touch: 0.0,
             k_roll: 1.0,
             u_lim: 0.0,
-            chi15: 0.0,
+            limit_slack: 0.0,
         }
     }
-}
-
-/// Lock-up window state.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Window {
-    Outside,
-    Inside { since: f64 },
-    Locked { since: f64, confirmed: f64 },
 }
 
 /// The discrete mode of the system.
@@ -128,19 +126,19 @@ pub(crate) struct Mode {
     pub phase: Phase,
     pub sprags: Vec<SpragMode>,
     pub contact_seen: bool,
-    pub window: Window,
     /// Every loaded sprag at its limit while the races advance (the set popped over).
     pub saturated: bool,
     /// The inner ring is speed-driven (lift-off scenario) instead of motor-driven.
     pub inner_held: bool,
+    /// The cage rolls with the wedged sprags (`ω_c = ω_o + f Δω`) instead of riding with the
+    /// outer ring (`ω_c = ω_o`, held by the unloaded sprags' outer contacts).
+    pub cage_rolling: bool,
 }
 
 /// Precomputed data of one sprag (slot).
 #[derive(Debug, Clone)]
 pub(crate) struct SpragData {
     pub slot: usize,
-    /// Index of the sprag's type in the layout: the lift-off group it moves with.
-    pub group: usize,
     pub geom: SpragGeometry,
     /// Angular position of the slot on the cage (rad).
     pub angle: f64,
@@ -172,12 +170,10 @@ pub(crate) struct Kin {
     pub n_rub: f64,
     /// Torque contribution (N·m).
     pub torque: f64,
-    /// Lift-off moment balance of this slot: > 0 energising, < 0 lifting (N·m); computed for
-    /// unloaded (lifted or rubbing) sprags only, 0 for loaded ones.
+    /// Lift-off moment balance of this sprag at its own gravity phase: > 0 energising, < 0
+    /// lifting (N·m); computed for unloaded (lifted or rubbing) sprags only, 0 for loaded
+    /// ones. It alone decides the sprag's return and lift-off (nothing is averaged).
     pub moment: f64,
-    /// Mean balance of the unloaded sprags of this sprag's type in the same contact state
-    /// (lifted, or rubbing): the cage moves them as a set, so this decides their state.
-    pub group_moment: f64,
     pub tan_v: f64,
 }
 
@@ -192,6 +188,10 @@ pub(crate) struct Eval {
     pub p_slip: f64,
     pub p_drive: f64,
     pub p_cf: f64,
+    /// Cage speed (rad/s).
+    pub w_cage: f64,
+    /// Power of the cage's oil drag (W, ≥ 0).
+    pub p_cage: f64,
 }
 
 /// The clutch system.
@@ -202,8 +202,11 @@ pub(crate) struct Engine<'a> {
     pub r_i: f64,
     /// Coupled compliance between loaded sprags, `C = B + c_g 1 1ᵀ` (m/N), n × n.
     pub coupling: DMatrix<f64>,
-    /// `1.5 (1 − e)` of the Hunt–Crossley law (–).
+    /// `1.5 α` of the Hunt–Crossley law (s/m).
     pub hc_factor: f64,
+    /// Share f of the relative speed at which the cage turns ahead of the outer ring while
+    /// it rolls with wedged sprags, `(r_o/R_o)/(r_i/R_i + r_o/R_o)` (rolling at both races).
+    pub roll_share: f64,
     pub p: EngineParams,
     pub sc: Scenario,
     pub load_rtol: f64,
@@ -234,6 +237,14 @@ impl<'a> Engine<'a> {
         let coupling = DMatrix::from_fn(n, n, |a, b| {
             compliance.ring_bending_influence_m_per_n(sprags[a].angle - sprags[b].angle) + cg
         });
+        let roll_share = sprags.first().map_or(0.0, |s| {
+            let c = &s.geom.clutch;
+            let (inner, outer) = (
+                c.inner_cam_radius_m / c.inner_race_radius_m,
+                c.outer_cam_radius_m / c.outer_race_radius_m,
+            );
+            outer / (inner + outer)
+        });
         Self {
             sprags,
             compliance,
@@ -241,6 +252,7 @@ impl<'a> Engine<'a> {
             r_i,
             coupling,
             hc_factor,
+            roll_share,
             p,
             sc,
             load_rtol,
@@ -248,9 +260,9 @@ impl<'a> Engine<'a> {
                 phase: Phase::Ramp,
                 sprags: vec![SpragMode::lifted(); n],
                 contact_seen: false,
-                window: Window::Outside,
                 saturated: false,
                 inner_held: false,
+                cage_rolling: false,
             },
             kin: vec![Kin::default(); n],
             last: Eval::default(),
@@ -274,13 +286,93 @@ impl<'a> Engine<'a> {
         }
     }
 
-    /// Lift-off moment balance of sprag `k` (N·m; > 0 keeps it on the inner race) at outer
-    /// speed `w_o`, cage angle `phi` and outer acceleration `eps`.
-    pub fn moment(&self, k: usize, w_o: f64, phi: f64, eps: f64) -> f64 {
+    /// Lift-off moment balance of sprag `k` (N·m; > 0 keeps it on the inner race) at cage
+    /// speed `w_c`, cage angle `phi` (the sprag's gravity phase is its slot angle plus it)
+    /// and cage acceleration `eps`.
+    pub fn moment(&self, k: usize, w_c: f64, phi: f64, eps: f64) -> f64 {
         let s = &self.sprags[k];
         let g = (s.angle + phi).cos();
         s.lift.spring_moment_n_m + g * s.lift.gravity_moment_n_m + s.lift.euler_moment_n_m(eps)
-            - s.lift.centrifugal_moment_n_m(w_o)
+            - s.lift.centrifugal_moment_n_m(w_c)
+    }
+
+    /// The cage's share of the relative speed: `ω_c = ω_o + a Δω` (0 while it rides with the
+    /// outer ring).
+    pub fn cage_share(&self) -> f64 {
+        if self.mode.cage_rolling {
+            self.roll_share
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether the cage should roll with the sprags in the current mode: some sprag is
+    /// wedged (rolling between the races) after the first synchronisation.
+    pub fn cage_should_roll(&self) -> bool {
+        self.mode.phase == Phase::Engaged
+            && self
+                .mode
+                .sprags
+                .iter()
+                .any(|m| m.contact == Contact::Wedged)
+    }
+
+    /// Kinetic energy of the rings and the cage at state `y` in the current mode (J).
+    pub fn kinetic_energy(&self, y: &[f64]) -> f64 {
+        let (w_i, w_o) = (y[WI], w_outer(y));
+        let w_c = w_o + self.cage_share() * (w_i - w_o);
+        0.5 * self.p.inner_inertia_kg_m2 * w_i * w_i
+            + 0.5 * self.p.outer_inertia_kg_m2 * w_o * w_o
+            + 0.5 * self.p.cage_inertia_kg_m2 * w_c * w_c
+    }
+
+    /// Ring accelerations `(ω̇_i, ω̇_o)`, the drives' power and the cage drag's power at
+    /// clutch torque `torque`: Lagrange's equations of the rings with the cage's inertia
+    /// through its kinematics `ω_c = a ω_i + (1 − a) ω_o`, mass matrix
+    /// `[[I_i + I_c a², I_c a b], [I_c a b, I_o + I_c b²]]` (b = 1 − a), generalised forces
+    /// `T_m − T_c − a T_d` and `T_c − T_L + a T_d` (T_d the cage's oil drag against the
+    /// outer ring). A speed-driven ring's acceleration is imposed and its drive supplies the
+    /// rest.
+    fn ring_accels(&self, torque: f64, w_i: f64, w_o: f64) -> (f64, f64, f64, f64) {
+        let a = self.cage_share();
+        let b = 1.0 - a;
+        let ic = self.p.cage_inertia_kg_m2;
+        let t_drag = self.p.cage_drag_n_m_s * a * (w_i - w_o);
+        let q_i = self.p.motor_torque_n_m - torque - a * t_drag;
+        let q_o = torque - self.p.load_torque_n_m + a * t_drag;
+        let m00 = self.p.inner_inertia_kg_m2 + ic * a * a;
+        let m01 = ic * a * b;
+        let m11 = self.p.outer_inertia_kg_m2 + ic * b * b;
+        let outer_driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
+        let (dw_i, dw_o, p_drive) = match (self.mode.inner_held, outer_driven) {
+            (false, false) => {
+                let det = m00 * m11 - m01 * m01;
+                (
+                    (m11 * q_i - m01 * q_o) / det,
+                    (m00 * q_o - m01 * q_i) / det,
+                    0.0,
+                )
+            }
+            (false, true) => {
+                let dw_o = self.drive_accel();
+                let dw_i = (q_i - m01 * dw_o) / m00;
+                (dw_i, dw_o, (m01 * dw_i + m11 * dw_o - q_o) * w_o)
+            }
+            (true, driven) => {
+                let dw_o = if driven {
+                    self.drive_accel()
+                } else {
+                    q_o / m11
+                };
+                let p_outer = if driven {
+                    (m11 * dw_o - q_o) * w_o
+                } else {
+                    0.0
+                };
+                (0.0, dw_o, p_outer + (m01 * dw_o - q_i) * w_i)
+            }
+        };
+        (dw_i, dw_o, p_drive, a * t_drag * (w_i - w_o))
     }
 
     /// Attitude at which sprag `k` just spans the gap at growth `growth` (rad).
@@ -290,24 +382,37 @@ impl<'a> Engine<'a> {
             .unwrap_or_else(|_| g.limit_attitude())
     }
 
-    /// Starts a wedged episode of sprag `k` from zero wind-up at ψ = `psi`. Its damping is
-    /// Hunt and Crossley's for the approach rate at this moment, `v⁻ = (∂d/∂ψ) Δω`, with Δω
-    /// floored at the lock-up tolerance (a contact made at a relative speed below it is taken
-    /// as made at it: HC's χ = (1 − e)/v⁻ grows without bound as v⁻ → 0).
+    /// Starts a wedged episode of sprag `k` from zero interference at ψ = `psi`: it meets the
+    /// races at the relative speed it finds, and its contact law (material damping included)
+    /// carries the impact that follows.
     pub fn start_wedge(&mut self, k: usize, psi: f64, w_i: f64, w_o: f64) {
         let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
         let th = self.touch_attitude(k, growth);
         let g = &self.sprags[k].geom;
         let kr = g.race_rotation_per_attitude(th);
-        let v_in = g.lift_rate(th) / kr * (w_i - w_o).abs().max(self.sc.lockup_tolerance_rad_s);
-        let chi15 = self.hc_factor / v_in;
         let m = &mut self.mode.sprags[k];
         m.contact = Contact::Wedged;
         m.psi_touch = psi;
         m.theta_touch = th;
         m.k_roll = kr;
         m.u_lim = kr * (self.sprags[k].theta_lim - th).max(0.0);
-        m.chi15 = chi15;
+        m.limit_slack = 0.0;
+    }
+
+    /// Pocket push margin of unloaded sprag `k` (rad of attitude): the attitude the cage
+    /// forces on it (that of the most wound-up loaded sprag less the pocket's free play)
+    /// minus the attitude at which it touches the inner race. ≥ 0: the pocket pushes it on.
+    /// NaN when no sprag is loaded (the cage then forces nothing). Needs `self.kin` of the
+    /// current evaluation.
+    pub fn push_margin(&self, k: usize, growth: f64) -> f64 {
+        let lead = (0..self.sprags.len())
+            .filter(|&j| self.is_loaded(j))
+            .map(|j| self.kin[j].theta)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !lead.is_finite() {
+            return f64::NAN;
+        }
+        lead - self.p.pocket_free_play_rad - self.touch_attitude(k, growth)
     }
 
     /// Solves `x + C F(x) = d` over the loaded sprags (semismooth Newton, warm-started from
@@ -483,31 +588,19 @@ impl<'a> Engine<'a> {
         self.real_evals += 1;
         let (psi, w_i, w_o, phi) = (y[PSI], y[WI], w_outer(y), y[PHI]);
         let psi_dot = w_i - w_o;
+        let a = self.cage_share();
+        let w_cage = w_o + a * psi_dot;
         let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
         let loaded = self.update_kinematics(psi, growth);
         self.solve_approach_rates(&loaded);
         let (s, t_el, t_damp, t_slip) = self.loaded_torques(&loaded, psi_dot);
         // Clutch torque without the rubbing drag, for the Euler term of the balance.
         let t_main = t_el + t_damp + t_slip;
-        let eps_o = self.outer_accel(t_main);
-        let t_rub = self.unloaded_balance(w_o, phi, eps_o, psi_dot);
-        self.cage_coupling();
+        let (ei, eo, _, _) = self.ring_accels(t_main, w_i, w_o);
+        let eps_cage = eo + a * (ei - eo);
+        let t_rub = self.unloaded_balance(w_cage, phi, eps_cage, psi_dot);
         let torque = t_main + t_rub;
-        let dw_i = if self.mode.inner_held {
-            0.0
-        } else {
-            (self.p.motor_torque_n_m - torque) / self.p.inner_inertia_kg_m2
-        };
-        let dw_o = self.outer_accel(torque);
-        let driven = matches!(self.mode.phase, Phase::Ramp | Phase::Driven);
-        let mut p_drive = 0.0;
-        if driven {
-            // The drive supplies what the outer ring needs beyond the clutch and load torques.
-            p_drive += (self.p.outer_inertia_kg_m2 * dw_o + self.p.load_torque_n_m - torque) * w_o;
-        }
-        if self.mode.inner_held {
-            p_drive += torque * w_i - self.p.motor_torque_n_m * w_i;
-        }
+        let (dw_i, dw_o, p_drive, p_cage) = self.ring_accels(torque, w_i, w_o);
         let g_rate = if s > 0.0 {
             self.compliance
                 .centrifugal_gap_growth_rate_m_s(w_i, w_o, dw_i, dw_o)
@@ -523,6 +616,8 @@ impl<'a> Engine<'a> {
             p_slip: (t_slip + t_rub) * psi_dot,
             p_drive,
             p_cf: -s * g_rate,
+            w_cage,
+            p_cage,
         };
         self.last = ev;
         self.memo = Some(key);
@@ -632,9 +727,11 @@ impl<'a> Engine<'a> {
             let kj = &mut self.kin[k];
             s += kj.n_el;
             let dx = kj.beta * psi_dot;
-            // Hunt–Crossley damping on the local approach, limited so the contact never
-            // pulls; it keeps the sign of ẋ, so its power N_d ẋ is never negative.
-            let n_d = (self.mode.sprags[k].chi15 * kj.n_el * dx).max(-kj.n_el);
+            // Material damping on the local approach (Hunt–Crossley plus the viscous film),
+            // limited so the contact never pulls; it keeps the sign of ẋ, so its power
+            // N_d ẋ is never negative.
+            let n_d = ((self.hc_factor * kj.n_el + self.p.contact_viscous_time_s * kj.k) * dx)
+                .max(-kj.n_el);
             kj.n_total = kj.n_el + n_d;
             let el = kj.n_el * kj.gain;
             let damp = n_d * kj.beta;
@@ -652,7 +749,7 @@ impl<'a> Engine<'a> {
     }
 
     /// Moment balance of the unloaded sprags and the rubbing drag; returns the rubbing torque.
-    fn unloaded_balance(&mut self, w_o: f64, phi: f64, eps_o: f64, psi_dot: f64) -> f64 {
+    fn unloaded_balance(&mut self, w_c: f64, phi: f64, eps_c: f64, psi_dot: f64) -> f64 {
         let n = self.sprags.len();
         let mut t_rub = 0.0;
         for k in 0..n {
@@ -663,7 +760,7 @@ impl<'a> Engine<'a> {
             ) {
                 continue;
             }
-            let m = self.moment(k, w_o, phi, eps_o);
+            let m = self.moment(k, w_c, phi, eps_c);
             self.kin[k].moment = m;
             if self.mode.sprags[k].contact == Contact::Rubbing {
                 let lever = self.sprags[k].lift.contact_lever_m;
@@ -677,37 +774,6 @@ impl<'a> Engine<'a> {
             }
         }
         t_rub
-    }
-
-    /// Group moments of the unloaded sprags (set by [`Self::unloaded_balance`]).
-    fn cage_coupling(&mut self) {
-        let n = self.sprags.len();
-        // Cage coupling: the unloaded sprags of one type (lifted, or rubbing) lift off and
-        // return as a set; their balance is the mean over the set.
-        for k in 0..n {
-            let c = self.mode.sprags[k].contact;
-            if !matches!(c, Contact::Lifted | Contact::Rubbing) {
-                continue;
-            }
-            let g = self.sprags[k].group;
-            let (mut sum, mut cnt) = (0.0, 0.0);
-            for j in 0..n {
-                if self.sprags[j].group == g && self.mode.sprags[j].contact == c {
-                    sum += self.kin[j].moment;
-                    cnt += 1.0;
-                }
-            }
-            self.kin[k].group_moment = sum / cnt;
-        }
-    }
-
-    /// Outer-ring acceleration at clutch torque `torque` in the current phase.
-    fn outer_accel(&self, torque: f64) -> f64 {
-        if matches!(self.mode.phase, Phase::Ramp | Phase::Driven) {
-            self.drive_accel()
-        } else {
-            (torque - self.p.load_torque_n_m) / self.p.outer_inertia_kg_m2
-        }
     }
 
     /// Stored elastic energy at the last evaluation (J): local springs + coupled rings,
@@ -774,7 +840,7 @@ impl OdeSystem for Engine<'_> {
         dy[PSI] = e.psi_dot;
         dy[WI] = e.dw_i;
         dy[DW] = e.dw_i - e.dw_o;
-        dy[PHI] = w_o;
+        dy[PHI] = e.w_cage;
         dy[E_DAMP] = e.p_damp;
         dy[E_SLIP] = e.p_slip;
         dy[W_MOTOR] = if self.mode.inner_held {
@@ -785,6 +851,7 @@ impl OdeSystem for Engine<'_> {
         dy[W_LOAD] = self.p.load_torque_n_m * w_o;
         dy[W_DRIVE] = e.p_drive;
         dy[W_CF] = e.p_cf;
+        dy[E_CAGE] = e.p_cage;
     }
 
     fn n_events(&self) -> usize {
@@ -793,12 +860,10 @@ impl OdeSystem for Engine<'_> {
 
     fn event_direction(&self, i: usize) -> Direction {
         match i {
-            EV_RAMP_END | EV_RELEASE | EV_SYNC | EV_DW_UP | EV_WIN_ENTER_LO | EV_WIN_LEAVE_HI => {
-                Direction::Up
-            }
-            EV_DW_DOWN | EV_WIN_ENTER_HI | EV_WIN_LEAVE_LO => Direction::Down,
+            EV_RAMP_END | EV_RELEASE | EV_SYNC | EV_DW_UP => Direction::Up,
+            EV_DW_DOWN => Direction::Down,
             _ => match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
-                EV_REBOND | EV_LIMIT => Direction::Up,
+                EV_REBOND | EV_LIMIT | EV_PUSH => Direction::Up,
                 _ => Direction::Down,
             },
         }
@@ -808,7 +873,6 @@ impl OdeSystem for Engine<'_> {
         let dw = y[DW];
         let phase = self.mode.phase;
         let engaged = phase == Phase::Engaged;
-        let tol = self.sc.lockup_tolerance_rad_s;
         let nan = f64::NAN;
         match i {
             EV_RAMP_END => {
@@ -846,38 +910,21 @@ impl OdeSystem for Engine<'_> {
                     nan
                 }
             }
-            EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
-                if engaged && self.mode.contact_seen && self.mode.window == Window::Outside {
-                    if i == EV_WIN_ENTER_HI {
-                        dw - tol
-                    } else {
-                        dw + tol
-                    }
-                } else {
-                    nan
-                }
-            }
-            EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO => {
-                if engaged && matches!(self.mode.window, Window::Inside { .. }) {
-                    if i == EV_WIN_LEAVE_HI {
-                        dw - tol
-                    } else {
-                        dw + tol
-                    }
-                } else {
-                    nan
-                }
-            }
             _ => {
                 let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
                 let m = self.mode.sprags[k];
                 match ((i - EV_SPRAG_BASE) % EV_PER_SPRAG, m.contact) {
                     (EV_REBOND, Contact::Lifted) | (EV_DETACH, Contact::Rubbing) => {
                         self.evaluate(t, y);
-                        self.kin[k].group_moment
+                        self.kin[k].moment
+                    }
+                    (EV_PUSH, Contact::Lifted) if engaged => {
+                        self.evaluate(t, y);
+                        let growth = self.compliance.centrifugal_gap_growth_m(y[WI], w_outer(y));
+                        self.push_margin(k, growth)
                     }
                     (EV_UNLOAD, Contact::Wedged) => y[PSI] - m.psi_touch + UNLOAD_HYSTERESIS_RAD,
-                    (EV_LIMIT, Contact::Wedged) => y[PSI] - m.psi_touch - m.u_lim,
+                    (EV_LIMIT, Contact::Wedged) => y[PSI] - m.psi_touch - m.u_lim - m.limit_slack,
                     _ => nan,
                 }
             }

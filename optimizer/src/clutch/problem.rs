@@ -40,7 +40,7 @@ pub const PERTURBATION_NAMES: [&str; 6] = [
     "motor_torque_n_m",
     "load_torque_n_m",
     "baseline_critical_speed_rad_s",
-    "restitution",
+    "contact_viscous_time_s",
 ];
 
 /// Start of the failure reason of a design whose inputs the engine rejects before running (see
@@ -674,7 +674,7 @@ impl Problem for ClutchProblem {
         e.motor_torque_n_m *= factors[2];
         e.load_torque_n_m *= factors[3];
         e.baseline_critical_speed_rad_s *= factors[4];
-        e.restitution = (e.restitution * factors[5]).min(1.0);
+        e.contact_viscous_time_s *= factors[5];
         let mut ctx: serde_json::Value = serde_json::from_str(&self.context).ok()?;
         ctx["engine"] = serde_json::to_value(e).ok()?;
         Some(Self {

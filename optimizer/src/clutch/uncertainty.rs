@@ -2,7 +2,7 @@
 //! manufacturing-scatter analyses of the main job.
 //!
 //! * An assumption or calibrated unknown is a dotted study key in the file units of the schema
-//!   (`constraints.hertz_limit_mpa`, `engine.restitution`,
+//!   (`constraints.hertz_limit_mpa`, `engine.contact_viscous_time_s`,
 //!   `model.liftoff.spring_preload_deflection_deg`, `scenario.lockup_tolerance_rad_s`).
 //!   [`perturbed_problem`] writes the study back as one TOML document
 //!   ([`crate::study::to_toml_table`]), sets the keys, and reads it again through the study

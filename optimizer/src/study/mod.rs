@@ -369,7 +369,7 @@ pub struct AssumptionSpec {
 pub struct UncertaintySpec {
     /// Assumed inputs with their stated ranges.
     pub assumptions: Vec<AssumptionSpec>,
-    /// Calibrated unknowns (dotted keys, e.g. `engine.restitution`), perturbed by the relative
+    /// Calibrated unknowns (dotted keys, e.g. `engine.contact_viscous_time_s`), perturbed by the relative
     /// spread `search.robustness_spread` about their value. Empty: the fitted parameters named
     /// by the calibration sidecar of the included parameter file.
     pub calibrated: Vec<String>,

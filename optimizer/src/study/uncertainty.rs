@@ -100,7 +100,7 @@ impl UncertaintySpec {
     }
 }
 
-/// Whether a dotted key names a value of a raw parameter section (`engine.restitution`,
+/// Whether a dotted key names a value of a raw parameter section (`engine.contact_viscous_time_s`,
 /// `model.liftoff.spring_preload_deflection_deg`): the section is checked here, the key itself
 /// when the parameters are read.
 fn assumption_key_ok(key: &str) -> bool {

@@ -59,8 +59,8 @@ pub(super) fn calibration_section(input: &ReportInput) -> Block {
         blocks.push(Block::Para(vec![t("No fitted parameters were reported.")]));
     } else {
         blocks.push(table(
-            Some("Fitted parameters"),
-            &["parameter", "value", "unit"],
+            Some("Fitted parameters (bounds: the stated physical range; relative std: from the fit's covariance)"),
+            &["parameter", "value", "unit", "lower bound", "upper bound", "at a bound", "relative std"],
             c.parameters
                 .iter()
                 .map(|p| {
@@ -68,16 +68,43 @@ pub(super) fn calibration_section(input: &ReportInput) -> Block {
                         p.name.clone().into(),
                         fmt::sig_trim(p.value, 6).into(),
                         p.unit.clone().into(),
+                        p.bounds
+                            .map(|b| fmt::sig_trim(b.0, 4))
+                            .unwrap_or_else(|| "–".into())
+                            .into(),
+                        p.bounds
+                            .map(|b| fmt::sig_trim(b.1, 4))
+                            .unwrap_or_else(|| "–".into())
+                            .into(),
+                        p.at_bound.clone().unwrap_or_else(|| "no".into()).into(),
+                        fmt::signed_pct_with(p.relative_std, 1)
+                            .trim_start_matches('+')
+                            .to_string()
+                            .into(),
                     ]
                 })
                 .collect(),
         ));
+        let mut words = Vec::new();
+        if let Some(d) = c.degrees_of_freedom {
+            words.push(format!(
+                "{} targets, {} free parameters: {d} residual degrees of freedom.",
+                c.residuals.len(),
+                c.parameters.len()
+            ));
+        }
+        if let Some(id) = &c.identifiability {
+            words.push(format!("Identifiability: {id}."));
+        }
+        if !words.is_empty() {
+            blocks.push(Block::Para(vec![t(words.join(" "))]));
+        }
     }
     if c.residuals.is_empty() {
         blocks.push(Block::Para(vec![t("No residuals were reported.")]));
     } else {
         blocks.push(table(
-            Some("Residuals of the fit (relative = (model − target) / target)"),
+            Some("Residuals of the fit (a baseline value: (model − target) / target; a long type's change against the baseline: model change − study change)"),
             &["quantity", "target", "model", "unit", "relative"],
             c.residuals
                 .iter()
@@ -88,6 +115,28 @@ pub(super) fn calibration_section(input: &ReportInput) -> Block {
                         fmt::sig_trim(r.model, 6).into(),
                         r.unit.clone().into(),
                         fmt::signed_pct_with(Some(r.relative).filter(|v| v.is_finite()), 2).into(),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    if !c.leave_one_out.is_empty() {
+        blocks.push(table(
+            Some("Leave one type out: each type's targets predicted by a fit without it"),
+            &[
+                "target",
+                "study change",
+                "predicted change",
+                "error (points)",
+            ],
+            c.leave_one_out
+                .iter()
+                .map(|r| {
+                    vec![
+                        r.name.clone().into(),
+                        fmt::signed_pct_with(Some(r.study_change), 1).into(),
+                        fmt::signed_pct_with(Some(r.predicted_change), 1).into(),
+                        format!("{:+.1}", 100.0 * (r.predicted_change - r.study_change)).into(),
                     ]
                 })
                 .collect(),

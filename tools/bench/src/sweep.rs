@@ -34,7 +34,7 @@ const SWEEP_DIMS: [(&str, &str); 12] = [
     ("motor_torque_n_m", "× [0.5, 2] log-uniform"),
     ("load_torque_n_m", "× [0.5, 2] log-uniform"),
     ("baseline_critical_speed_rad_s", "× [0.8, 1.25] log-uniform"),
-    ("restitution", "[0.2, 0.95] uniform"),
+    ("contact_viscous_time_s", "[1e-5, 3e-3] log-uniform"),
     ("static_friction", "× [0.5, 2] log-uniform"),
     ("kinetic_friction", "[0.5, 1] × static"),
     ("outer_speed_rad_s", "× [0.5, 2] log-uniform"),
@@ -112,7 +112,7 @@ fn samples(problem: &ClutchProblem, candidates: &[Design]) -> Vec<Sample> {
             e.motor_torque_n_m *= log_factor(u[3], 0.5, 2.0);
             e.load_torque_n_m *= log_factor(u[4], 0.5, 2.0);
             e.baseline_critical_speed_rad_s *= log_factor(u[5], 0.8, 1.25);
-            e.restitution = 0.2 + 0.75 * u[6];
+            e.contact_viscous_time_s = log_factor(u[6], 1e-5, 3e-3);
             e.static_friction *= log_factor(u[7], 0.5, 2.0);
             e.kinetic_friction = e.static_friction * (0.5 + 0.5 * u[8]);
             let mut s = base_scenario;
@@ -331,9 +331,9 @@ fn invalid_input_probes(problem: &ClutchProblem, candidates: &[Design]) -> Resul
     let layout = problem.layout(&six_e).map_err(|e| anyhow::anyhow!(e))?;
     let probes: [(&str, EngineParams, Scenario); 6] = [
         (
-            "restitution above 1",
+            "negative contact damping",
             EngineParams {
-                restitution: 1.5,
+                contact_damping_s_per_m: -1.5,
                 ..base
             },
             base_scenario,

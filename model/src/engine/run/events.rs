@@ -3,6 +3,10 @@
 
 use super::*;
 
+/// A lifted sprag whose pocket push margin is within this of zero at an event is pushed with
+/// the sprag whose push was located (rad of attitude): equal sprags cross together.
+const PUSH_TOLERANCE_RAD: f64 = 1e-9;
+
 /// A sprag that returns to the inner race (or is on it when Δω turns positive): wedges if
 /// the inner race is overtaking, rubs otherwise.
 fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
@@ -12,7 +16,7 @@ fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shor
     }
     if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 {
         eng.start_wedge(k, y[PSI], y[WI], w_outer(y));
-        eng.mode.contact_seen = true;
+        see_contact(eng, tr, t);
         if let Some(s) = tr.sync
             && tr.sprags[k].first_load.is_none()
         {
@@ -41,12 +45,14 @@ fn settle_contacts(eng: &mut Engine<'_>, tr: &mut Track, t: f64, y: &[f64], shor
             // Only a jump counts: a balance within a hair of zero is an event's own crossing
             // (located to the event tolerance), which the event function handles.
             let band = 1e-6 * eng.sprags[k].lift.spring_moment_n_m;
-            let moment = eng.kin[k].group_moment;
+            let moment = eng.kin[k].moment;
             let m = eng.mode.sprags[k];
             match m.contact {
                 // Sprags that crossed their limit in the same step as the located event (equal
                 // sprags cross together): the integrator sees only the first crossing.
-                Contact::Wedged if y[DW] > 0.0 && y[PSI] - m.psi_touch >= m.u_lim => {
+                Contact::Wedged
+                    if y[DW] > 0.0 && y[PSI] - m.psi_touch >= m.u_lim + m.limit_slack =>
+                {
                     reach_limit(eng, tr, k, t, y);
                     changed = true;
                 }
@@ -57,15 +63,22 @@ fn settle_contacts(eng: &mut Engine<'_>, tr: &mut Track, t: f64, y: &[f64], shor
                     changed = true;
                 }
                 Contact::Lifted if moment > band => {
-                    for j in group_members(eng, k, Contact::Lifted) {
-                        rebond(eng, tr, j, t, y, shortest);
-                    }
+                    rebond(eng, tr, k, t, y, shortest);
+                    changed = true;
+                }
+                Contact::Lifted
+                    if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 && {
+                        let growth = eng.compliance.centrifugal_gap_growth_m(y[WI], w_outer(y));
+                        // Equal sprags reach the pocket wall together: the integrator locates the
+                        // first, the others sit at its crossing to the event tolerance.
+                        eng.push_margin(k, growth) > -PUSH_TOLERANCE_RAD
+                    } =>
+                {
+                    push(eng, tr, k, t, y, shortest);
                     changed = true;
                 }
                 Contact::Rubbing if moment < -band => {
-                    for j in group_members(eng, k, Contact::Rubbing) {
-                        detach(eng, tr, j, t, y);
-                    }
+                    detach(eng, tr, k, t, y);
                     changed = true;
                 }
                 _ => {}
@@ -103,12 +116,21 @@ fn reach_limit(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]
     }
 }
 
-/// The sprags of `k`'s type in contact state `c` (the set the cage moves together).
-fn group_members(eng: &Engine<'_>, k: usize, c: Contact) -> Vec<usize> {
-    let g = eng.sprags[k].group;
-    (0..eng.sprags.len())
-        .filter(|&j| eng.sprags[j].group == g && eng.mode.sprags[j].contact == c)
-        .collect()
+/// The first sprag to take load after the first synchronisation starts the read-out of the
+/// lock-up (a window entered before any sprag carries is not a lock-up).
+fn see_contact(eng: &mut Engine<'_>, tr: &mut Track, t: f64) {
+    if !eng.mode.contact_seen {
+        tr.contact_time = Some(t);
+    }
+    eng.mode.contact_seen = true;
+}
+
+/// A lifted sprag pushed onto the inner race by its cage pocket (the cage follows the most
+/// wound-up loaded sprag): it wedges at once, meeting the relative speed of the races.
+fn push(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+    tr.events.pocket_push += 1;
+    tr.episode(EpisodeKind::PocketPush, t, Some(k), y);
+    touch(eng, tr, k, t, y, shortest);
 }
 
 fn rebond(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
@@ -133,7 +155,7 @@ fn detach(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
 }
 
 /// Handles event `i` located at `t`: the mode change of its kind, then the checks that any
-/// event may trigger (settling, pop-over, lock-up window).
+/// event may trigger (settling, pop-over, the cage's kinematics).
 pub(super) fn handle_event(
     i: usize,
     t: f64,
@@ -161,14 +183,6 @@ pub(super) fn handle_event(
             }
         }
         EV_DW_DOWN => on_speed_reversal(t, st, eng, tr, &y),
-        EV_WIN_ENTER_HI | EV_WIN_ENTER_LO => {
-            tr.events.lock_window_enter += 1;
-            eng.mode.window = Window::Inside { since: t };
-        }
-        EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO => {
-            tr.events.lock_window_leave += 1;
-            eng.mode.window = Window::Outside;
-        }
         _ => on_sprag_event(i, t, eng, tr, &y, shortest),
     }
     after_event(i, t, st, eng, tr, shortest);
@@ -223,7 +237,7 @@ fn on_sync(
                 tt.rub_time += t - a;
             }
             eng.start_wedge(k, 0.0, y[WI], w_outer(&y));
-            eng.mode.contact_seen = true;
+            see_contact(eng, tr, t);
             tr.sprags[k].first_load = Some(0.0);
             if is_short {
                 tr.first_stage_open = false;
@@ -266,6 +280,7 @@ fn on_speed_reversal(t: f64, st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mut Tra
                 let sm = &mut eng.mode.sprags[k];
                 sm.contact = Contact::Wedged;
                 sm.psi_touch = y[PSI] - m.u_lim;
+                sm.limit_slack = LIMIT_HYSTERESIS_RAD;
             }
             let tt = &mut tr.sprags[k];
             if let Some(a) = tt.limit_since.take() {
@@ -283,7 +298,7 @@ fn on_speed_reversal(t: f64, st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mut Tra
     }
 }
 
-/// A per-sprag event: rebond, detach, unload or reaching the roll limit.
+/// A per-sprag event: rebond, detach, pocket push, unload or reaching the roll limit.
 fn on_sprag_event(
     i: usize,
     t: f64,
@@ -294,25 +309,18 @@ fn on_sprag_event(
 ) {
     let k = (i - EV_SPRAG_BASE) / EV_PER_SPRAG;
     match (i - EV_SPRAG_BASE) % EV_PER_SPRAG {
-        EV_REBOND => {
-            for j in group_members(eng, k, Contact::Lifted) {
-                rebond(eng, tr, j, t, y, shortest);
-            }
-        }
-        EV_DETACH => {
-            for j in group_members(eng, k, Contact::Rubbing) {
-                detach(eng, tr, j, t, y);
-            }
-        }
+        EV_REBOND => rebond(eng, tr, k, t, y, shortest),
+        EV_DETACH => detach(eng, tr, k, t, y),
+        EV_PUSH => push(eng, tr, k, t, y, shortest),
         EV_UNLOAD => unload(eng, tr, k, t, y),
         _ => reach_limit(eng, tr, k, t, y),
     }
 }
 
-/// The checks after any event: settling contacts, the end and start of a pop-over, and
-/// entering the lock-up window.
+/// The checks after any event: settling contacts, the end and start of a pop-over, and the
+/// cage's kinematics.
 fn after_event(
-    i: usize,
+    _i: usize,
     t: f64,
     st: &mut Dopri5,
     eng: &mut Engine<'_>,
@@ -346,12 +354,39 @@ fn after_event(
             tr.episode(EpisodeKind::PopOver, t, None, &y);
         }
     }
-    if eng.mode.phase == Phase::Engaged
-        && eng.mode.contact_seen
-        && eng.mode.window == Window::Outside
-        && st.y[DW].abs() < eng.sc.lockup_tolerance_rad_s
-        && !matches!(i, EV_WIN_LEAVE_HI | EV_WIN_LEAVE_LO)
-    {
-        eng.mode.window = Window::Inside { since: t };
+    update_cage(st, eng, tr);
+}
+
+/// The cage starts or stops rolling with the wedged sprags: its speed changes from riding with
+/// the outer ring to `ω_o + f Δω` (or back) in a perfectly plastic exchange with the rings
+/// through the sprags (angular impulse P on the cage, `−a P` and `−b P` on the rings, with
+/// the new kinematics a, b = 1 − a), so momentum is kept and the kinetic energy lost is
+/// booked as cage dissipation.
+fn update_cage(st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mut Track) {
+    let roll = eng.cage_should_roll();
+    if roll == eng.mode.cage_rolling {
+        return;
     }
+    let y = st.y.clone();
+    let e_before = eng.kinetic_energy(&y);
+    let (w_i, w_o) = (y[WI], w_outer(&y));
+    let w_c = w_o + eng.cage_share() * (w_i - w_o);
+    eng.mode.cage_rolling = roll;
+    let a = eng.cage_share();
+    let b = 1.0 - a;
+    let (ii, io, ic) = (
+        eng.p.inner_inertia_kg_m2,
+        eng.p.outer_inertia_kg_m2,
+        eng.p.cage_inertia_kg_m2,
+    );
+    if ic > 0.0 && eng.mode.phase == Phase::Engaged && !eng.mode.inner_held {
+        let p = (a * w_i + b * w_o - w_c) / (1.0 / ic + a * a / ii + b * b / io);
+        let (wi2, wo2) = (w_i - a * p / ii, w_o - b * p / io);
+        st.y[WI] = wi2;
+        st.y[DW] = wi2 - wo2;
+        let e_after = eng.kinetic_energy(&st.y);
+        st.y[E_CAGE] += e_before - e_after;
+    }
+    tr.events.cage_mode += 1;
+    eng.invalidate();
 }
