@@ -122,6 +122,37 @@ fn check_path(path: &Path) -> Checked {
     }
 }
 
+/// `optimize check PATH`, killed (and the test failed) if it has not ended within `limit`:
+/// a checker that blocks on its input must fail the test, not hang it.
+fn check_path_within(path: &Path, limit: std::time::Duration) -> Checked {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_optimize"))
+        .arg("check")
+        .arg(path)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run optimize");
+    let start = std::time::Instant::now();
+    while child.try_wait().expect("wait for optimize").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "`optimize check {}` still running after {limit:?}",
+                path.display()
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().expect("collect the output");
+    Checked {
+        code: out.status.code(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+    }
+}
+
 /// Runs `optimize check` on `study` with the bundled include beside it.
 fn check(case: &str, study: &str) -> Checked {
     let dir = case_dir(case);
@@ -629,19 +660,66 @@ fn toml_syntax_error() {
 }
 
 #[test]
-fn two_toml_syntax_errors_are_both_listed() {
+fn a_toml_syntax_error_is_the_only_problem_listed() {
+    // Two syntax errors: the first is reported at its line and parsing stops there (after an
+    // unclosed bracket every later "error" is the parser's recovery, not the user's).
     let s = replace_line(STUDY, "sectors", "sectors = = 3");
     let s = replace_line(&s, "batch", "batch = 4 4");
     let c = check("syntax_two", &s);
+    c.expect(
+        STUDY_FILE,
+        line_of(&s, "sectors"),
+        "clutch.sectors",
+        &["TOML syntax error"],
+    );
+    assert_eq!(c.problem_count(), 1, "{}", c.stderr);
+}
+
+#[test]
+fn unclosed_bracket_names_the_line_it_was_opened_on() {
+    let s = replace_line(
+        STUDY,
+        "long_types",
+        "long_types = [\"A\", \"B\", \"C\", \"D\", \"E\"",
+    );
+    let opened = line_of(&s, "long_types");
+    let c = check("unclosed_bracket", &s);
     c.expect_words(&[
-        &format!("{STUDY_FILE}:{}:", line_of(&s, "sectors")),
         "TOML syntax error",
-    ])
-    .expect_words(&[
-        &format!("{STUDY_FILE}:{}:", line_of(&s, "batch")),
-        "TOML syntax error",
+        &format!("the `[` opened on line {opened} is never closed"),
+        "key `space.long_types`",
     ]);
-    assert!(c.problem_count() >= 2, "{}", c.stderr);
+    assert_eq!(c.problem_count(), 1, "no cascade of errors:\n{}", c.stderr);
+}
+
+#[test]
+fn duplicate_key_is_named() {
+    let s = insert_after(STUDY, "sectors", "sectors = 5");
+    let twice = line_of_nth(&s, "sectors", 1);
+    check("duplicate_key", &s).expect(
+        STUDY_FILE,
+        twice,
+        "clutch.sectors",
+        &["duplicate key `sectors`"],
+    );
+}
+
+#[test]
+fn number_out_of_range_names_its_key() {
+    let s = replace_line(STUDY, "strut_length_mm", "strut_length_mm = 1e400");
+    check("float_out_of_range", &s).expect(
+        STUDY_FILE,
+        line_of(&s, "strut_length_mm"),
+        "clutch.strut_length_mm",
+        &["1e400"],
+    );
+    let s = replace_line(STUDY, "sprag_count", "sprag_count = 99999999999999999999");
+    check("integer_out_of_range", &s).expect(
+        STUDY_FILE,
+        line_of(&s, "sprag_count"),
+        "clutch.sprag_count",
+        &["99999999999999999999"],
+    );
 }
 
 #[test]
@@ -948,5 +1026,21 @@ fn case_dir_path(case: &str) -> PathBuf {
 fn missing_study_file_and_a_directory() {
     let dir = case_dir("missing_file");
     check_path(&dir.join("nope.toml")).expect_words(&["nope.toml", "does not exist"]);
-    check_path(&dir).expect_words(&["is a directory"]);
+    check_path(&dir).expect_words(&["is a directory", "not a regular file"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_or_a_device_is_refused_at_once() {
+    let dir = case_dir("fifo");
+    let fifo = dir.join("study.toml");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("run mkfifo");
+    assert!(made.success(), "mkfifo failed");
+    for path in [fifo.as_path(), Path::new("/dev/zero")] {
+        let c = check_path_within(path, std::time::Duration::from_secs(60));
+        c.expect_words(&[&path.display().to_string(), "not a regular file"]);
+    }
 }

@@ -1,4 +1,5 @@
-//! Reading a study: the bytes of each file, TOML syntax with recovery, `study.include` files
+//! Reading a study: the bytes of each file (a regular file only), TOML syntax (the first
+//! error, placed with [`super::syntax`]), `study.include` files
 //! merged into one document with the file and line of every key, and the problems found on
 //! the way ([`Problem`], [`StudyError`]). The merged document is then checked section by
 //! section ([`super::build`]).
@@ -11,6 +12,7 @@ use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
 
 use super::reader::join;
+use super::syntax;
 use super::{MAX_FILE_BYTES, Study};
 
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -81,13 +83,13 @@ pub(super) struct Loader {
     problems: Vec<Problem>,
 }
 
-fn line_starts(text: &str) -> Vec<usize> {
+pub(super) fn line_starts(text: &str) -> Vec<usize> {
     std::iter::once(0)
         .chain(text.match_indices('\n').map(|(i, _)| i + 1))
         .collect()
 }
 
-fn line_at(starts: &[usize], offset: usize) -> usize {
+pub(super) fn line_at(starts: &[usize], offset: usize) -> usize {
     match starts.binary_search(&offset) {
         Ok(i) => i + 1,
         Err(i) => i.max(1),
@@ -156,8 +158,8 @@ impl Loader {
         }
     }
 
-    /// Reads at most [`MAX_FILE_BYTES`] of a file. An include must be a regular file (a study
-    /// may be read from a pipe, an include never: `/dev/stdin` or a FIFO would block).
+    /// Reads at most [`MAX_FILE_BYTES`] of a file, which must be a regular file: a FIFO or
+    /// `/dev/stdin` on a pipe would block, a device such as `/dev/zero` never ends.
     pub(super) fn read_file(&mut self, path: &Path, include: bool) -> Option<Vec<u8>> {
         let what = if include { "included file" } else { "file" };
         match std::fs::metadata(path) {
@@ -174,12 +176,23 @@ impl Loader {
                     path,
                     0,
                     "",
-                    format!("the {what} is a directory, not a TOML file"),
+                    format!("the {what} is a directory, not a regular file"),
                 );
                 return None;
             }
             Ok(m) if include && !m.is_file() => {
                 self.push(path, 0, "", "an included file must be a regular file");
+                return None;
+            }
+            // Opening a FIFO blocks until a writer appears and a device such as /dev/zero
+            // never ends: refuse anything but a regular file before opening it.
+            Ok(m) if !m.is_file() => {
+                self.push(
+                    path,
+                    0,
+                    "",
+                    format!("the {what} is not a regular file (a FIFO, a device or a socket), not a TOML study"),
+                );
                 return None;
             }
             Ok(m) if m.is_file() && m.len() > MAX_FILE_BYTES => {
@@ -262,39 +275,7 @@ impl Loader {
         let unterminated = (!text.is_empty() && !text.ends_with('\n')).then_some(last_line);
         let (de, errors) = DeTable::parse_recoverable(text);
         if !errors.is_empty() {
-            // One error per line (the parser's follow-on complaints about the same line add
-            // nothing), and no endless cascade after an unclosed bracket.
-            const MAX_SYNTAX_ERRORS: usize = 20;
-            let mut lines_seen = BTreeSet::new();
-            let total = errors.len();
-            for e in errors {
-                let line = e.span().map(|s| line_at(&starts, s.start)).unwrap_or(0);
-                if !lines_seen.insert(line) {
-                    continue;
-                }
-                if lines_seen.len() > MAX_SYNTAX_ERRORS {
-                    self.push(
-                        path,
-                        line,
-                        "",
-                        format!(
-                            "further TOML syntax errors not listed ({total} in all): fix the first ones"
-                        ),
-                    );
-                    break;
-                }
-                let hint = if unterminated == Some(line) {
-                    " (the file ends here without a newline: is it truncated?)"
-                } else {
-                    ""
-                };
-                self.push(
-                    path,
-                    line,
-                    "",
-                    format!("TOML syntax error: {}{hint}", e.message().trim()),
-                );
-            }
+            self.syntax_error(text, &starts, path, &errors, unterminated);
             return None;
         }
         let mut lines = BTreeMap::new();
@@ -302,13 +283,27 @@ impl Loader {
         let table: toml::Table = match toml::from_str(text) {
             Ok(t) => t,
             Err(e) => {
-                let line = e.span().map(|s| line_at(&starts, s.start)).unwrap_or(0);
-                self.push(
-                    path,
-                    line,
-                    "",
-                    format!("TOML error: {}", e.message().trim()),
-                );
+                // Values the syntax accepts but a 64-bit number cannot hold (`1e400`, an
+                // integer beyond i64) fail here: name the key that holds them.
+                let at = e.span().map(|s| s.start);
+                let line = at.map(|a| line_at(&starts, a)).unwrap_or(0);
+                let key = at
+                    .and_then(|a| syntax::value_key_at(de.get_ref(), "", a))
+                    .unwrap_or_default();
+                let value = e.span().and_then(|s| text.get(s)).map(str::trim);
+                let raw = e.message().trim();
+                let message = match value {
+                    // The deserialiser calls a too large integer "invalid type … as i128".
+                    Some(v) if raw.contains("i128") => {
+                        format!("number out of range: `{v}` does not fit a 64-bit integer")
+                    }
+                    Some(v) if raw.contains("overflow") => {
+                        format!("number out of range: `{v}` does not fit a 64-bit float ({raw})")
+                    }
+                    Some(v) => format!("TOML error: {raw} (`{v}`)"),
+                    None => format!("TOML error: {raw}"),
+                };
+                self.push(path, line, &key, message);
                 return None;
             }
         };
@@ -317,6 +312,67 @@ impl Loader {
             lines,
             unterminated,
         })
+    }
+
+    /// Records the first of the parser's `errors` (by position) as the one syntax problem.
+    fn syntax_error(
+        &mut self,
+        text: &str,
+        starts: &[usize],
+        path: &Path,
+        errors: &[toml::de::Error],
+        unterminated: Option<usize>,
+    ) {
+        // Only the first syntax error is reported: after an unclosed bracket the parser's
+        // recovery reads every later line as part of the open value and complains about each,
+        // which buries the one real mistake.
+        let Some(first) = errors
+            .iter()
+            .min_by_key(|e| e.span().map(|s| s.start).unwrap_or(usize::MAX))
+        else {
+            return;
+        };
+        let span = first.span();
+        let line = span.as_ref().map(|s| line_at(starts, s.start)).unwrap_or(0);
+        let mut message = first.message().trim().to_string();
+        if message == "duplicate key"
+            && let Some(name) = span.as_ref().and_then(|s| text.get(s.clone()))
+        {
+            message = format!("duplicate key `{}`", name.trim());
+        }
+        let mut hints = Vec::new();
+        // After an unclosed bracket the parser fails on a later line; the key is the one
+        // whose value the bracket opened.
+        let mut key_line = line;
+        if let Some(s) = &span
+            && let Some((bracket, opened)) = syntax::unclosed_before(text, starts, s.start)
+            && opened < line
+        {
+            hints.push(format!(
+                "the `{bracket}` opened on line {opened} is never closed"
+            ));
+            key_line = opened;
+        }
+        let key = syntax::key_at_line(text, key_line).unwrap_or_default();
+        if unterminated == Some(line) {
+            hints.push("the file ends here without a newline: is it truncated?".to_string());
+        }
+        let hint = if hints.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", hints.join("; "))
+        };
+        let more = if errors.len() > 1 {
+            "; parsing stops at the first syntax error"
+        } else {
+            ""
+        };
+        self.push(
+            path,
+            line,
+            &key,
+            format!("TOML syntax error: {message}{hint}{more}"),
+        );
     }
 
     /// Decodes, parses, merges the includes and checks every section.
@@ -449,7 +505,12 @@ impl Loader {
                         inc_path.display()
                     )
                 } else {
-                    format!("included file `{name}` ({where_}): {}", p.message)
+                    let key = if p.key.is_empty() {
+                        String::new()
+                    } else {
+                        format!("key `{}`: ", p.key)
+                    };
+                    format!("included file `{name}` ({where_}): {key}{}", p.message)
                 };
                 self.push(&file, line, key, message);
             }

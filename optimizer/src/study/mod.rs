@@ -5,8 +5,10 @@
 //!
 //! 1. the bytes: an empty file, a binary file (NUL bytes, UTF-16), text that is not UTF-8 or a
 //!    file too large to be a study ([`MAX_FILE_BYTES`]) is rejected with that reason;
-//! 2. TOML syntax, with recovery, so several syntax errors are reported at once (a file that
-//!    ends without a newline is flagged as possibly truncated);
+//! 2. TOML syntax: the first syntax error only, at its line and key (after an unclosed bracket
+//!    the parser's later complaints are its own recovery, so they are not listed; the line the
+//!    bracket opened on is named), a duplicate key by name, a number out of range at its key (a
+//!    file that ends without a newline is flagged as possibly truncated);
 //! 3. includes: every `study.include` must name a regular file; its keys merge into the study
 //!    and a key set in both places is an error;
 //! 4. the key walk: unknown keys (with a did-you-mean, or the schema key with the right unit
@@ -57,6 +59,7 @@ mod rule;
 mod schema;
 mod search;
 mod space;
+mod syntax;
 mod toml_out;
 mod types;
 mod uncertainty;
