@@ -70,6 +70,7 @@ enum Command {
         scenario: String,
     },
     /// Evaluate designs read as JSON lines on stdin; write metrics as JSON lines.
+    #[command(after_help = cmd::evaluate::IO_HELP)]
     Evaluate {
         /// Study file.
         study: PathBuf,

@@ -5,6 +5,9 @@
 //!   the test fails after a timeout instead of hanging).
 //! * `--batch N` answers every N designs together, a blank line answers a partial batch, and the
 //!   answers are the same as one at a time.
+//! * Every input line gets exactly one answer (a blank line too); a design repeated within a
+//!   batch is simulated once; `--jobs 0` is refused; a corrupt cache entry is warned about;
+//!   `--help` describes the lines read and written.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
@@ -22,10 +25,14 @@ struct Session {
     child: Child,
     stdin: Option<ChildStdin>,
     lines: Receiver<String>,
+    stderr: std::path::PathBuf,
 }
 
 impl Session {
     fn start(dir: &Path, cache: &Path, extra: &[&str]) -> Self {
+        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let stderr = dir.join(format!("evaluate{n}.stderr"));
         let mut child = Command::new(BIN)
             .args(["evaluate", &study().display().to_string(), "--cache-dir"])
             .arg(cache)
@@ -34,7 +41,7 @@ impl Session {
             .env_remove("OPTIMIZE_CACHE_DIR")
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(std::fs::File::create(&stderr).expect("create the stderr file"))
             .spawn()
             .expect("start optimize evaluate");
         let stdout = child.stdout.take().unwrap();
@@ -51,6 +58,7 @@ impl Session {
             stdin: child.stdin.take(),
             child,
             lines: rx,
+            stderr,
         }
     }
 
@@ -75,14 +83,17 @@ impl Session {
         }
     }
 
-    fn close(mut self) {
+    /// Closes stdin, expects exit 0 and no further answer; returns stderr.
+    fn close(mut self) -> String {
         drop(self.stdin.take());
         let status = self.child.wait().unwrap();
-        assert_eq!(status.code(), Some(0));
+        let stderr = std::fs::read_to_string(&self.stderr).unwrap_or_default();
+        assert_eq!(status.code(), Some(0), "{stderr}");
         assert!(
             self.lines.recv_timeout(Duration::from_secs(5)).is_err(),
             "nothing after the last answer"
         );
+        stderr
     }
 }
 
@@ -125,5 +136,131 @@ fn evaluate_answers_each_line_before_stdin_closes() {
     b.silent("1 of 3");
     b.send("\n");
     assert_eq!(b.answer("a blank line")["design"].as_str(), Some("9E"));
+    // The blank line itself is answered, after the batch it closed.
+    let blank = b.answer("the blank line itself");
+    assert_eq!(blank["line"].as_u64(), Some(5), "{blank}");
+    assert!(blank["error"].is_string(), "{blank}");
     b.close();
+}
+
+#[test]
+fn evaluate_answers_every_line_once_a_blank_one_too() {
+    let dir = work_dir("evaluate_every_line");
+    let cache = dir.join("cache");
+    let mut s = Session::start(&dir, &cache, &[]);
+    // A client waits for one reply per line: a blank line must get one.
+    s.send("\n");
+    let blank = s.answer("a blank line at --batch 1");
+    assert_eq!(blank["line"].as_u64(), Some(1), "{blank}");
+    assert!(blank["error"].is_string(), "{blank}");
+    s.send("not json at all {\n{\"other\": 1}\n6E\n");
+    let answers: Vec<serde_json::Value> = (0..3).map(|i| s.answer(&format!("line {i}"))).collect();
+    assert_eq!(answers[0]["line"].as_u64(), Some(2));
+    assert!(answers[0]["error"].is_string(), "{}", answers[0]);
+    assert_eq!(answers[1]["line"].as_u64(), Some(3));
+    assert!(answers[1]["error"].is_string(), "{}", answers[1]);
+    assert_eq!(answers[2]["line"].as_u64(), Some(4));
+    assert_eq!(answers[2]["design"].as_str(), Some("6E"));
+    s.close();
+}
+
+#[test]
+fn evaluate_refuses_jobs_0() {
+    let dir = work_dir("evaluate_jobs_0");
+    let run = optimize(
+        &dir,
+        [
+            "evaluate",
+            &study().display().to_string(),
+            "--no-cache",
+            "--jobs",
+            "0",
+        ],
+    );
+    run.expect_code(2);
+    assert!(run.stderr.contains("--jobs"), "{}", run.stderr);
+}
+
+#[test]
+fn evaluate_help_names_every_key_it_reads_and_writes() {
+    let dir = work_dir("evaluate_help");
+    let help = optimize(&dir, ["evaluate", "--help"]);
+    help.expect_code(0);
+    assert!(
+        help.stdout.contains("{\"design\": \"6E\"}"),
+        "{}",
+        help.stdout
+    );
+    // Every key of a real answer (a design's and an error's) is described at the start of a
+    // help line.
+    let cache = dir.join("cache");
+    let mut s = Session::start(&dir, &cache, &[]);
+    s.send("6E\n7Q\n");
+    let answers = [s.answer("6E"), s.answer("7Q")];
+    s.close();
+    for a in &answers {
+        for key in a.as_object().expect("an object").keys() {
+            assert!(
+                help.stdout
+                    .lines()
+                    .any(|l| l.trim_start().starts_with(&format!("{key} "))),
+                "`{key}` is not described in --help:\n{}",
+                help.stdout
+            );
+        }
+    }
+}
+
+#[test]
+fn evaluate_warns_about_a_corrupt_cache_entry() {
+    let dir = work_dir("evaluate_corrupt");
+    let cache = dir.join("cache");
+    let mut s = Session::start(&dir, &cache, &[]);
+    s.send("6E\n");
+    let first = s.answer("6E");
+    let quiet = s.close();
+    assert!(!quiet.contains("corrupt"), "{quiet}");
+    let entries = cache_entries(&cache);
+    assert_eq!(entries.len(), 1, "{entries:?}");
+    std::fs::write(&entries[0], b"{ not a cache entry").unwrap();
+    let mut s = Session::start(&dir, &cache, &[]);
+    s.send("6E\n");
+    let again = s.answer("6E over a corrupt entry");
+    let stderr = s.close();
+    assert_eq!(again["source"].as_str(), Some("simulated"), "recomputed");
+    assert_eq!(again["metrics"], first["metrics"]);
+    let name = entries[0]
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    let warnings: Vec<&str> = stderr.lines().filter(|l| l.contains("corrupt")).collect();
+    assert_eq!(warnings.len(), 1, "one warning line:\n{stderr}");
+    assert!(warnings[0].contains(&name), "names the entry:\n{stderr}");
+}
+
+#[test]
+fn evaluate_simulates_a_design_repeated_in_a_batch_once() {
+    let dir = work_dir("evaluate_repeat");
+    // The slot-by-slot spelling of 6E, from a first run on another cache.
+    let mut s = Session::start(&dir, &dir.join("cache_a"), &[]);
+    s.send("6E\n");
+    let explicit = s.answer("6E")["explicit"]
+        .as_str()
+        .expect("an explicit SPEC")
+        .to_string();
+    s.close();
+    // Both spellings in one batch on an empty cache: one simulation, two answers in order.
+    let mut b = Session::start(&dir, &dir.join("cache_b"), &["--batch", "2", "--jobs", "2"]);
+    b.send(&format!("6E\n{explicit}\n"));
+    let (first, second) = (b.answer("6E"), b.answer("the same design again"));
+    let stderr = b.close();
+    assert_eq!(first["line"].as_u64(), Some(1));
+    assert_eq!(second["line"].as_u64(), Some(2));
+    assert_eq!(first["design"], second["design"]);
+    assert_eq!(first["metrics"], second["metrics"]);
+    assert!(
+        stderr.contains("evaluate: 1 simulated, 0 from the cache"),
+        "simulated once:\n{stderr}"
+    );
 }
