@@ -41,50 +41,103 @@ impl Progress for SilentProgress {
     fn finish(&self) {}
 }
 
-/// An indicatif progress bar on stderr.
-#[derive(Debug, Default)]
+/// Where a [`BarProgress`] draws its bar.
+type DrawTarget = Box<dyn Fn() -> ProgressDrawTarget + Send + Sync>;
+/// How a [`BarProgress`] prints a plain line.
+type Printer = Box<dyn Fn(&str) + Send + Sync>;
+
+/// An indicatif progress bar on stderr. When a stage ends its bar is cleared and one plain line
+/// (the totals, as [`LogProgress`] ends a stage) is printed in its place, so whatever is written
+/// next starts at the beginning of a line: a bar left drawn keeps the cursor after its padding,
+/// and the next message would be glued to it.
 pub struct BarProgress {
-    bar: Mutex<Option<ProgressBar>>,
+    bar: Mutex<Option<(ProgressBar, LogState)>>,
+    target: DrawTarget,
+    print: Printer,
+}
+
+impl std::fmt::Debug for BarProgress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BarProgress").finish_non_exhaustive()
+    }
+}
+
+impl Default for BarProgress {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl BarProgress {
-    /// A bar that appears at the first stage.
+    /// A bar on stderr that appears at the first stage.
     pub fn new() -> Self {
-        Self::default()
+        Self::with_output(ProgressDrawTarget::stderr, |line| eprintln!("{line}"))
+    }
+
+    /// A bar drawn on `target()` (called once per stage) whose closing lines go to `print`.
+    pub fn with_output(
+        target: impl Fn() -> ProgressDrawTarget + Send + Sync + 'static,
+        print: impl Fn(&str) + Send + Sync + 'static,
+    ) -> Self {
+        Self {
+            bar: Mutex::new(None),
+            target: Box::new(target),
+            print: Box::new(print),
+        }
+    }
+
+    /// Clears a stage's bar and prints its closing line.
+    fn end(&self, bar: ProgressBar, state: &LogState) {
+        bar.finish_and_clear();
+        (self.print)(&LogProgress::line(state));
     }
 }
 
 impl Progress for BarProgress {
     fn start(&self, stage: &str, total: usize) {
-        let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+        let bar = ProgressBar::with_draw_target(Some(total as u64), (self.target)());
         let style =
             ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} {msg} (eta {eta})")
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> ");
         bar.set_style(style);
         bar.set_prefix(stage.to_owned());
+        let state = LogState {
+            stage: stage.to_owned(),
+            total,
+            next_report: 0,
+            last: (0, 0, 0),
+            started: Instant::now(),
+        };
         if let Ok(mut slot) = self.bar.lock() {
-            if let Some(old) = slot.take() {
-                old.finish_and_clear();
+            if let Some((old, old_state)) = slot.take() {
+                self.end(old, &old_state);
             }
-            *slot = Some(bar);
+            *slot = Some((bar, state));
         }
     }
 
     fn tick(&self, done: usize, cache_hits: usize, feasible: usize) {
-        if let Ok(slot) = self.bar.lock()
-            && let Some(bar) = slot.as_ref()
+        if let Ok(mut slot) = self.bar.lock()
+            && let Some((bar, state)) = slot.as_mut()
         {
-            bar.set_position(done as u64);
-            bar.set_message(format!("cached {cache_hits}, feasible {feasible}"));
+            if done >= state.last.0 {
+                state.last = (done, cache_hits, feasible);
+            }
+            // Ticks from worker threads may arrive out of order: show the largest count.
+            bar.set_position(state.last.0 as u64);
+            bar.set_message(format!(
+                "cached {}, feasible {}",
+                state.last.1, state.last.2
+            ));
         }
     }
 
     fn finish(&self) {
         if let Ok(mut slot) = self.bar.lock()
-            && let Some(bar) = slot.take()
+            && let Some((bar, state)) = slot.take()
         {
-            bar.finish();
+            self.end(bar, &state);
         }
     }
 }
@@ -193,5 +246,88 @@ mod tests {
             p.finish();
         }
         let _ = auto_progress(true);
+    }
+
+    /// A terminal that keeps what was written and where the cursor is on its line.
+    #[derive(Debug, Clone, Default)]
+    struct Screen(std::sync::Arc<Mutex<(String, usize)>>);
+
+    impl Screen {
+        fn put(&self, s: &str) {
+            let mut g = self.0.lock().unwrap();
+            for c in s.chars() {
+                g.0.push(c);
+                g.1 = if c == '\n' || c == '\r' { 0 } else { g.1 + 1 };
+            }
+        }
+        fn column(&self) -> usize {
+            self.0.lock().unwrap().1
+        }
+        fn text(&self) -> String {
+            self.0.lock().unwrap().0.clone()
+        }
+    }
+
+    impl indicatif::TermLike for Screen {
+        fn width(&self) -> u16 {
+            80
+        }
+        fn move_cursor_up(&self, _n: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_down(&self, _n: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_right(&self, n: usize) -> std::io::Result<()> {
+            self.0.lock().unwrap().1 += n;
+            Ok(())
+        }
+        fn move_cursor_left(&self, n: usize) -> std::io::Result<()> {
+            let mut g = self.0.lock().unwrap();
+            g.1 = g.1.saturating_sub(n);
+            Ok(())
+        }
+        fn write_line(&self, s: &str) -> std::io::Result<()> {
+            self.put(s);
+            self.put("\n");
+            Ok(())
+        }
+        fn write_str(&self, s: &str) -> std::io::Result<()> {
+            self.put(s);
+            Ok(())
+        }
+        fn clear_line(&self) -> std::io::Result<()> {
+            self.put("\r");
+            Ok(())
+        }
+        fn flush(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_finished_bar_leaves_the_cursor_at_the_start_of_a_line() {
+        let screen = Screen::default();
+        let (draw, print) = (screen.clone(), screen.clone());
+        let p = BarProgress::with_output(
+            move || ProgressDrawTarget::term_like(Box::new(draw.clone())),
+            move |line| {
+                use indicatif::TermLike;
+                let _ = print.write_line(line);
+            },
+        );
+        p.start("search", 10);
+        for i in 0..=10 {
+            p.tick(i, 2, 1);
+        }
+        p.finish();
+        // What the job prints next must start a line of its own.
+        assert_eq!(screen.column(), 0, "{:?}", screen.text());
+        let text = screen.text();
+        assert!(text.contains("(eta"), "the bar was drawn: {text:?}");
+        assert!(
+            text.contains("\r[search] 10/10 designs done, 2 from cache, 1 feasible"),
+            "the stage's totals replace the bar: {text:?}"
+        );
     }
 }
