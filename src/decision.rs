@@ -15,6 +15,9 @@
 //! * Manufacturing scatter: `uncertainty.scatter_builds` builds of the recommended design and of
 //!   the runner-up, every long sprag's Δ uniform within `± uncertainty.scatter_tolerance_mm` of
 //!   its nominal value (seeded); each build is checked and simulated like a design.
+//!
+//! Each analysis shows a bar with ETA on a terminal and one plain line per step elsewhere
+//! ([`Steps`]).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -29,6 +32,7 @@ use optimizer::clutch::uncertainty;
 use optimizer::evaluator::Evaluator;
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::{Outcome, Problem};
+use optimizer::progress::Steps;
 use optimizer::rng::SplitMix64;
 use optimizer::rule::SelectionRule;
 use optimizer::search::{Executor, SearchError, Strategy};
@@ -330,6 +334,7 @@ pub fn robustness(
     // Give up on draws after this many impossible ones (the ranges then describe mostly
     // impossible clutches; the report says how many were valid).
     let max_resample = 10 * samples + 10;
+    let steps = Steps::start("robustness", samples);
     while valid < samples && resampled <= max_resample {
         let overrides: Vec<(String, f64)> = inputs
             .iter()
@@ -347,10 +352,14 @@ pub fn robustness(
             Answer::NoFeasible => *other.entry(None).or_default() += 1,
         }
         valid += 1;
-        log(&format!(
-            "robustness: sample {valid}/{samples} done ({same} keep the recommendation, {resampled} draws resampled)"
-        ));
+        steps.step(
+            &format!(
+                "robustness: sample {valid}/{samples} done ({same} keep the recommendation, {resampled} draws resampled)"
+            ),
+            log,
+        );
     }
+    steps.finish(log);
     let mut alternatives: Vec<(Option<Design>, usize)> = other.into_iter().collect();
     alternatives.sort_by_key(|b| std::cmp::Reverse(b.1));
     Ok(RobustnessResult {
@@ -429,6 +438,7 @@ pub fn sensitivity(
 ) -> Result<Vec<SensitivityRow>> {
     let nominal = searcher.nominal.clone().map(Answer::Design);
     let mut rows = Vec::new();
+    let progress = Steps::start("sensitivity", inputs.len());
     for (k, input) in inputs.iter().enumerate() {
         let at_low = searcher.answer_with(&[(input.key.clone(), input.low)])?;
         let at_high = searcher.answer_with(&[(input.key.clone(), input.high)])?;
@@ -449,12 +459,10 @@ pub fn sensitivity(
         };
         let flip_low = flips(&at_low, input.low)?;
         let flip_high = flips(&at_high, input.high)?;
-        log(&format!(
-            "sensitivity: {}/{} {} done",
-            k + 1,
-            inputs.len(),
-            input.key
-        ));
+        progress.step(
+            &format!("sensitivity: {}/{} {} done", k + 1, inputs.len(), input.key),
+            log,
+        );
         rows.push(SensitivityRow {
             input: input.clone(),
             at_low,
@@ -463,6 +471,7 @@ pub fn sensitivity(
             flip_high,
         });
     }
+    progress.finish(log);
     Ok(rows)
 }
 
@@ -524,14 +533,20 @@ pub fn scatter(
                 .collect()
         })
         .collect();
+    // The caller logs one line per scatter analysis; the bar (on a terminal) shows its builds.
+    let progress = Steps::start("scatter", builds);
     let outcomes: Vec<Result<Outcome, String>> = pool.install(|| {
         draws
             .par_iter()
             .map(|deltas| {
-                uncertainty::scattered_problem(setup, design, deltas).map(|(p, d)| p.evaluate(&d))
+                let o = uncertainty::scattered_problem(setup, design, deltas)
+                    .map(|(p, d)| p.evaluate(&d));
+                progress.step("", &|_| {});
+                o
             })
             .collect()
     });
+    progress.finish(&|_| {});
     let names = problem.objective_names();
     let mut res = ScatterResult {
         design: design.clone(),

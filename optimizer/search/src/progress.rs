@@ -10,10 +10,16 @@
 //!   every ~10 % in between, for logs and CI;
 //! * [`SilentProgress`]: nothing (`--quiet`).
 //!
-//! [`auto_progress`] picks the bar or the log lines from whether stderr is a terminal.
+//! [`auto_progress`] picks the bar or the log lines from whether stderr is a terminal. A bar
+//! is cleared when its stage ends and a plain line of totals printed in its place, so the next
+//! message starts a line of its own.
+//!
+//! [`Steps`] is the same choice for a run made of a known number of slow steps (the analyses
+//! behind a recommendation): a bar with ETA on a terminal, one plain line per step elsewhere.
 
 use std::io::IsTerminal;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -212,15 +218,90 @@ impl Progress for LogProgress {
     }
 }
 
+/// Whether the process asked [`auto_progress`] for no progress output: [`Steps`] then draws no
+/// bar either (its plain lines go through the caller's logger, which honours the same choice).
+static QUIET: AtomicBool = AtomicBool::new(false);
+
 /// The observer for a command-line run: silent if `quiet`, else a bar when stderr is a terminal
 /// and log lines when it is not.
 pub fn auto_progress(quiet: bool) -> Box<dyn Progress> {
+    QUIET.store(quiet, Ordering::Relaxed);
     if quiet {
         Box::new(SilentProgress)
     } else if std::io::stderr().is_terminal() {
         Box::new(BarProgress::new())
     } else {
         Box::new(LogProgress::new())
+    }
+}
+
+/// Progress of a run of `total` slow steps: a bar with ETA on stderr when it is a terminal,
+/// else each step's message as a plain line through the caller's logger. The bar is cleared
+/// when the run ends (or is dropped early, e.g. on an interruption), and its last message
+/// printed as a plain line, so nothing that follows is glued to it.
+pub struct Steps {
+    bar: Option<ProgressBar>,
+    last: Mutex<Option<String>>,
+}
+
+impl Steps {
+    /// Starts a run named `label` of `total` steps.
+    pub fn start(label: &str, total: usize) -> Self {
+        let terminal = std::io::stderr().is_terminal() && !QUIET.load(Ordering::Relaxed);
+        Self::with_target(label, total, terminal.then(ProgressDrawTarget::stderr))
+    }
+
+    /// A run drawn on `target`, or without a bar when `None`.
+    pub fn with_target(label: &str, total: usize, target: Option<ProgressDrawTarget>) -> Self {
+        let bar = target.map(|t| {
+            let bar = ProgressBar::with_draw_target(Some(total as u64), t);
+            let style = ProgressStyle::with_template(
+                "{prefix:>12} [{bar:30}] {pos}/{len} (eta {eta}) {wide_msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar.set_prefix(label.to_owned());
+            bar.tick();
+            bar
+        });
+        Self {
+            bar,
+            last: Mutex::new(None),
+        }
+    }
+
+    /// One step done: the bar moves on and shows `message`; without a bar, `log(message)`.
+    pub fn step(&self, message: &str, log: &dyn Fn(&str)) {
+        match &self.bar {
+            Some(bar) => {
+                bar.inc(1);
+                bar.set_message(message.to_owned());
+                if let Ok(mut last) = self.last.lock() {
+                    *last = Some(message.to_owned());
+                }
+            }
+            None => log(message),
+        }
+    }
+
+    /// The run ended: the bar is cleared and its last message logged as a plain line.
+    pub fn finish(mut self, log: &dyn Fn(&str)) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+            if let Some(m) = self.last.lock().ok().and_then(|mut l| l.take()) {
+                log(&m);
+            }
+        }
+    }
+}
+
+impl Drop for Steps {
+    fn drop(&mut self) {
+        // An early return (an error, an interruption) must not leave the bar drawn.
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
     }
 }
 
@@ -303,6 +384,40 @@ mod tests {
         fn flush(&self) -> std::io::Result<()> {
             Ok(())
         }
+    }
+
+    #[test]
+    fn steps_draw_a_bar_with_eta_then_a_plain_last_line() {
+        let screen = Screen::default();
+        let printed = screen.clone();
+        let log = move |m: &str| {
+            use indicatif::TermLike;
+            let _ = printed.write_line(m);
+        };
+        let steps = Steps::with_target(
+            "robustness",
+            3,
+            Some(ProgressDrawTarget::term_like(Box::new(screen.clone()))),
+        );
+        for k in 1..=3 {
+            steps.step(&format!("sample {k}/3 done"), &log);
+        }
+        steps.finish(&log);
+        let text = screen.text();
+        assert!(
+            text.contains("robustness [") && text.contains("(eta"),
+            "{text:?}"
+        );
+        assert!(text.ends_with("\rsample 3/3 done\n"), "{text:?}");
+        assert_eq!(screen.column(), 0);
+        // Without a bar every step is a plain line.
+        let lines = Mutex::new(Vec::new());
+        let log = |m: &str| lines.lock().unwrap().push(m.to_owned());
+        let plain = Steps::with_target("sensitivity", 2, None);
+        plain.step("1/2", &log);
+        plain.step("2/2", &log);
+        plain.finish(&log);
+        assert_eq!(*lines.lock().unwrap(), ["1/2", "2/2"]);
     }
 
     #[test]
