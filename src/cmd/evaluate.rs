@@ -17,8 +17,8 @@ Input (stdin), one design per line, any of:
   {\"design\": \"6E\"}      a JSON object; only the key `design` (a SPEC) is read, others are ignored
   \"6E\"                  a JSON string
   6E                    a bare SPEC
-SPEC: `baseline`, a count and a type (`6E`), explicit slots (`E@0,1,5,6,10,11`), a mix
-(`B@0,5,10+D@1,6,11`) or the name of a mixed design of the study.
+SPEC: `baseline`, a count and a type (`6E`), explicit slots (`E@1,3,6,8,11,13`), a mix
+(`B@1,6,11+D@2,7,12`) or the name of a mixed design of the study.
 
 Output (stdout): exactly one JSON line per input line, in input order. For a design:
   line          the input line number (1-based)
