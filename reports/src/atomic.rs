@@ -1,8 +1,10 @@
 //! Atomic file writes: the bytes go to a temporary file in the target's directory
 //! (`tempfile::NamedTempFile`), which is flushed to disk and then renamed over the target. A
 //! reader (or an interrupted run) sees either the old file or the complete new one, never half
-//! a file. This is the one atomic writer of the reports and the binary (`optimize calibrate`
-//! writes through it too); the optimiser's cache keeps its own (no fsync, under a shard lock).
+//! a file. This is the atomic writer of single files (`optimize calibrate` and
+//! `optimize simulate --trace` write through it); a results set is written whole by
+//! [`crate::output`]; the optimiser's cache keeps its own (no fsync, under a shard lock).
+//! Files are created 0666 less the umask (0644 under the usual 022).
 
 use std::fs;
 use std::io::Write;
@@ -31,8 +33,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
         path: path.to_path_buf(),
         source,
     };
+    // 0666 less the umask, as any new file (the temporary-file default, 0600, is for secrets).
     let mut file = tempfile::Builder::new()
         .prefix(".tmp-")
+        .permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666))
         .tempfile_in(&dir)
         .map_err(io_err)?;
     file.write_all(bytes).map_err(io_err)?;

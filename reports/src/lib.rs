@@ -17,10 +17,11 @@
 //! | `report.md`, `report.html` | the review document (same content; HTML self-contained) |
 //! | `summary.json` | [`ReportInput::summary`] (the optimiser's typed [`optimizer::summary::Summary`]), pretty-printed with sorted keys, written last |
 //!
-//! Every file is written atomically (temporary file + rename, see [`atomic`]): an
-//! interrupted run leaves old or complete files, never half a file. `summary.json` is
-//! written last, so its presence means the whole set is complete. A plot without data is
-//! skipped (its stale SVG, if any, removed) and the report says why.
+//! The set is written whole ([`output`]): into a temporary sibling folder that is renamed into
+//! place at the end, so a reader (or an interrupted or failed run) sees the old complete set
+//! or the new one, never a mix and never half a file. `summary.json` is written last. A plot
+//! without data is skipped and the report says why. Files are readable by everyone (0644
+//! under the usual umask).
 //!
 //! Crates used: optimizer (the `Summary` type only), polars (CSV + Parquet; only the `csv` and
 //! `parquet` features), plotters (SVG backend only), serde/serde_json, tempfile (the atomic
@@ -43,6 +44,7 @@ mod error;
 mod example;
 pub mod fmt;
 pub mod input;
+pub mod output;
 pub mod plots;
 #[cfg(feature = "test-support")]
 pub mod render_check;
@@ -53,6 +55,7 @@ use std::path::{Path, PathBuf};
 
 pub use error::ReportError;
 pub use input::*;
+pub use output::OutputDir;
 pub use tables::read_parquet;
 
 /// A plot that was not drawn, and why.
@@ -71,21 +74,50 @@ pub struct Written {
     pub files: Vec<PathBuf>,
     /// Plots that were skipped; the report names them too.
     pub skipped_plots: Vec<SkippedPlot>,
+    /// Problems that did not stop the set from being written (a previous set that could not
+    /// be deleted after the new one was in place).
+    pub warnings: Vec<String>,
 }
 
-/// Write the whole report for `input` into `out_dir` (created with its parents if needed).
-///
-/// Files: see the [crate documentation](crate). Errors name the file that failed; files
-/// written before the failure stay (each complete), and `summary.json` is then not written.
+/// Write the whole report for `input` as the results folder `out_dir` (its parents created if
+/// needed): [`OutputDir::prepare`] then [`write_set`].
 pub fn write_all(input: &ReportInput, out_dir: &Path) -> Result<Written, ReportError> {
-    atomic::create_dir(out_dir)?;
-    let plots_dir = out_dir.join("plots");
-    atomic::create_dir(&plots_dir)?;
+    write_set(input, &OutputDir::prepare(out_dir)?)
+}
+
+/// Write the whole report for `input` as the results folder `out` (checked beforehand by
+/// [`OutputDir::prepare`]).
+///
+/// Files: see the [crate documentation](crate). The set is written whole ([`output`]): on
+/// error (which names the file that failed and why) the folder is left as it was.
+pub fn write_set(input: &ReportInput, out: &OutputDir) -> Result<Written, ReportError> {
+    let (mut written, note) = out.write_with(|dir| write_files(input, dir))?;
+    for f in &mut written.files {
+        *f = out.path().join(&*f);
+    }
+    written.warnings.extend(note);
+    Ok(written)
+}
+
+/// Writes the set into the empty folder `dir`; the files listed are relative to it.
+fn write_files(input: &ReportInput, dir: &Path) -> Result<Written, ReportError> {
+    let plots_dir = dir.join("plots");
+    std::fs::create_dir(&plots_dir).map_err(|source| ReportError::Io {
+        path: plots_dir.clone(),
+        source,
+    })?;
     let mut written = Written::default();
+    let files = &mut written.files;
+    let write_file = |files: &mut Vec<PathBuf>, name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        output::write_new_file(&path, bytes).map_err(|source| ReportError::Io { path, source })?;
+        files.push(PathBuf::from(name));
+        Ok::<(), ReportError>(())
+    };
 
     // Tables.
     let table_err = |name: &str| {
-        let path = out_dir.join(name);
+        let path = dir.join(name);
         move |source| ReportError::Table { path, source }
     };
     let evaluations = tables::evaluations_frame(input).map_err(table_err("evaluations.parquet"))?;
@@ -93,71 +125,48 @@ pub fn write_all(input: &ReportInput, out_dir: &Path) -> Result<Written, ReportE
     for (name, df) in [("evaluations", &evaluations), ("pareto", &pareto)] {
         let parquet = format!("{name}.parquet");
         let bytes = tables::parquet_bytes(df).map_err(table_err(&parquet))?;
-        write_file(&mut written, &out_dir.join(&parquet), &bytes)?;
+        write_file(files, &parquet, &bytes)?;
         let csv = format!("{name}.csv");
         let bytes = tables::csv_bytes(df).map_err(table_err(&csv))?;
-        write_file(&mut written, &out_dir.join(&csv), &bytes)?;
+        write_file(files, &csv, &bytes)?;
     }
 
     // Plots.
     let plots = plots::render_all(input);
+    let mut skipped_plots = Vec::new();
     for p in &plots {
-        let path = plots_dir.join(p.file_name);
         match &p.rendered {
-            Ok(svg) => write_file(&mut written, &path, svg.as_bytes())?,
-            Err(reason) => {
-                remove_stale(&path)?;
-                written.skipped_plots.push(SkippedPlot {
-                    file_name: p.file_name.to_owned(),
-                    reason: reason.clone(),
-                });
-            }
+            Ok(svg) => write_file(files, &format!("plots/{}", p.file_name), svg.as_bytes())?,
+            Err(reason) => skipped_plots.push(SkippedPlot {
+                file_name: p.file_name.to_owned(),
+                reason: reason.clone(),
+            }),
         }
     }
 
     // Report.
-    let mut listed: Vec<String> = written
-        .files
-        .iter()
-        .filter_map(|f| f.strip_prefix(out_dir).ok())
-        .map(|f| f.to_string_lossy().replace('\\', "/"))
-        .collect();
-    listed.extend(["report.md", "report.html", "summary.json"].map(str::to_owned));
+    let listed: Vec<String> = {
+        let mut v: Vec<String> = files
+            .iter()
+            .map(|f| f.to_string_lossy().replace('\\', "/"))
+            .collect();
+        v.extend(["report.md", "report.html", "summary.json"].map(str::to_owned));
+        v
+    };
     let document = content::build(input, &plots, &listed);
-    let md = doc::to_markdown(&document);
-    write_file(&mut written, &out_dir.join("report.md"), md.as_bytes())?;
-    let html = doc::to_html(&document);
-    write_file(&mut written, &out_dir.join("report.html"), html.as_bytes())?;
+    write_file(files, "report.md", doc::to_markdown(&document).as_bytes())?;
+    write_file(files, "report.html", doc::to_html(&document).as_bytes())?;
 
-    // Summary last: its presence marks a complete set.
-    let summary_path = out_dir.join("summary.json");
+    // Summary last: inside the staged folder too, its presence marks a complete set.
     let mut json = input
         .summary
         .to_json_pretty()
         .map_err(|source| ReportError::Json {
-            path: summary_path.clone(),
+            path: dir.join("summary.json"),
             source,
         })?;
     json.push('\n');
-    write_file(&mut written, &summary_path, json.as_bytes())?;
+    write_file(files, "summary.json", json.as_bytes())?;
+    written.skipped_plots = skipped_plots;
     Ok(written)
-}
-
-fn write_file(written: &mut Written, path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    atomic::write_atomic(path, bytes)?;
-    written.files.push(path.to_path_buf());
-    Ok(())
-}
-
-/// Remove a plot left by an earlier run that this run skipped, so the directory never
-/// shows a plot that does not belong to the report.
-fn remove_stale(path: &Path) -> Result<(), ReportError> {
-    match std::fs::remove_file(path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(ReportError::Io {
-            path: path.to_path_buf(),
-            source,
-        }),
-    }
 }
