@@ -5,8 +5,8 @@
 //! its recommendation [`decision`]. The modules form no import circle: `cmd` → `job` →
 //! `decision` → `selection` → `shared`. Exit codes: 0 done; 1 done but no feasible
 //! design; 2 bad input or error (the message names the file, key and line and lists every
-//! problem found); 130 the main job was interrupted (SIGINT; run the same command again to
-//! resume from the cache).
+//! problem found); 130 the main job was interrupted (SIGINT, SIGTERM or SIGHUP; run the same
+//! command again to resume from the cache).
 
 mod cmd;
 mod decision;
@@ -95,6 +95,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    ignore_file_size_signal();
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Check { study }) => cmd::check::check(&study),
@@ -133,12 +134,25 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("optimize: {e:#}");
+            // Not `eprintln!`: stderr may be gone (a closed terminal after SIGHUP).
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "optimize: {e:#}");
             if e.is::<selection::Interrupted>() {
                 ExitCode::from(130)
             } else {
                 ExitCode::from(2)
             }
         }
+    }
+}
+
+/// Over a file-size limit (`ulimit -f`) the kernel sends SIGXFSZ, whose default action ends
+/// the process at once, leaving a temporary folder behind and saying nothing. Ignored, the
+/// write fails with EFBIG instead, which the writer reports, naming the file, and cleans up.
+fn ignore_file_size_signal() {
+    // SAFETY: setting a signal's disposition to SIG_IGN installs no handler code, and this
+    // runs first in `main`, before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
 }

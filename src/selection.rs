@@ -1,6 +1,6 @@
 //! What the main job and its analyses share about choosing: the study's strategy and rule,
-//! the near-front pool the rule chooses from, the rule's pick, and the SIGINT flag with the
-//! error an interrupted search ends in.
+//! the near-front pool the rule chooses from, the rule's pick, and the interrupt flag (SIGINT,
+//! SIGTERM, SIGHUP) with the error an interrupted search ends in.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,23 +14,32 @@ use optimizer::search::{SearchOutcome, Strategy};
 
 use crate::cmd::main_job::RunArgs;
 
-/// Set by the SIGINT handler; the evaluator stops starting new work when it is set.
+/// Set by the handler of SIGINT, SIGTERM and SIGHUP (ctrlc's `termination` feature: a
+/// `kill`, a closed terminal or a batch system's stop end the run as Ctrl-C does, nothing
+/// computed lost); the evaluator stops starting new work when it is set.
 pub fn interrupt_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
-    // A second Ctrl-C while finishing in-flight work ends the process at once (the cache is
+    // A second signal while finishing in-flight work ends the process at once (the cache is
     // still consistent: every entry is written atomically).
     let _ = ctrlc::set_handler(move || {
         if f.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("optimize: interrupted — finishing in-flight evaluations and flushing the cache");
+        // Not `eprintln!`: after SIGHUP the terminal may be gone, and a failed write must not
+        // panic the handler.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "optimize: interrupted — finishing in-flight evaluations and flushing the cache"
+        );
     });
     flag
 }
 
-/// The main job stopped on SIGINT: what was completed is in the cache and running the same
-/// command again resumes. `main` exits with 130 (the shell's code for SIGINT) for this error.
+/// The main job stopped on SIGINT, SIGTERM or SIGHUP: what was completed is in the cache and
+/// running the same command again resumes. `main` exits with 130 (the shell's code for
+/// SIGINT) for this error, whichever of the three signals it was.
 #[derive(Debug)]
 pub struct Interrupted(pub String);
 

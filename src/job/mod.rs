@@ -44,6 +44,9 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    // Before any simulation: an unwritable results folder is found now, not after the work.
+    let out = reports::OutputDir::prepare(&out_dir)
+        .map_err(|e| anyhow::anyhow!("results folder (--out): {e}"))?;
     let cache = if args.no_cache {
         None
     } else {
@@ -89,7 +92,7 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         calibration,
         analyses,
     };
-    report::write(&results, &out_dir)
+    report::write(&results, &out)
 }
 
 /// What every step reads: the problem, its study, the declared rule and strategy, the

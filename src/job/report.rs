@@ -2,7 +2,7 @@
 //! traces, the calibration, the recommendation and the analyses), the files it writes, and the
 //! line the main job prints.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
 use optimizer::clutch::design::Design;
@@ -20,14 +20,19 @@ use crate::cmd::statics::{StaticsReport, TypeStaticsRow};
 
 /// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`
 /// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
-pub(super) fn write(r: &Results<'_>, out_dir: &Path) -> Result<u8> {
+pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<u8> {
+    let out_dir = out.path();
     let outcome = r.outcome;
     let mut rec = recommend(r);
     let summary = summary(r, rec.entry.take());
     let input = report_input(r, rec, summary)?;
-    let written = reports::write_all(&input, out_dir).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let written =
+        reports::write_set(&input, out).map_err(|e| anyhow::anyhow!("writing the results: {e}"))?;
     for s in &written.skipped_plots {
         eprintln!("optimize: plot {} skipped: {}", s.file_name, s.reason);
+    }
+    for w in &written.warnings {
+        eprintln!("optimize: warning: {w}");
     }
     match &input.summary.recommended {
         Some(rec) => {

@@ -237,18 +237,28 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<OsStr>,
 {
+    start_with(dir, args, |_| {})
+}
+
+/// [`start`] with the command adjusted by `configure` first (limits, umask, environment).
+pub fn start_with<I, S>(dir: &Path, args: I, configure: impl FnOnce(&mut Command)) -> Started
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
     let n = RUN_ID.fetch_add(1, Ordering::Relaxed);
     let stdout = dir.join(format!("run{n}.stdout"));
     let stderr = dir.join(format!("run{n}.stderr"));
-    let child = Command::new(BIN)
+    let mut command = Command::new(BIN);
+    command
         .args(args)
         .current_dir(dir)
         .env_remove("OPTIMIZE_CACHE_DIR")
         .stdin(Stdio::null())
         .stdout(File::create(&stdout).unwrap())
-        .stderr(File::create(&stderr).unwrap())
-        .spawn()
-        .expect("start optimize");
+        .stderr(File::create(&stderr).unwrap());
+    configure(&mut command);
+    let child = command.spawn().expect("start optimize");
     Started {
         child,
         stdout,
