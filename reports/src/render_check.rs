@@ -10,7 +10,7 @@
 //! of returning errors.
 //!
 //! Without Chromium a render test fails, saying what is missing and how to install it (see
-//! [`chromium_for_test`]): a render check that did not run must not report ok. `.ci/run`
+//! [`chromium_for_test`]): a render check that did not run must not report ok. `scripts/test.sh`
 //! installs Debian's `chromium` first. Set `CHROMIUM` to use a browser binary outside `PATH`.
 
 use std::fs::{self, File};
@@ -44,7 +44,7 @@ pub fn chromium_for_test() -> PathBuf {
     find_chromium().unwrap_or_else(|| {
         panic!(
             "chromium is missing: this render test needs a headless Chromium. Install it \
-             (Debian: apt-get install -y chromium; `bash .ci/run` does this) or set CHROMIUM to \
+             (Debian: apt-get install -y chromium; `bash scripts/test.sh` does this) or set CHROMIUM to \
              the browser binary"
         )
     })

@@ -2,7 +2,7 @@
 //! decoded and must not be blank), the Pareto figure and the recommendation section must be
 //! in the rendered DOM, and the Pareto SVG must paint its markers.
 //!
-//! Without Chromium the test fails with a message saying what is missing (`.ci/run`
+//! Without Chromium the test fails with a message saying what is missing (`scripts/test.sh`
 //! installs it: `apt-get install -y chromium`). Set `CHROMIUM` to use a browser binary
 //! outside `PATH`. Chromium is run by [`reports::render_check`].
 
