@@ -24,7 +24,8 @@ use std::path::{Path, PathBuf};
 
 use crate::ReportError;
 
-/// The files of a results set besides `plots/*.svg` (what [`crate::write_all`] writes).
+/// The entries of a results folder (what [`crate::write_all`] writes): its files and the
+/// `plots` folder, which holds only `*.svg`.
 pub const SET_FILES: [&str; 8] = [
     "evaluations.parquet",
     "evaluations.csv",
