@@ -348,8 +348,8 @@ impl ClutchEncoding {
     /// changes it less. With one sorted Δ list, as the symmetric spaces use, the step from
     /// short to the smallest Δ and the steps between types share a length-scale: the GP
     /// fitted a short one and saw the mixes of one layout as far apart (up to 20 rad/s²
-    /// uncertain), and about half the model's simulations went to twelve-long mixes (README
-    /// "Search at scale", session 11). In order:
+    /// uncertain), and about half the model's simulations went to twelve-long mixes
+    /// (docs/search-benchmarks.md, "Features for a ring without sector symmetry"). In order:
     /// - each variable's excess over the smallest long Δ, `(w − w_min)/(1 − w_min)` with
     ///   `w = Δ/Δmax` (0 when short), sorted descending;
     /// - the share of variables holding a long sprag;

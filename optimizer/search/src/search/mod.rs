@@ -93,10 +93,10 @@ pub struct SurrogateSettings {
     /// best design in its objective, the best expected hypervolume improvement under GPs fitted
     /// on the `end_neighbours` simulated designs nearest to that design (features). ParEGO and
     /// the list proposal do not use them. Default 0 (off); a study sets it with
-    /// `[search] end_slots`. studies/asymmetric.toml sets 2: there, with the session-11
-    /// encoding features, EHVI reached 99 % of the checked reference in fewer simulations with
-    /// them than without (README "Search at scale"). Off, the search is unchanged on the
-    /// studies it was not measured on.
+    /// `[search] end_slots`. studies/asymmetric.toml sets 2: there, with the clutch encoding's
+    /// features for a ring without sector symmetry, EHVI reached 99 % of the checked reference
+    /// in fewer simulations with them than without (docs/search-benchmarks.md). Off, the
+    /// search is unchanged on the studies it was not measured on.
     pub end_slots: usize,
     /// Simulated feasible designs, nearest in feature space, that each end's GPs are fitted
     /// on. Default 60.

@@ -624,7 +624,7 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
 ///
 /// Why: one GP over the whole encoding fits the middle of the front, where most designs lie,
 /// and predicts its two ends poorly (on studies/asymmetric.toml the surrogate's missing
-/// hypervolume lay there: README "Search at scale"). A model of the end's own neighbourhood
+/// hypervolume lay there: docs/search-benchmarks.md). A model of the end's own neighbourhood
 /// has its own length-scales and noise there.
 struct EndOfFront<'a, D> {
     encoding: &'a dyn Encoding<D>,
