@@ -5,7 +5,7 @@
 //! hard-coded: the recommendation must be what the rule the study declares picks, re-derived
 //! here from `evaluations.csv`, and the counts, front and hypervolume are checked against the
 //! tables. The study's published choice (6 long sprags of type E) is printed beside the
-//! model's, not asserted: with engine v3 the model recommends otherwise (README "What the
+//! model's, not asserted: with engine v4 the model recommends otherwise (README "What the
 //! bundled study gives"), and tuning toward the published answer is not allowed.
 //! `summary.json` must also read back as the typed `optimizer::summary::Summary` and write
 //! back to the same bytes.

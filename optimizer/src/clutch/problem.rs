@@ -726,8 +726,8 @@ mod tests {
 
     #[test]
     fn a_layout_without_sector_symmetry_is_judged_at_its_worst_start_angle() {
-        // Gravity's phase at the start decides this layout's engagement: 13.4 ms at 0,
-        // 17.5 ms from about 1 rad on.
+        // Gravity's phase at the start changes this layout's engagement (engine v4: its peak
+        // acceleration is 2160 rad/s² from angle 0 and 2296 rad/s² at its worst angle).
         let spec = "A@4,6,7,8,9+C@2,3,11,12,13+E@1,14";
         let mut p = problem("asymmetric.toml");
         let judged = objectives(&p, spec);
@@ -749,7 +749,7 @@ mod tests {
             assert_eq!(judged[j], worst, "objective {j}");
         }
         assert!(
-            single[0][1] < 0.95 * judged[1],
+            (0..judged.len()).any(|j| single[0][j] < 0.95 * judged[j]),
             "at angle 0 alone: {:?}, judged {judged:?}",
             single[0]
         );

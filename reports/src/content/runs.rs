@@ -288,7 +288,7 @@ pub(super) fn study_designs_section(input: &ReportInput) -> Block {
         _ => NA.to_owned(),
     };
     blocks.push(Block::Para(vec![t(
-        "Each of the source study's designs simulated with the calibrated engine (long sprags in the tool's default layout for a count, the study's slots for its mixes), with its change against the baseline clutch. These are predictions: no long-sprag result entered the calibration.",
+        "Each of the source study's designs simulated with the calibrated engine (long sprags in the tool's default layout for a count, the study's slots for its mixes), with its change against the baseline clutch. The calibration used the per-type averages of these designs (over the study's counts) and the baseline; each design's own row, the mixes and the per-count trends are predictions.",
     )]));
     blocks.push(table(
         None,
