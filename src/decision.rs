@@ -222,7 +222,8 @@ pub fn unit_of_key(key: &str) -> String {
 /// standard deviation σ of ln p from its covariance) ranges over `p·e^{±2σ}` within its
 /// calibration bounds; any other calibrated unknown (no estimate: the fit had no degrees of
 /// freedom or a singular Jacobian, or the study lists it itself) falls back to `± spread`,
-/// and the input's source says which. Every problem is listed.
+/// and the input's source says which; a spread of 0 leaves every calibrated unknown at its
+/// fitted value. Every problem is listed.
 pub fn inputs(
     problem: &ClutchProblem,
     fitted: &[model::calibration::FittedParam],
@@ -261,7 +262,8 @@ pub fn inputs(
             .iter()
             .find(|f| key.strip_prefix("engine.") == Some(f.name.as_str()))
             .and_then(|f| f.relative_std.map(|s| (s, f.lower, f.upper)));
-        if estimate.is_none() && spread <= 0.0 {
+        // `search.robustness_spread = 0` keeps every calibrated unknown at its fitted value.
+        if spread <= 0.0 {
             continue;
         }
         match uncertainty::nominal_value(problem, &key) {

@@ -440,7 +440,8 @@ fn nan_in_a_parameter_section_of_the_include() {
     let c = run(&dir, STUDY.as_bytes(), Some(inc.as_bytes()));
     c.expect(
         INCLUDE_FILE,
-        line_of(&inc, "contact_damping"),
+        // The whole line: the include's own `[engine]` has `contact_damping_s_per_m`.
+        line_of(&inc, "contact_damping = nan"),
         &format!("{section}.contact_damping"),
         &["must be finite"],
     );

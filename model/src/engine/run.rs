@@ -655,7 +655,7 @@ fn run_is_over(tr: &mut Track, eng: &Engine<'_>, t: f64, sc: &Scenario) -> bool 
         return false;
     }
     let t_c = tr.contact_time.unwrap_or(t);
-    let window = 0.5 * lockup_window(sc, tr.dw_max);
+    let window = END_WINDOW_SHARE * lockup_window(sc, tr.dw_max);
     for &(ts, dw) in &tr.samples[tr.end_checked..] {
         if ts < t_c {
             continue;
@@ -670,6 +670,9 @@ fn run_is_over(tr: &mut Track, eng: &Engine<'_>, t: f64, sc: &Scenario) -> bool 
     tr.end_since
         .is_some_and(|s| t >= s + sc.lockup_hold_s + sc.settle_s)
 }
+
+/// Share of the lock-up window the run's end waits for (see [`run_is_over`]).
+const END_WINDOW_SHARE: f64 = 0.5;
 
 /// The lock-up window (rad/s): `max(tolerance, relative · Δω_max)`.
 fn lockup_window(sc: &Scenario, dw_max: f64) -> f64 {

@@ -194,6 +194,10 @@ pub(crate) struct Eval {
     pub p_cage: f64,
 }
 
+/// Key of the touch-attitude memo: the sprag's Δ, its centre distance and the gap growth, as
+/// bits.
+type TouchKey = (u64, u64, u64);
+
 /// The clutch system.
 pub(crate) struct Engine<'a> {
     pub sprags: Vec<SpragData>,
@@ -215,6 +219,8 @@ pub(crate) struct Engine<'a> {
     pub last: Eval,
     /// Bitwise memo of the last evaluation's (t, controlled state).
     memo: Option<(f64, [f64; N_CONTROLLED])>,
+    /// Touch attitudes by (Δ, centre distance, growth) bits (see [`Self::touch_attitude`]).
+    touch_memo: std::cell::RefCell<Vec<(TouchKey, f64)>>,
     pub load_solves: u64,
     pub load_iters: u64,
     pub real_evals: u64,
@@ -267,6 +273,7 @@ impl<'a> Engine<'a> {
             kin: vec![Kin::default(); n],
             last: Eval::default(),
             memo: None,
+            touch_memo: std::cell::RefCell::new(Vec::new()),
             load_solves: 0,
             load_iters: 0,
             real_evals: 0,
@@ -375,11 +382,29 @@ impl<'a> Engine<'a> {
         (dw_i, dw_o, p_drive, a * t_drag * (w_i - w_o))
     }
 
-    /// Attitude at which sprag `k` just spans the gap at growth `growth` (rad).
+    /// Attitude at which sprag `k` just spans the gap at growth `growth` (rad). A pure memo
+    /// keeps the last few solutions by their exact inputs (the sprag's geometry and the
+    /// growth, bit for bit): the pocket-push events ask it for every lifted sprag at every
+    /// step, and sprags of one type share it.
     pub fn touch_attitude(&self, k: usize, growth: f64) -> f64 {
         let g = &self.sprags[k].geom;
-        g.attitude_in_gap(self.gap + growth)
-            .unwrap_or_else(|_| g.limit_attitude())
+        let key = (
+            g.difference_m.to_bits(),
+            g.centre_distance_m.to_bits(),
+            growth.to_bits(),
+        );
+        if let Some(&(_, th)) = self.touch_memo.borrow().iter().find(|(k2, _)| *k2 == key) {
+            return th;
+        }
+        let th = g
+            .attitude_in_gap(self.gap + growth)
+            .unwrap_or_else(|_| g.limit_attitude());
+        let mut memo = self.touch_memo.borrow_mut();
+        if memo.len() >= 16 {
+            memo.clear();
+        }
+        memo.push((key, th));
+        th
     }
 
     /// Starts a wedged episode of sprag `k` from zero interference at ψ = `psi`: it meets the
@@ -402,12 +427,19 @@ impl<'a> Engine<'a> {
     /// Pocket push margin of unloaded sprag `k` (rad of attitude): the attitude the cage
     /// forces on it (that of the most wound-up loaded sprag less the pocket's free play)
     /// minus the attitude at which it touches the inner race. ≥ 0: the pocket pushes it on.
-    /// NaN when no sprag is loaded (the cage then forces nothing). Needs `self.kin` of the
-    /// current evaluation.
-    pub fn push_margin(&self, k: usize, growth: f64) -> f64 {
+    /// NaN when no sprag is loaded (the cage then forces nothing).
+    pub fn push_margin(&self, k: usize, psi: f64, growth: f64) -> f64 {
+        // The loaded sprags' attitudes follow from ψ and their episodes alone (the same
+        // expression as the kinematics of an evaluation), so no load solve is needed here.
         let lead = (0..self.sprags.len())
-            .filter(|&j| self.is_loaded(j))
-            .map(|j| self.kin[j].theta)
+            .filter_map(|j| {
+                let m = &self.mode.sprags[j];
+                match m.contact {
+                    Contact::Wedged => Some(m.theta_touch + (psi - m.psi_touch) / m.k_roll),
+                    Contact::AtLimit => Some(m.theta_touch + m.u_lim / m.k_roll),
+                    _ => None,
+                }
+            })
             .fold(f64::NEG_INFINITY, f64::max);
         if !lead.is_finite() {
             return f64::NAN;
@@ -919,9 +951,8 @@ impl OdeSystem for Engine<'_> {
                         self.kin[k].moment
                     }
                     (EV_PUSH, Contact::Lifted) if engaged => {
-                        self.evaluate(t, y);
                         let growth = self.compliance.centrifugal_gap_growth_m(y[WI], w_outer(y));
-                        self.push_margin(k, growth)
+                        self.push_margin(k, y[PSI], growth)
                     }
                     (EV_UNLOAD, Contact::Wedged) => y[PSI] - m.psi_touch + UNLOAD_HYSTERESIS_RAD,
                     (EV_LIMIT, Contact::Wedged) => y[PSI] - m.psi_touch - m.u_lim - m.limit_slack,

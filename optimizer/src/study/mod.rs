@@ -320,7 +320,9 @@ pub struct SearchSpec {
     pub end_slots: usize,
     /// Robustness samples (0 disables).
     pub robustness_samples: usize,
-    /// Relative spread of the robustness perturbations.
+    /// Relative spread of the calibrated unknowns' robustness perturbations where the
+    /// calibration gives no uncertainty estimate (those with one range over ±2σ of the fit's
+    /// covariance); 0 keeps every calibrated unknown at its fitted value.
     pub robustness_spread: f64,
 }
 

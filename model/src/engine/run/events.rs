@@ -71,7 +71,7 @@ fn settle_contacts(eng: &mut Engine<'_>, tr: &mut Track, t: f64, y: &[f64], shor
                         let growth = eng.compliance.centrifugal_gap_growth_m(y[WI], w_outer(y));
                         // Equal sprags reach the pocket wall together: the integrator locates the
                         // first, the others sit at its crossing to the event tolerance.
-                        eng.push_margin(k, growth) > -PUSH_TOLERANCE_RAD
+                        eng.push_margin(k, y[PSI], growth) > -PUSH_TOLERANCE_RAD
                     } =>
                 {
                     push(eng, tr, k, t, y, shortest);
