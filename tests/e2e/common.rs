@@ -572,3 +572,13 @@ pub fn send_signal(pid: &str, signal: &str) {
         .expect("run kill");
     assert!(status.success(), "kill {signal} {pid} failed: {status}");
 }
+
+/// `(completed, requested)` of the "interrupted after N of M evaluations" message.
+pub fn interrupted_counts(stderr: &str) -> Option<(usize, usize)> {
+    let at = stderr.find("interrupted after ")?;
+    let mut words = stderr[at + "interrupted after ".len()..].split_whitespace();
+    let n = words.next()?.parse().ok()?;
+    (words.next()? == "of").then_some(())?;
+    let m = words.next()?.parse().ok()?;
+    Some((n, m))
+}

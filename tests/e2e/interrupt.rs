@@ -53,16 +53,6 @@ fn last_reported_done(stderr: &str) -> usize {
         .unwrap_or(0)
 }
 
-/// `(completed, requested)` of the "interrupted after N of M evaluations" message.
-fn interrupted_counts(stderr: &str) -> Option<(usize, usize)> {
-    let at = stderr.find("interrupted after ")?;
-    let mut words = stderr[at + "interrupted after ".len()..].split_whitespace();
-    let n = words.next()?.parse().ok()?;
-    (words.next()? == "of").then_some(())?;
-    let m = words.next()?.parse().ok()?;
-    Some((n, m))
-}
-
 struct Interrupted {
     run: Run,
     entries: usize,

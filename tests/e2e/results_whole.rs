@@ -279,16 +279,6 @@ fn result_files_are_readable_by_everyone() {
     }
 }
 
-/// `(completed, requested)` of the "interrupted after N of M evaluations" message.
-fn interrupted_counts(stderr: &str) -> Option<(usize, usize)> {
-    let at = stderr.find("interrupted after ")?;
-    let mut words = stderr[at + "interrupted after ".len()..].split_whitespace();
-    let n = words.next()?.parse().ok()?;
-    (words.next()? == "of").then_some(())?;
-    let m = words.next()?.parse().ok()?;
-    Some((n, m))
-}
-
 #[test]
 fn sigterm_and_sighup_stop_and_resume_like_sigint() {
     let dir = work_dir("results_whole_signals");

@@ -275,7 +275,8 @@ pub(crate) fn run(
     let mut failure: Option<StepFailure> = None;
     let mut ybuf = vec![0.0; N_STATE];
     loop {
-        let t_stop = stop_time(&tr, &eng.mode, scenario);
+        // The only stop time asked for: the read-out never shortens a step.
+        let t_stop = hard_end(&tr, scenario);
         let was_engaged = eng.mode.phase == Phase::Engaged;
         let outcome = st.step(&mut eng, t_stop);
         if let StepOutcome::Failed(m) = outcome {
@@ -638,12 +639,6 @@ fn hard_end(tr: &Track, sc: &Scenario) -> f64 {
         ts = ts.min(s + sc.max_engagement_s);
     }
     ts
-}
-
-/// The only stop time the run asks the integrator for: its hard end. The lock-up read-out
-/// never shortens a step, so the trajectory does not depend on the read-out's settings.
-fn stop_time(tr: &Track, _mode: &Mode, sc: &Scenario) -> f64 {
-    hard_end(tr, sc)
 }
 
 /// After an accepted step ending at `t`: whether the run is over. It ends when, after a sprag

@@ -417,15 +417,15 @@ mod tests {
     #[test]
     fn invalid_inputs_group_by_their_keys() {
         let a = problem_keys(&[
-            "params.restitution: must be in [0, 1], got 1.5".to_string(),
+            "params.contact_damping_s_per_m: must be in [0, 1], got 1.5".to_string(),
             "scenario.release_ratio: must be below 1, got 1".to_string(),
         ]);
         let b = problem_keys(&[
-            "params.restitution: must be in [0, 1], got 2".to_string(),
+            "params.contact_damping_s_per_m: must be in [0, 1], got 2".to_string(),
             "scenario.release_ratio: must be below 1, got 3".to_string(),
         ]);
         assert_eq!(a, b);
-        assert_eq!(a, "params.restitution, scenario.release_ratio");
+        assert_eq!(a, "params.contact_damping_s_per_m, scenario.release_ratio");
         assert_eq!(problem_keys(&[]), "no problem listed");
     }
 

@@ -185,7 +185,7 @@ pub(super) fn handle_event(
         EV_DW_DOWN => on_speed_reversal(t, st, eng, tr, &y),
         _ => on_sprag_event(i, t, eng, tr, &y, shortest),
     }
-    after_event(i, t, st, eng, tr, shortest);
+    after_event(t, st, eng, tr, shortest);
 }
 
 /// End of the drive ramp: the outer ring is held at the overrun speed from here on.
@@ -319,14 +319,7 @@ fn on_sprag_event(
 
 /// The checks after any event: settling contacts, the end and start of a pop-over, and the
 /// cage's kinematics.
-fn after_event(
-    _i: usize,
-    t: f64,
-    st: &mut Dopri5,
-    eng: &mut Engine<'_>,
-    tr: &mut Track,
-    shortest: &[bool],
-) {
+fn after_event(t: f64, st: &mut Dopri5, eng: &mut Engine<'_>, tr: &mut Track, shortest: &[bool]) {
     settle_contacts(eng, tr, t, &st.y.clone(), shortest);
     // A sprag that joins while the set slips ends the pop-over: it carries load below its limit.
     if eng.mode.saturated && eng.mode.sprags.iter().any(|m| m.contact == Contact::Wedged) {
