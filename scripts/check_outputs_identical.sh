@@ -67,7 +67,9 @@ outputs() {
 
 build_here() {
   cargo build --release --bin optimize --quiet || { echo "build of the working tree failed" >&2; exit 2; }
-  echo "$repo/target/release/optimize"
+  # The binary lands where cargo puts it: `CARGO_TARGET_DIR` when set (a shared machine's
+  # per-engineer target folder), else the checkout's `target/`.
+  echo "${CARGO_TARGET_DIR:-$repo/target}/release/optimize"
 }
 
 case "$mode" in

@@ -31,7 +31,7 @@ use optimizer::clutch::problem::ClutchProblem;
 use optimizer::clutch::uncertainty;
 use optimizer::evaluator::Evaluator;
 use optimizer::pareto::ReferencePoint;
-use optimizer::problem::{Outcome, Problem};
+use optimizer::problem::{Outcome, Problem, Unscreened};
 use optimizer::progress::Steps;
 use optimizer::rng::SplitMix64;
 use optimizer::rule::SelectionRule;
@@ -536,15 +536,20 @@ pub struct ScatterResult {
 }
 
 /// Monte Carlo of `design` with every long sprag's Δ uniform within `± tolerance_m`.
+///
+/// Each build is evaluated in full ([`Unscreened`]: a build that fails a static check still
+/// reports its run) through an evaluator of its own scattered problem that shares the
+/// searcher's cache, pool and interruption flag, so a warm run simulates no build and a
+/// panicking build is a failed evaluation. `Err(Interrupted)` when the flag stops it.
 pub fn scatter(
-    problem: &ClutchProblem,
-    pool: &rayon::ThreadPool,
+    searcher: &Searcher<'_>,
     design: &Design,
     builds: usize,
     tolerance_m: f64,
     seed: u64,
     stream: u64,
-) -> ScatterResult {
+) -> Result<ScatterResult> {
+    let problem = searcher.problem;
     let setup = &problem.setup;
     let nominal: Vec<f64> = design
         .long_slots()
@@ -567,18 +572,21 @@ pub fn scatter(
         .collect();
     // The caller logs one line per scatter analysis; the bar (on a terminal) shows its builds.
     let progress = Steps::start("scatter", builds);
-    let outcomes: Vec<Result<Outcome, String>> = pool.install(|| {
+    let evaluated: Vec<Result<Result<Outcome, String>>> = searcher.pool.install(|| {
         draws
             .par_iter()
             .map(|deltas| {
-                let o = uncertainty::scattered_problem(setup, design, deltas)
-                    .map(|(p, d)| p.evaluate(&d));
+                let o = match uncertainty::scattered_problem(setup, design, deltas) {
+                    Ok((p, d)) => build_outcome(searcher, &p, d).map(Ok),
+                    Err(e) => Ok(Err(e)),
+                };
                 progress.step("", &|_| {});
                 o
             })
             .collect()
     });
     progress.finish(&|_| {});
+    let outcomes: Vec<Result<Outcome, String>> = evaluated.into_iter().collect::<Result<_>>()?;
     let names = problem.objective_names();
     let mut res = ScatterResult {
         design: design.clone(),
@@ -618,5 +626,32 @@ pub fn scatter(
     for v in res.objectives.values_mut() {
         v.sort_by(f64::total_cmp);
     }
-    res
+    Ok(res)
+}
+
+/// One scatter build through the evaluator (see [`scatter`]); its warnings join the
+/// searcher's.
+fn build_outcome(
+    searcher: &Searcher<'_>,
+    problem: &ClutchProblem,
+    build: Design,
+) -> Result<Outcome> {
+    let full = Unscreened::new(problem);
+    let ev = Evaluator::with_pool(&full, searcher.cache.clone(), searcher.pool.clone())
+        .with_interrupt(searcher.flag.clone());
+    let records = ev.evaluate(&[build]).map_err(|e| {
+        Interrupted(format!(
+            "interrupted during the manufacturing scatter ({e}); everything completed is in the cache — run the same command again to resume"
+        ))
+    })?;
+    searcher
+        .warnings
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .extend(ev.warnings());
+    records
+        .into_iter()
+        .next()
+        .map(|r| r.outcome)
+        .ok_or_else(|| anyhow::anyhow!("internal: the evaluator returned no record for a build"))
 }

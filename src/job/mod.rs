@@ -7,6 +7,7 @@
 
 mod recommendation;
 mod report;
+mod runs;
 mod summary;
 mod text;
 
@@ -85,12 +86,14 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
         &calibration,
         &log,
     )?;
+    let runs = runs::report_runs(&evaluator, &outcome, &choice)?;
     let results = Results {
         job,
         outcome: &outcome,
         choice,
         calibration,
         analyses,
+        runs,
     };
     report::write(&results, &out)
 }
@@ -149,6 +152,7 @@ struct Results<'a> {
     choice: Choice,
     calibration: CalibrationSidecar,
     analyses: Analyses,
+    runs: runs::ReportRuns,
 }
 
 /// Step 1: the study's search over its candidates.
@@ -350,14 +354,13 @@ fn analyse(
                 study.uncertainty.scatter_tolerance_m * 1e3
             ));
             scatter.push(crate::decision::scatter(
-                problem,
-                evaluator.pool(),
+                &searcher,
                 d,
                 builds,
                 study.uncertainty.scatter_tolerance_m,
                 seed,
                 k as u64,
-            ));
+            )?);
         }
     }
     let analysis_counts = *searcher.counts.lock().unwrap_or_else(|e| e.into_inner());

@@ -9,7 +9,6 @@ use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::evaluator::Source;
 use optimizer::problem::{Outcome, Problem};
-use optimizer::search::SearchOutcome;
 use reports::input as ri;
 
 use super::Results;
@@ -63,30 +62,14 @@ pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<u8> {
     }
 }
 
-/// Traces of the baseline and the recommendation (re-simulated with a time history).
+/// Traces of the baseline and the recommendation (run with a time history through the
+/// evaluator, see [`super::runs`]).
 fn traces(r: &Results<'_>) -> Vec<ri::Trace> {
-    let problem = r.job.problem;
-    let outcome = r.outcome;
-    let (baseline_design, chosen_idx) = (&r.choice.baseline_design, r.choice.chosen_idx);
-    // Traces of the baseline and the recommendation (re-simulated with a time history).
-    let mut traces = Vec::new();
-    let (_, base_run) = problem.evaluate_run(baseline_design, true);
-    if let Some(r) = &base_run
-        && let Some(t) = trace_of("baseline", baseline_design, r)
-    {
-        traces.push(t);
-    }
-    if let Some(ci) = chosen_idx {
-        let d = &outcome.records[ci].record.design;
-        let (_, rec_run) = problem.evaluate_run(d, true);
-        if let Some(r) = &rec_run
-            && let Some(t) = trace_of(&problem.short_spec(d), d, r)
-        {
-            traces.push(t);
-        }
-    }
-
-    traces
+    r.runs
+        .traces
+        .iter()
+        .map(|(label, d, t)| trace_of(label, d, t))
+        .collect()
 }
 
 /// The rows of evaluations.parquet / .csv, in the search's record order.
@@ -347,7 +330,7 @@ fn report_input(
             })
             .collect(),
         liftoff_tests: liftoff_tests(problem, baseline_design, nominal_design.as_ref()),
-        study_designs: study_designs(problem, outcome),
+        study_designs: study_designs(r),
         summary,
     })
 }
@@ -436,14 +419,9 @@ pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> r
 }
 
 /// The report's time history of one run (`None` without a recorded trace).
-pub(super) fn trace_of(
-    label: &str,
-    design: &Design,
-    run: &model::engine::RunResult,
-) -> Option<ri::Trace> {
-    let t = run.trace.as_ref()?;
+pub(super) fn trace_of(label: &str, design: &Design, t: &model::engine::Trace) -> ri::Trace {
     let n = design.slot_types.len();
-    Some(ri::Trace {
+    ri::Trace {
         label: label.to_string(),
         time_s: t.points.iter().map(|p| p.t_s).collect(),
         inner_speed_rad_s: t.points.iter().map(|p| p.omega_inner_rad_s).collect(),
@@ -458,7 +436,7 @@ pub(super) fn trace_of(
             .iter()
             .map(|t| t != optimizer::clutch::design::BASELINE)
             .collect(),
-    })
+    }
 }
 
 /// The engine's lift-off test of the baseline and the recommended design (for the report).
@@ -494,34 +472,13 @@ fn liftoff_tests(
         .collect()
 }
 
-/// The source study's own designs (every count of every named long type in the tool's
-/// default layout, and the study's mixes) for the report's prediction table: the search's
-/// evaluation where it simulated the design, else one run here (a screened design, or one
-/// outside the space).
-fn study_designs(
-    problem: &ClutchProblem,
-    outcome: &SearchOutcome<Design>,
-) -> Vec<ri::StudyDesignRow> {
-    let study = &problem.setup.study;
-    let sectors = study.clutch.sectors.max(1);
-    let mut specs = Vec::new();
-    for t in &study.types {
-        for per in &study.space.long_per_sector {
-            specs.push(format!("{}{}", per * sectors, t.name));
-        }
-    }
-    specs.extend(study.space.mixed.iter().map(|m| m.name.clone()));
-    specs
-        .into_iter()
-        .filter_map(|spec| {
-            let design = problem.parse_design(&spec).ok()?;
-            let searched = outcome
-                .records
-                .iter()
-                .map(|r| &r.record)
-                .find(|r| r.design == design && r.outcome.objectives.is_some())
-                .map(|r| r.outcome.clone());
-            let o = searched.unwrap_or_else(|| problem.evaluate_run(&design, false).0);
+/// The source study's own designs for the report's prediction table (their outcomes are made
+/// through the evaluator, see [`super::runs`]).
+fn study_designs(r: &Results<'_>) -> Vec<ri::StudyDesignRow> {
+    r.runs
+        .study_designs
+        .iter()
+        .map(|(spec, design, o)| {
             let obj = |k: &str| o.metrics.get(k).copied();
             let note = o.failure.clone().unwrap_or_else(|| {
                 o.constraints
@@ -531,15 +488,15 @@ fn study_designs(
                     .collect::<Vec<_>>()
                     .join(", ")
             });
-            Some(ri::StudyDesignRow {
-                design: spec,
+            ri::StudyDesignRow {
+                design: spec.clone(),
                 explicit: design.explicit_spec(),
                 response_time_s: obj("response_time_s"),
                 engagement_time_s: obj("engagement_time_s"),
                 peak_accel_rad_s2: obj("peak_accel_rad_s2"),
                 feasible: o.is_feasible(),
                 note,
-            })
+            }
         })
         .collect()
 }

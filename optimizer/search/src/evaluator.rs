@@ -680,7 +680,7 @@ struct CachePass {
 mod tests {
     use super::*;
     use crate::cache::tests::temp_dir;
-    use crate::testutil::{Toy, grid};
+    use crate::testutil::{Toy, ToyDesign, grid};
 
     #[test]
     fn dedups_screens_and_keeps_input_order() {
@@ -858,12 +858,12 @@ mod tests {
         let ev = Evaluator::new(&toy, None, 1).unwrap();
         let recs = ev
             .evaluate(&[
-                crate::testutil::ToyDesign {
+                ToyDesign {
                     i: 0,
                     j: 0,
                     hostile: 1,
                 },
-                crate::testutil::ToyDesign {
+                ToyDesign {
                     i: 0,
                     j: 0,
                     hostile: 2,
@@ -899,5 +899,42 @@ mod tests {
         assert!(rejected > 0);
         assert_eq!(ev.counts().screened as usize, rejected);
         assert_eq!(toy.calls(), 0);
+    }
+
+    #[test]
+    fn unscreened_runs_every_design_once_then_reads_the_cache() {
+        use crate::problem::Unscreened;
+        let toy = Toy::new(8);
+        let full = Unscreened::new(&toy);
+        let dir = temp_dir("eval-unscreened");
+        let mut designs = grid(8);
+        designs.push(ToyDesign {
+            i: 0,
+            j: 0,
+            hostile: 1,
+        });
+        let cold = Evaluator::new(&full, Some(Cache::open(&dir).unwrap()), 2).unwrap();
+        let first = cold.evaluate(&designs).unwrap();
+        let c = cold.counts();
+        // Nothing is screened: the designs the toy's screen rejects are simulated too.
+        assert_eq!((c.screened, c.simulated), (0, designs.len() as u64));
+        assert!(designs.iter().any(|d| toy.screen(d).is_some()));
+        // A panicking design is a failed evaluation, not a crash.
+        let last = first.last().unwrap();
+        assert!(
+            last.outcome
+                .failure
+                .as_deref()
+                .unwrap()
+                .contains("panicked")
+        );
+        let calls = toy.calls();
+        let warm = Evaluator::new(&full, Some(Cache::open(&dir).unwrap()), 2).unwrap();
+        let second = warm.evaluate(&designs).unwrap();
+        assert_eq!(toy.calls(), calls, "a warm run simulates nothing");
+        assert_eq!(warm.counts().from_cache, designs.len() as u64);
+        let outcomes =
+            |r: &[Record<ToyDesign>]| r.iter().map(|r| r.outcome.clone()).collect::<Vec<_>>();
+        assert_eq!(outcomes(&first), outcomes(&second));
     }
 }

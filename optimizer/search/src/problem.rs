@@ -85,6 +85,56 @@ pub trait Problem: Sync {
     }
 }
 
+/// A problem evaluated in full, with no screening: every design is simulated, those the
+/// screen would reject included. For analyses that need the run of any design, feasible or
+/// not (e.g. the manufacturing scatter of a recommended design, where a build that violates a
+/// static check still has objectives to report), while still going through the
+/// [`Evaluator`](crate::evaluator::Evaluator): cache, panic capture, interruption.
+///
+/// Its [`context_key`](Problem::context_key) differs from the wrapped problem's (suffix
+/// `|unscreened`): the evaluator reads a cached result of the wrapped problem as "this design
+/// passed the screen", which a full evaluation of a screened-out design must not claim.
+#[derive(Debug)]
+pub struct Unscreened<'a, P: Problem> {
+    /// The wrapped problem.
+    pub inner: &'a P,
+    context: String,
+}
+
+impl<'a, P: Problem> Unscreened<'a, P> {
+    /// Wraps `inner`.
+    pub fn new(inner: &'a P) -> Self {
+        Self {
+            context: format!("{}|unscreened", inner.context_key()),
+            inner,
+        }
+    }
+}
+
+impl<P: Problem> Problem for Unscreened<'_, P> {
+    type Design = P::Design;
+
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn context_key(&self) -> String {
+        self.context.clone()
+    }
+
+    fn objective_names(&self) -> Vec<String> {
+        self.inner.objective_names()
+    }
+
+    fn features(&self, design: &Self::Design) -> Vec<f64> {
+        self.inner.features(design)
+    }
+
+    fn evaluate(&self, design: &Self::Design) -> Outcome {
+        self.inner.evaluate(design)
+    }
+}
+
 /// One constraint's verdict on a design.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConstraintMargin {
@@ -295,6 +345,20 @@ mod tests {
         let mut fine = Outcome::new(vec![1.0, 2.0], vec![ConstraintMargin::new("a", 0.0)]);
         assert!(fine.sanitise(2).is_none());
         assert!(fine.is_feasible());
+    }
+
+    #[test]
+    fn unscreened_never_screens_and_keys_apart() {
+        use crate::testutil::Toy;
+        let toy = Toy::new(11);
+        let full = Unscreened::new(&toy);
+        let rejected = crate::testutil::grid(11)
+            .into_iter()
+            .find(|d| toy.screen(d).is_some())
+            .expect("the toy screens some design out");
+        assert!(full.screen(&rejected).is_none());
+        assert_eq!(full.evaluate(&rejected), toy.evaluate(&rejected));
+        assert_ne!(full.context_key(), toy.context_key());
     }
 
     #[test]

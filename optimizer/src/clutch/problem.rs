@@ -693,6 +693,70 @@ impl Problem for ClutchProblem {
     }
 }
 
+/// The clutch problem with the time history of each run kept, for the report's traces: a
+/// design's outcome is [`ClutchProblem::evaluate_run`]'s with the trace, its detail holding
+/// the governing run's [`Trace`](model::engine::Trace) under `"trace"` (read it back with
+/// [`Traced::trace`]). Through the evaluator, a traced run is cached like any other (a warm
+/// run simulates nothing), and a panic is a failed evaluation.
+///
+/// No screening (a trace is asked for a design already chosen, such as the baseline, which
+/// the screen may reject); its [`context_key`](Problem::context_key) differs from the
+/// problem's (suffix `|traced`), so a traced entry, much larger, never stands in for a plain
+/// one and vice versa.
+#[derive(Debug)]
+pub struct Traced<'a> {
+    problem: &'a ClutchProblem,
+    context: String,
+}
+
+impl<'a> Traced<'a> {
+    /// Wraps `problem`.
+    pub fn new(problem: &'a ClutchProblem) -> Self {
+        Self {
+            context: format!("{}|traced", problem.context),
+            problem,
+        }
+    }
+
+    /// The time history an outcome of this problem carries (`None`: the run did not start, or
+    /// the outcome is not a traced one).
+    pub fn trace(outcome: &Outcome) -> Option<model::engine::Trace> {
+        let t = outcome.detail.get("trace")?;
+        serde_json::from_value(t.clone()).ok()
+    }
+}
+
+impl Problem for Traced<'_> {
+    type Design = Design;
+
+    fn name(&self) -> &str {
+        self.problem.name()
+    }
+
+    fn context_key(&self) -> String {
+        self.context.clone()
+    }
+
+    fn objective_names(&self) -> Vec<String> {
+        self.problem.objective_names()
+    }
+
+    fn features(&self, design: &Design) -> Vec<f64> {
+        self.problem.features(design)
+    }
+
+    fn evaluate(&self, design: &Design) -> Outcome {
+        let (mut o, run) = self.problem.evaluate_run(design, true);
+        if let Some(trace) = run.and_then(|r| r.trace) {
+            if !o.detail.is_object() {
+                o.detail = serde_json::json!({});
+            }
+            o.detail["trace"] = serde_json::to_value(trace).unwrap_or(serde_json::Value::Null);
+        }
+        o
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -707,6 +771,21 @@ mod tests {
     fn objectives(p: &ClutchProblem, spec: &str) -> Vec<f64> {
         let d = p.parse_design(spec).expect("spec");
         p.evaluate_run(&d, false).0.objectives.expect("simulated")
+    }
+
+    #[test]
+    fn a_traced_outcome_carries_the_run_s_time_history_under_its_own_key() {
+        let p = problem("slow_connect.toml");
+        let d = p.parse_design("baseline").expect("spec");
+        let traced = Traced::new(&p);
+        let o = traced.evaluate(&d);
+        let (plain, run) = p.evaluate_run(&d, true);
+        let trace = Traced::trace(&o).expect("a traced run keeps its time history");
+        assert_eq!(Some(trace), run.and_then(|r| r.trace));
+        assert_eq!(o.objectives, plain.objectives);
+        assert!(Traced::trace(&plain).is_none());
+        assert_ne!(traced.context_key(), p.context_key());
+        assert!(traced.screen(&d).is_none());
     }
 
     #[test]
