@@ -738,9 +738,12 @@ mod tests {
                 centre_offset_lateral_m: ex_mm * 1e-3,
                 centre_offset_axial_m: ey_mm * 1e-3,
             };
-            let Ok(g) = ClutchGeometry::from_reference(&reference) else {
-                return Ok(());
-            };
+            // A draw that describes no clutch is rejected, not passed: proptest then draws
+            // again and fails the test when rejections exceed its bound (`max_global_rejects`),
+            // so the identities are checked on 64 real geometries.
+            let built = ClutchGeometry::from_reference(&reference);
+            prop_assume!(built.is_ok(), "no clutch with these reference figures");
+            let g = built.unwrap();
             let s = g.sprag("p", 0.0).unwrap();
             let th = t * s.limit_attitude();
             let w = s.wedge(th);

@@ -474,20 +474,6 @@ mod tests {
     }
 
     #[test]
-    fn round_trips_through_its_json() {
-        let s = sample();
-        let text = s.to_json_pretty().expect("serialisable");
-        let back: Summary = serde_json::from_str(&text).expect("reads back");
-        assert_eq!(back, s);
-        // The exhaustive strategy and absent parts read back too.
-        let mut s = s;
-        s.strategy = StrategySummary::Exhaustive;
-        (s.recommended, s.robustness, s.scatter) = (None, None, None);
-        let back: Summary = serde_json::from_str(&s.to_json_pretty().unwrap()).unwrap();
-        assert_eq!(back, s);
-    }
-
-    #[test]
     fn keys_are_sorted_and_absent_values_null() {
         let text = sample().to_json_pretty().unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();

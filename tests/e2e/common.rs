@@ -309,8 +309,20 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("parse {}: {e}", path.display()))
 }
 
-/// `summary.json` of an output folder.
+/// `summary.json` of an output folder, read as the optimiser's typed
+/// [`Summary`](optimizer::summary::Summary): a file the type does not describe fails the test.
+pub fn typed_summary(out: &Path) -> optimizer::summary::Summary {
+    let path = out.join("summary.json");
+    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
+    serde_json::from_str(&text)
+        .unwrap_or_else(|e| panic!("{} is not a typed Summary: {e}", path.display()))
+}
+
+/// `summary.json` of an output folder as JSON, for comparing whole summaries (with
+/// [`assert_json_eq`]'s first differing path); it is read as the typed summary first
+/// ([`typed_summary`]), so every test that reads a summary checks it against its type.
 pub fn summary(out: &Path) -> serde_json::Value {
+    let _typed = typed_summary(out);
     read_json(&out.join("summary.json"))
 }
 
@@ -540,26 +552,47 @@ pub fn is_parquet(path: &Path) -> bool {
     b.len() > 8 && &b[..4] == b"PAR1" && &b[b.len() - 4..] == b"PAR1"
 }
 
-/// The objectives of a summary's design entry as (peak, engagement, response).
-pub fn objectives(entry: &serde_json::Value) -> [f64; 3] {
-    let o = &entry["objectives"];
-    ["peak_accel_rad_s2", "engagement_time_s", "response_time_s"].map(|k| {
-        o[k].as_f64()
-            .unwrap_or_else(|| panic!("objective {k} missing or not a number in {entry}"))
-    })
+/// The objectives a study file declares (`[objectives] minimise`), in its order.
+pub fn declared_objectives(study: &Path) -> Vec<String> {
+    let text =
+        fs::read_to_string(study).unwrap_or_else(|e| panic!("read {}: {e}", study.display()));
+    let table: toml::Table = text.parse().expect("the study parses as TOML");
+    table["objectives"]["minimise"]
+        .as_array()
+        .expect("the study declares `[objectives] minimise`")
+        .iter()
+        .map(|n| n.as_str().expect("objective names are strings").to_owned())
+        .collect()
 }
 
-/// The set of (design, objective bits) of a summary's Pareto list.
-pub fn front_set(summary: &serde_json::Value) -> BTreeSet<(String, [u64; 3])> {
-    summary["pareto"]
-        .as_array()
-        .expect("summary.pareto is a list")
+/// The values of the objectives `names` (a study's declared ones, [`declared_objectives`]) in a
+/// typed summary's design entry, in that order; panics when the summary holds no value for one
+/// (an objective the summary's type does not carry fails the test rather than being skipped).
+pub fn objectives(o: &optimizer::summary::Objectives, names: &[String]) -> Vec<f64> {
+    let v = serde_json::to_value(o).expect("objectives serialise");
+    names
+        .iter()
+        .map(|n| {
+            v.get(n)
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or_else(|| panic!("the summary holds no value of objective `{n}`: {v}"))
+        })
+        .collect()
+}
+
+/// The set of (design, bits of the objectives `names`) of a typed summary's Pareto list.
+pub fn front_set(
+    summary: &optimizer::summary::Summary,
+    names: &[String],
+) -> BTreeSet<(String, Vec<u64>)> {
+    summary
+        .pareto
         .iter()
         .map(|p| {
-            (
-                p["design"].as_str().expect("pareto design").to_string(),
-                objectives(p).map(f64::to_bits),
-            )
+            let bits = objectives(&p.objectives, names)
+                .into_iter()
+                .map(f64::to_bits);
+            (p.design.clone(), bits.collect())
         })
         .collect()
 }

@@ -130,7 +130,15 @@ fn main_job_recommends_the_declared_rules_pick() {
     assert_eq!(slots.len() as u64, rec_count);
     let distinct: BTreeSet<u64> = slots.iter().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(distinct.len(), slots.len(), "slots are distinct");
-    let rec_obj = objectives(rec);
+    let names = declared_objectives(&study());
+    let rec_obj = objectives(
+        &typed
+            .recommended
+            .as_ref()
+            .expect("a recommendation")
+            .objectives,
+        &names,
+    );
     assert!(rec_obj.iter().all(|v| v.is_finite() && *v > 0.0));
     let margins = rec["margins"].as_object().expect("recommended.margins");
     for c in declared["constraints"]["enabled"].as_array().unwrap() {
@@ -150,7 +158,10 @@ fn main_job_recommends_the_declared_rules_pick() {
     );
 
     // Baseline.
-    let base = objectives(&s["baseline"]);
+    let base = objectives(
+        &typed.baseline.as_ref().expect("the baseline").objectives,
+        &names,
+    );
     assert!(base.iter().all(|v| v.is_finite() && *v > 0.0));
 
     // Counts agree with each other and with the evaluation table.
@@ -200,14 +211,14 @@ fn main_job_recommends_the_declared_rules_pick() {
     );
     let feasible: Vec<&Vec<String>> = ev.rows.iter().filter(|r| r[c_feasible] == "true").collect();
     let obj2 = |r: &Vec<String>| [f(&r[c_peak]), f(&r[c_eng])];
-    for p in pareto {
+    for (p, typed_p) in pareto.iter().zip(&typed.pareto) {
         let d = p["design"].as_str().unwrap();
         let row = feasible
             .iter()
             .find(|r| r[c_design] == d)
             .unwrap_or_else(|| panic!("front design {d} is a feasible row of evaluations.csv"));
         assert_eq!(row[c_front], "true", "{d} flagged on_front");
-        let o = objectives(p);
+        let o = objectives(&typed_p.objectives, &names);
         assert_eq!(
             obj2(row),
             [o[0], o[1]],

@@ -110,7 +110,15 @@ fn without_type_e_another_feasible_design_is_recommended() {
     assert_ne!(ev.rows[i][ev.col("source")], "screened");
     assert_eq!(ev.rows[i][ev.col("recommended")], "true");
     // Its objectives are the simulated ones.
-    let o = objectives(rec);
+    let typed = typed_summary(&out);
+    let o = objectives(
+        &typed
+            .recommended
+            .as_ref()
+            .expect("a recommendation")
+            .objectives,
+        &declared_objectives(&path),
+    );
     assert_eq!(
         ev.rows[i][ev.col("peak_accel_rad_s2")]
             .parse::<f64>()

@@ -77,7 +77,9 @@ fn surrogate_study_against_exhaustive() {
     assert_eq!(sc["strategy"]["seed"].as_u64(), Some(1));
 
     // The study's declared surrogate is the override's surrogate.
-    assert_eq!(front_set(&sa), front_set(&sc), "same front");
+    let names = declared_objectives(&study());
+    let (ta, tc) = (typed_summary(&out_a), typed_summary(&out_c));
+    assert_eq!(front_set(&ta, &names), front_set(&tc, &names), "same front");
     assert_eq!(recommended(&sa), recommended(&sc), "same recommendation");
     assert_eq!(
         sa["recommended"]["objectives"], sc["recommended"]["objectives"],
@@ -147,7 +149,7 @@ fn surrogate_study_against_exhaustive() {
         .into_iter()
         .zip(surrogate_rows.column("source"))
         .collect();
-    for (d, bits) in front_set(&sc) {
+    for (d, bits) in front_set(&tc, &names) {
         assert_eq!(
             truth.get(d.as_str()),
             Some(&[bits[0], bits[1]]),
@@ -159,6 +161,15 @@ fn surrogate_study_against_exhaustive() {
             "{d} was simulated"
         );
     }
-    let rec_bits = objectives(&sc["recommended"]).map(f64::to_bits);
+    let rec_bits: Vec<u64> = objectives(
+        &tc.recommended
+            .as_ref()
+            .expect("a recommendation")
+            .objectives,
+        &names,
+    )
+    .into_iter()
+    .map(f64::to_bits)
+    .collect();
     assert_eq!(truth.get(sd.as_str()), Some(&[rec_bits[0], rec_bits[1]]));
 }

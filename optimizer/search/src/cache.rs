@@ -577,13 +577,23 @@ pub(crate) mod tests {
         assert_eq!(cache.stats().corrupt, 0);
     }
 
-    /// Child side of the two-process test: only does work when started by the parent.
+    /// Marker the child writer leaves once it has hammered the cache: the parent's proof that
+    /// a second process really wrote (a filter that matched no test would also exit 0).
+    const CHILD_DONE: &str = "child-writer-done";
+
+    /// Child side of [`two_processes_sharing_a_cache`], which re-executes this test binary to
+    /// run it; ignored in a normal run, and a failure when run without the parent's folder.
     #[test]
+    #[ignore = "the child process of two_processes_sharing_a_cache, which starts it"]
     fn child_process_writer() {
-        if let Some(dir) = std::env::var_os("OPTIMIZER_CACHE_CHILD_DIR") {
-            let cache = Cache::open(PathBuf::from(dir)).unwrap();
-            hammer(&cache, 7, 40);
-        }
+        let dir = std::env::var_os("OPTIMIZER_CACHE_CHILD_DIR")
+            .map(PathBuf::from)
+            .expect(
+                "started by two_processes_sharing_a_cache, which sets OPTIMIZER_CACHE_CHILD_DIR",
+            );
+        let cache = Cache::open(&dir).unwrap();
+        hammer(&cache, 7, 40);
+        fs::write(dir.join(CHILD_DONE), b"").unwrap();
     }
 
     #[test]
@@ -594,6 +604,7 @@ pub(crate) mod tests {
             .args([
                 "--exact",
                 "cache::tests::child_process_writer",
+                "--ignored",
                 "--test-threads=1",
             ])
             .env("OPTIMIZER_CACHE_CHILD_DIR", &dir)
@@ -604,6 +615,10 @@ pub(crate) mod tests {
         hammer(&cache, 1, 40);
         let status = child.wait_with_output().unwrap().status;
         assert!(status.success(), "child writer failed");
+        assert!(
+            dir.join(CHILD_DONE).is_file(),
+            "the child process ran no writer (test filter out of date?)"
+        );
         for k in 0..8u64 {
             let key = CacheKey::from_parts("ctx", &format!("shared-{k}"));
             assert!(matches!(cache.get(&key), Lookup::Hit(_)));

@@ -360,13 +360,4 @@ mod tests {
         assert_eq!(full.evaluate(&rejected), toy.evaluate(&rejected));
         assert_ne!(full.context_key(), toy.context_key());
     }
-
-    #[test]
-    fn serde_round_trip() {
-        let o = Outcome::new(vec![0.1, 1e-300], vec![ConstraintMargin::new("a", -0.3)])
-            .with_metric("long_count", 6.0);
-        let text = serde_json::to_string(&o).unwrap();
-        let back: Outcome = serde_json::from_str(&text).unwrap();
-        assert_eq!(o, back);
-    }
 }

@@ -310,23 +310,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn implementations_accept_any_sequence() {
-        for p in [
-            Box::new(SilentProgress) as Box<dyn Progress>,
-            Box::new(LogProgress::new()),
-            Box::new(BarProgress::new()),
-        ] {
-            p.tick(1, 0, 0); // before start: ignored
-            p.start("test", 20);
-            for i in 0..=20 {
-                p.tick(i, i / 2, i / 3);
-            }
-            p.finish();
-            p.finish(); // twice: harmless
-            p.start("empty", 0);
-            p.finish();
+    fn log_progress_keeps_the_latest_counts_and_closes_its_stage() {
+        let p = LogProgress::new();
+        let last = |p: &LogProgress| p.state.lock().unwrap().as_ref().map(|s| s.last);
+        p.tick(1, 0, 0); // before start: ignored
+        assert_eq!(last(&p), None);
+        p.start("test", 20);
+        for i in 0..=20 {
+            p.tick(i, i / 2, i / 3);
         }
-        let _ = auto_progress(true);
+        // A late tick from another worker never moves the counts back.
+        p.tick(5, 0, 0);
+        assert_eq!(last(&p), Some((20, 10, 6)));
+        p.finish();
+        assert_eq!(last(&p), None);
+        p.finish(); // twice: harmless
+        assert_eq!(last(&p), None);
+        p.start("empty", 0);
+        assert_eq!(last(&p), Some((0, 0, 0)));
     }
 
     /// A terminal that keeps what was written and where the cursor is on its line.
