@@ -216,7 +216,6 @@ pub(crate) fn run(
     clutch.validate_into(&mut p);
     p.finish()?;
     let sprags = sprag_data(clutch, layout, params)?;
-    let n = sprags.len();
     let compliance: &dyn SpragCompliance = clutch.compliance;
     let load_rtol = (settings.load_tolerance_factor * settings.rtol).max(1e-15);
     let r_i = clutch.reference.clutch.inner_race_radius_m;
@@ -248,82 +247,15 @@ pub(crate) fn run(
 
     let dopri_settings = dopri_settings(settings);
     let mut st = Dopri5::new(&mut eng, 0.0, y0, dopri_settings);
-    let mut tr = Track::new(n);
-    for k in 0..n {
-        if eng.mode.sprags[k].contact == Contact::Rubbing {
-            tr.sprags[k].rub_since = Some(0.0);
-        }
-    }
-    if let Start::Impact { .. } = start {
-        tr.sync = Some(0.0);
-        tr.sync_speed = Some(w_outer(&st.y));
-        tr.dw_max = st.y[DW].max(0.0);
-        tr.dw_max_t = Some(0.0);
-        eng.mode.contact_seen = true;
-        for s in tr.sprags.iter_mut() {
-            s.first_load = Some(0.0);
-            s.rub_since = None;
-        }
-        tr.first_stage_open = mixed;
-    }
-    set_energy_origin(&mut tr, &mut eng, st.t, &st.y);
+    let mut tr = start_tracking(&mut eng, &st, start, mixed);
     let mut trace = record_trace.then(Trace::default);
     if let Some(tc) = trace.as_mut() {
         let y = st.y.clone();
         push_trace(tc, &mut eng, st.t, &y);
     }
-    let mut failure: Option<StepFailure> = None;
-    let mut ybuf = vec![0.0; N_STATE];
-    loop {
-        // The only stop time asked for: the read-out never shortens a step.
-        let t_stop = hard_end(&tr, scenario);
-        let was_engaged = eng.mode.phase == Phase::Engaged;
-        let outcome = st.step(&mut eng, t_stop);
-        if let StepOutcome::Failed(m) = outcome {
-            failure = Some(m);
-            break;
-        }
-        if was_engaged {
-            observe_step(&mut tr, &mut eng, &st, &mut ybuf);
-            sample_step(&mut tr, &st, &mut ybuf);
-        }
-        let (t, y) = (st.t, st.y.clone());
-        match outcome {
-            StepOutcome::Step => {
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-                if run_is_over(&mut tr, &eng, t, scenario) {
-                    break;
-                }
-            }
-            StepOutcome::Event(i) => {
-                handle_event(i, t, &mut st, &mut eng, &mut tr, &shortest);
-                eng.invalidate();
-                st.restart(&mut eng);
-                let y = st.y.clone();
-                if eng.mode.phase == Phase::Engaged {
-                    observe_point(&mut tr, &mut eng, t, &y);
-                    tr.samples.push((t, y[DW]));
-                }
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
-                    break;
-                }
-            }
-            StepOutcome::Stop => {
-                if let Some(tc) = trace.as_mut() {
-                    push_trace(tc, &mut eng, t, &y);
-                }
-                if run_is_over(&mut tr, &eng, t, scenario) || t >= hard_end(&tr, scenario) {
-                    break;
-                }
-            }
-            StepOutcome::Failed(_) => unreachable!(),
-        }
-    }
+    let failure = integrate(
+        &mut st, &mut eng, &mut tr, &mut trace, scenario, start, &shortest,
+    );
     let t_end = st.t;
     let y_end = st.y.clone();
     tr.close_open_spans(t_end);
@@ -332,34 +264,7 @@ pub(crate) fn run(
     eng.evaluate(t_end, &y_end);
     let energy = energy_balance(&tr, &mut eng, &y_end);
 
-    let (lock_entry, entries, leaves, readout_sensitivity) = {
-        let readout = Readout::of(&tr, scenario, t_end);
-        (
-            readout.entry_in(lockup_window(scenario, tr.dw_max), scenario.lockup_hold_s),
-            readout.entries,
-            readout.leaves,
-            readout.sensitivity(scenario, tr.sync),
-        )
-    };
-    tr.lock_entry = lock_entry;
-    tr.events.lock_window_enter = entries;
-    tr.events.lock_window_leave = leaves;
-    if let Some(t_lock) = tr.lock_entry {
-        tr.events.lock_up += 1;
-        let at = tr.episodes.partition_point(|e| e.time_s <= t_lock);
-        let (wi, wo) = trace_speeds_at(&tr, t_lock, &y_end);
-        tr.episodes.insert(
-            at,
-            Episode {
-                kind: EpisodeKind::LockUp,
-                time_s: t_lock,
-                slot: None,
-                omega_inner_rad_s: wi,
-                omega_outer_rad_s: wo,
-                cage_angle_rad: None,
-            },
-        );
-    }
+    let readout_sensitivity = read_lock_up(&mut tr, scenario, t_end, &y_end);
     let engaged = tr.lock_entry.is_some();
     let end = RunEnd {
         start,
@@ -388,6 +293,136 @@ pub(crate) fn run(
         episodes: tr.episodes,
         trace,
     })
+}
+
+/// The stepping loop of [`run`]: steps to the run's end (or its failure), observing the
+/// engaged phase, handling events and recording the trace; the step failure, if any.
+fn integrate(
+    st: &mut Dopri5,
+    eng: &mut Engine<'_>,
+    tr: &mut Track,
+    trace: &mut Option<Trace>,
+    scenario: &Scenario,
+    start: Start,
+    shortest: &[bool],
+) -> Option<StepFailure> {
+    let mut ybuf = vec![0.0; N_STATE];
+    loop {
+        // The only stop time asked for: the read-out never shortens a step.
+        let t_stop = hard_end(tr, scenario);
+        let was_engaged = eng.mode.phase == Phase::Engaged;
+        let outcome = st.step(eng, t_stop);
+        if let StepOutcome::Failed(m) = outcome {
+            return Some(m);
+        }
+        if was_engaged {
+            observe_step(tr, eng, st, &mut ybuf);
+            sample_step(tr, st, &mut ybuf);
+        }
+        let (t, y) = (st.t, st.y.clone());
+        match outcome {
+            StepOutcome::Step => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, eng, t, &y);
+                }
+                if run_is_over(tr, eng, t, scenario) {
+                    break;
+                }
+            }
+            StepOutcome::Event(i) => {
+                handle_event(i, t, st, eng, tr, shortest);
+                eng.invalidate();
+                st.restart(eng);
+                let y = st.y.clone();
+                if eng.mode.phase == Phase::Engaged {
+                    observe_point(tr, eng, t, &y);
+                    tr.samples.push((t, y[DW]));
+                }
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, eng, t, &y);
+                }
+                if start == Start::Liftoff && eng.mode.phase != Phase::Ramp {
+                    break;
+                }
+            }
+            StepOutcome::Stop => {
+                if let Some(tc) = trace.as_mut() {
+                    push_trace(tc, eng, t, &y);
+                }
+                if run_is_over(tr, eng, t, scenario) || t >= hard_end(tr, scenario) {
+                    break;
+                }
+            }
+            StepOutcome::Failed(_) => unreachable!(),
+        }
+    }
+    None
+}
+
+/// The tracking state at t = 0: the sprags that start rubbing and, for a run that starts at
+/// impact, synchronisation and first load at once; the energy origin set.
+fn start_tracking(eng: &mut Engine<'_>, st: &Dopri5, start: Start, mixed: bool) -> Track {
+    let n = eng.sprags.len();
+    let mut tr = Track::new(n);
+    for k in 0..n {
+        if eng.mode.sprags[k].contact == Contact::Rubbing {
+            tr.sprags[k].rub_since = Some(0.0);
+        }
+    }
+    if let Start::Impact { .. } = start {
+        tr.sync = Some(0.0);
+        tr.sync_speed = Some(w_outer(&st.y));
+        tr.dw_max = st.y[DW].max(0.0);
+        tr.dw_max_t = Some(0.0);
+        eng.mode.contact_seen = true;
+        for s in tr.sprags.iter_mut() {
+            s.first_load = Some(0.0);
+            s.rub_since = None;
+        }
+        tr.first_stage_open = mixed;
+    }
+    set_energy_origin(&mut tr, eng, st.t, &st.y);
+    tr
+}
+
+/// The lock-up read-out of a finished run: the entry into the lock-up window (recorded as a
+/// lock-up episode in time order), the window's entries and leaves, and the read-out's
+/// sensitivity to the window and hold, returned for the metrics.
+fn read_lock_up(
+    tr: &mut Track,
+    scenario: &Scenario,
+    t_end: f64,
+    y_end: &[f64],
+) -> EngagementReadout {
+    let (lock_entry, entries, leaves, readout_sensitivity) = {
+        let readout = Readout::of(tr, scenario, t_end);
+        (
+            readout.entry_in(lockup_window(scenario, tr.dw_max), scenario.lockup_hold_s),
+            readout.entries,
+            readout.leaves,
+            readout.sensitivity(scenario, tr.sync),
+        )
+    };
+    tr.lock_entry = lock_entry;
+    tr.events.lock_window_enter = entries;
+    tr.events.lock_window_leave = leaves;
+    if let Some(t_lock) = tr.lock_entry {
+        tr.events.lock_up += 1;
+        let at = tr.episodes.partition_point(|e| e.time_s <= t_lock);
+        let (wi, wo) = trace_speeds_at(tr, t_lock, y_end);
+        tr.episodes.insert(
+            at,
+            Episode {
+                kind: EpisodeKind::LockUp,
+                time_s: t_lock,
+                slot: None,
+                omega_inner_rad_s: wi,
+                omega_outer_rad_s: wo,
+                cage_angle_rad: None,
+            },
+        );
+    }
+    readout_sensitivity
 }
 
 /// The state at t = 0 for `start`, with the engine's phase and every sprag's initial contact
