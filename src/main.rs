@@ -11,6 +11,8 @@
 mod cmd;
 mod decision;
 mod job;
+#[cfg(test)]
+mod layering;
 mod selection;
 mod shared;
 

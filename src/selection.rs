@@ -12,8 +12,6 @@ use optimizer::pareto::near_front;
 use optimizer::rule::{Candidate, Selection, SelectionRule};
 use optimizer::search::{SearchOutcome, Strategy};
 
-use crate::cmd::main_job::RunArgs;
-
 /// Set by the handler of SIGINT, SIGTERM and SIGHUP (ctrlc's `termination` feature: a
 /// `kill`, a closed terminal or a batch system's stop end the run as Ctrl-C does, nothing
 /// computed lost); the evaluator stops starting new work when it is set.
@@ -52,8 +50,12 @@ impl std::fmt::Display for Interrupted {
 impl std::error::Error for Interrupted {}
 
 /// The search strategy the study declares, with the command line's overrides.
-pub fn strategy(problem: &ClutchProblem, args: &RunArgs) -> Strategy {
-    optimizer::clutch::plan::strategy(&problem.setup.study, args.strategy, args.seed)
+pub fn strategy(
+    problem: &ClutchProblem,
+    kind: Option<optimizer::study::StrategyKind>,
+    seed: Option<u64>,
+) -> Strategy {
+    optimizer::clutch::plan::strategy(&problem.setup.study, kind, seed)
 }
 
 /// The study's declared rule, checked against the problem's objectives.

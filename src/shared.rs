@@ -2,6 +2,8 @@
 //! listed), the sentences on units and the speed scale that every output carries, and small
 //! file helpers.
 
+pub mod statics;
+
 use std::path::Path;
 
 use anyhow::{Context, Result};

@@ -45,8 +45,22 @@ fn default_jobs() -> usize {
         .unwrap_or(1)
 }
 
+impl From<&RunArgs> for crate::job::Options {
+    fn from(a: &RunArgs) -> Self {
+        Self {
+            out: a.out.clone(),
+            jobs: a.jobs,
+            cache_dir: a.cache_dir.clone(),
+            no_cache: a.no_cache,
+            strategy: a.strategy,
+            seed: a.seed,
+            quiet: a.quiet,
+        }
+    }
+}
+
 /// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
 /// returns the error [`crate::selection::Interrupted`].
 pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
-    crate::job::run(path, args)
+    crate::job::run(path, &args.into())
 }

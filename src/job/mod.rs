@@ -5,6 +5,7 @@
 //! [`recommendation`] (the `why` sentences), [`summary`] (summary.json) and [`report`] (the
 //! report's input and the files written).
 
+mod convert;
 mod recommendation;
 mod report;
 mod runs;
@@ -27,20 +28,39 @@ use optimizer::rule::{Selection, SelectionRule};
 use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
 use optimizer::study::Study;
 
-use crate::cmd::main_job::RunArgs;
 use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
 use crate::selection::{
     Interrupted, feasible_objectives, interrupt_flag, rule, rule_tolerance, select_in_pool,
     strategy,
 };
 
+/// The main job's options: plain data, so that the job does not depend on the command line
+/// that fills it (the binary's clap arguments, `cmd::main_job::RunArgs`, convert into it).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Options {
+    /// Output folder (`None`: `results/<study name>/`).
+    pub out: Option<PathBuf>,
+    /// Parallel evaluations (`0`: one per core; never inside one simulation).
+    pub jobs: usize,
+    /// Cache directory (`None`: `$OPTIMIZE_CACHE_DIR` or `.optimize-cache`).
+    pub cache_dir: Option<PathBuf>,
+    /// Bypass the evaluation cache.
+    pub no_cache: bool,
+    /// Override of the study's search strategy.
+    pub strategy: Option<optimizer::study::StrategyKind>,
+    /// Override of the study's seed.
+    pub seed: Option<u64>,
+    /// No progress output.
+    pub quiet: bool,
+}
+
 /// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
 /// returns the error [`Interrupted`].
-pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
+pub fn run(path: &Path, args: &Options) -> Result<u8> {
     let problem = crate::shared::problem(path)?;
     let study = &problem.setup.study;
     let rule = rule(&problem)?;
-    let strategy = strategy(&problem, args);
+    let strategy = strategy(&problem, args.strategy, args.seed);
     let out_dir = args
         .out
         .clone()

@@ -10,7 +10,7 @@ use optimizer::summary::{self as summary_types, ResidualMax, StrictFrontPick, fi
 use reports::input as ri;
 
 use super::Results;
-use super::report::run_summary;
+use super::convert::run_summary;
 use super::summary::objectives;
 use super::text::{
     answer_short, capitalise, constraint_label, decision_sentence, fmt_value, metric_label, pct,

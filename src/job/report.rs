@@ -8,14 +8,15 @@ use anyhow::Result;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::evaluator::Source;
-use optimizer::problem::{Outcome, Problem};
+use optimizer::problem::Outcome;
 use reports::input as ri;
 
 use super::Results;
+use super::convert::{margins, objectives_of, run_summary, slots_text};
 use super::recommendation::recommend;
 use super::summary::summary;
 use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
-use crate::cmd::statics::{StaticsReport, TypeStaticsRow};
+use crate::shared::statics::{StaticsReport, TypeStaticsRow};
 
 /// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`
 /// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
@@ -236,7 +237,7 @@ fn report_input(
     let (robustness, scatter, nominal_design) = (&a.robustness, &a.scatter, &a.nominal_design);
     let calibration = &r.calibration;
     let c = &outcome.counts;
-    let statics_v = crate::cmd::statics::statics_report(&problem.setup)?;
+    let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
     let statics = statics_rows(&statics_v);
     let evaluations = evaluation_rows(r);
     let traces = traces(r);
@@ -374,48 +375,6 @@ fn sensitivity_rows(r: &Results<'_>) -> Vec<ri::SensitivityRow> {
             }
         })
         .collect()
-}
-
-/// The report's objective columns of an outcome (`None` without peak and engagement time).
-pub(super) fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objectives> {
-    let get = |n: &str| o.metrics.get(n).copied();
-    let _ = names;
-    Some(ri::Objectives {
-        peak_accel_rad_s2: get("peak_accel_rad_s2")?,
-        engagement_time_s: get("engagement_time_s")?,
-        response_time_s: get("response_time_s").unwrap_or(f64::NAN),
-    })
-}
-
-/// Every constraint's margin of an outcome.
-pub(super) fn margins(o: &Outcome) -> Vec<ri::Margin> {
-    o.constraints
-        .iter()
-        .map(|c| ri::Margin {
-            constraint: c.name.clone(),
-            margin: c.margin,
-        })
-        .collect()
-}
-
-/// A design's long slots, comma-separated.
-pub(super) fn slots_text(d: &Design) -> String {
-    d.long_slots()
-        .iter()
-        .map(|s| s.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-/// The report's summary row of one design.
-pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> ri::RunSummary {
-    ri::RunSummary {
-        design: problem.short_spec(d),
-        types: d.long_types().join("+"),
-        slots: slots_text(d),
-        objectives: objectives_of(o, &problem.objective_names()),
-        max_speed_difference_rad_s: o.metrics.get("max_speed_difference_rad_s").copied(),
-    }
 }
 
 /// The report's time history of one run (`None` without a recorded trace).

@@ -1,0 +1,51 @@
+//! Converters from the optimiser's outcomes to the report's rows (`reports::input`), shared by
+//! the report ([`super::report`]) and the recommendation ([`super::recommendation`]); they live
+//! apart from both so that neither imports the other's helpers (the recommendation is called
+//! by the report).
+
+use optimizer::clutch::design::Design;
+use optimizer::clutch::problem::ClutchProblem;
+use optimizer::problem::{Outcome, Problem};
+use reports::input as ri;
+
+/// The report's objective columns of an outcome (`None` without peak and engagement time).
+pub(super) fn objectives_of(o: &Outcome, names: &[String]) -> Option<ri::Objectives> {
+    let get = |n: &str| o.metrics.get(n).copied();
+    let _ = names;
+    Some(ri::Objectives {
+        peak_accel_rad_s2: get("peak_accel_rad_s2")?,
+        engagement_time_s: get("engagement_time_s")?,
+        response_time_s: get("response_time_s").unwrap_or(f64::NAN),
+    })
+}
+
+/// Every constraint's margin of an outcome.
+pub(super) fn margins(o: &Outcome) -> Vec<ri::Margin> {
+    o.constraints
+        .iter()
+        .map(|c| ri::Margin {
+            constraint: c.name.clone(),
+            margin: c.margin,
+        })
+        .collect()
+}
+
+/// A design's long slots, comma-separated.
+pub(super) fn slots_text(d: &Design) -> String {
+    d.long_slots()
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The report's summary row of one design.
+pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> ri::RunSummary {
+    ri::RunSummary {
+        design: problem.short_spec(d),
+        types: d.long_types().join("+"),
+        slots: slots_text(d),
+        objectives: objectives_of(o, &problem.objective_names()),
+        max_speed_difference_rad_s: o.metrics.get("max_speed_difference_rad_s").copied(),
+    }
+}
