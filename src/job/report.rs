@@ -234,7 +234,7 @@ fn report_input(
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
     let a = &r.analyses;
-    let (robustness, scatter, nominal_design) = (&a.robustness, &a.scatter, &a.nominal_design);
+    let (robustness, scatter) = (&a.robustness, &a.scatter);
     let calibration = &r.calibration;
     let c = &outcome.counts;
     let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
@@ -330,7 +330,7 @@ fn report_input(
                     .collect(),
             })
             .collect(),
-        liftoff_tests: liftoff_tests(problem, baseline_design, nominal_design.as_ref()),
+        liftoff_tests: liftoff_tests(r),
         study_designs: study_designs(r),
         summary,
     })
@@ -398,35 +398,20 @@ pub(super) fn trace_of(label: &str, design: &Design, t: &model::engine::Trace) -
     }
 }
 
-/// The engine's lift-off test of the baseline and the recommended design (for the report).
-fn liftoff_tests(
-    problem: &ClutchProblem,
-    baseline: &Design,
-    recommended: Option<&Design>,
-) -> Vec<ri::LiftoffTestRow> {
-    let compliance = model::engine::ChainCompliance::new(problem.setup.clutch());
-    let clutch = model::engine::ClutchModel::from_installed(problem.setup.clutch(), &compliance);
-    [Some(baseline), recommended]
-        .into_iter()
-        .flatten()
-        .filter_map(|d| {
-            let layout = problem.layout(d).ok()?;
-            let r = model::engine::liftoff_test(
-                &clutch,
-                &layout,
-                &problem.engine,
-                &model::engine::LiftoffTest::default(),
-                &problem.solver,
-            )
-            .ok()?;
-            Some(ri::LiftoffTestRow {
-                design: problem.short_spec(d),
-                releases: r
-                    .releases
-                    .into_iter()
-                    .map(|s| (s.slot, s.type_name, s.speed_rad_s))
-                    .collect(),
-            })
+/// The engine's lift-off test of the baseline and the recommended design (for the report; run
+/// through the evaluator, see [`super::runs`]).
+fn liftoff_tests(r: &Results<'_>) -> Vec<ri::LiftoffTestRow> {
+    let problem = r.job.problem;
+    r.runs
+        .liftoff
+        .iter()
+        .map(|(d, t)| ri::LiftoffTestRow {
+            design: problem.short_spec(d),
+            releases: t
+                .releases
+                .iter()
+                .map(|s| (s.slot, s.type_name.clone(), s.speed_rad_s))
+                .collect(),
         })
         .collect()
 }

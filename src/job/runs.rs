@@ -1,5 +1,5 @@
-//! The runs the report shows beyond the search's records: the time histories of the baseline
-//! and the recommendation, and the source study's own designs that the search did not simulate
+//! The runs the report shows beyond the search's records: the time histories and the lift-off
+//! tests of the baseline and the recommendation, and the source study's own designs that the search did not simulate
 //! (screened out, or outside the space). Each goes through the evaluator and its cache like
 //! every other simulation, so a warm run simulates nothing and a panicking run is a failed
 //! evaluation; they are made before the report is written, so an interruption here resumes
@@ -7,7 +7,7 @@
 
 use anyhow::Result;
 use optimizer::clutch::design::Design;
-use optimizer::clutch::problem::{ClutchProblem, Traced};
+use optimizer::clutch::problem::{ClutchProblem, LiftoffTested, Traced};
 use optimizer::evaluator::Evaluator;
 use optimizer::problem::{Outcome, Problem, Unscreened};
 use optimizer::search::SearchOutcome;
@@ -20,6 +20,9 @@ pub(super) struct ReportRuns {
     /// Label, design and time history of the baseline, then of the recommendation (a design
     /// whose run did not start has none and is left out).
     pub traces: Vec<(String, Design, model::engine::Trace)>,
+    /// The engine's lift-off test of the baseline, then of the recommendation (a design whose
+    /// test failed is left out).
+    pub liftoff: Vec<(Design, model::engine::LiftoffResult)>,
     /// The source study's own designs ([`study_design_specs`]), in order: SPEC, design and
     /// outcome (the search's where it simulated the design, else a full run here).
     pub study_designs: Vec<(String, Design, Outcome)>,
@@ -41,6 +44,12 @@ pub(super) fn report_runs(
     }
     let to_trace: Vec<Design> = designs.iter().map(|(_, d)| d.clone()).collect();
     let traced_records = evaluate(evaluator, &traced, &to_trace)?;
+    let tested = evaluate(evaluator, &LiftoffTested::new(problem), &to_trace)?;
+    let liftoff = to_trace
+        .iter()
+        .zip(tested)
+        .filter_map(|(d, o)| LiftoffTested::result(&o).map(|r| (d.clone(), r)))
+        .collect();
     let traces = designs
         .into_iter()
         .zip(traced_records)
@@ -48,6 +57,7 @@ pub(super) fn report_runs(
         .collect();
     Ok(ReportRuns {
         traces,
+        liftoff,
         study_designs: study_designs(evaluator, outcome)?,
     })
 }

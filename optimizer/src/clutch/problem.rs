@@ -757,6 +757,79 @@ impl Problem for Traced<'_> {
     }
 }
 
+/// The clutch problem whose "evaluation" of a design is the engine's lift-off test
+/// ([`model::engine::liftoff_test`] at its default ramp), for the report's release table: the
+/// outcome carries the [`LiftoffResult`](model::engine::LiftoffResult) in its detail under
+/// `"liftoff"` (read it back with [`LiftoffTested::result`]) and no objectives, or the
+/// engine's reason as its failure. Through the evaluator the test is cached like a run; no
+/// screening, and a context key of its own (suffix `|liftoff`).
+#[derive(Debug)]
+pub struct LiftoffTested<'a> {
+    problem: &'a ClutchProblem,
+    context: String,
+}
+
+impl<'a> LiftoffTested<'a> {
+    /// Wraps `problem`.
+    pub fn new(problem: &'a ClutchProblem) -> Self {
+        let test =
+            serde_json::to_string(&model::engine::LiftoffTest::default()).unwrap_or_default();
+        Self {
+            context: format!("{}|liftoff{test}", problem.context),
+            problem,
+        }
+    }
+
+    /// The lift-off test an outcome of this problem carries (`None`: the test failed).
+    pub fn result(outcome: &Outcome) -> Option<model::engine::LiftoffResult> {
+        let r = outcome.detail.get("liftoff")?;
+        serde_json::from_value(r.clone()).ok()
+    }
+}
+
+impl Problem for LiftoffTested<'_> {
+    type Design = Design;
+
+    fn name(&self) -> &str {
+        self.problem.name()
+    }
+
+    fn context_key(&self) -> String {
+        self.context.clone()
+    }
+
+    fn objective_names(&self) -> Vec<String> {
+        self.problem.objective_names()
+    }
+
+    fn features(&self, design: &Design) -> Vec<f64> {
+        self.problem.features(design)
+    }
+
+    fn evaluate(&self, design: &Design) -> Outcome {
+        let p = self.problem;
+        let layout = match p.layout(design) {
+            Ok(l) => l,
+            Err(e) => return Outcome::failed(e),
+        };
+        let clutch = ClutchModel::from_installed(p.setup.clutch(), &p.compliance);
+        match engine::liftoff_test(
+            &clutch,
+            &layout,
+            &p.engine,
+            &model::engine::LiftoffTest::default(),
+            &p.solver,
+        ) {
+            Ok(r) => {
+                let mut o = Outcome::rejected(Vec::new());
+                o.detail = serde_json::json!({ "liftoff": r });
+                o
+            }
+            Err(e) => Outcome::failed(e.to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
