@@ -1,9 +1,11 @@
 //! The main job, `optimize STUDY`, as named steps: [`search`] (the study's strategy over its
 //! candidates, through the evaluator and cache), [`select`] (the declared rule's pick, the
 //! strict-front pick, layout twins and the runner-up), [`analyse`] (global robustness,
-//! sensitivity and manufacturing scatter, see [`crate::decision`]), then the report:
-//! [`recommendation`] (the `why` sentences), [`summary`] (summary.json) and [`report`] (the
-//! report's input and the files written).
+//! sensitivity and manufacturing scatter, see [`crate::decision`]), [`runs`] (the report's
+//! traces, lift-off tests and the study's own designs, through the evaluator), then the
+//! report: [`recommendation`] (the `why` sentences), [`summary`] (summary.json) and [`report`]
+//! (the report's input and the files written), with the row converters of [`convert`]. The
+//! job's input is the plain [`Options`].
 
 mod convert;
 mod recommendation;
