@@ -142,10 +142,36 @@ fn interrupted_runs_resume_with_the_same_result() {
     r.expect_code(0);
     let sref = summary(&reference);
     let total = count(&sref, "simulated") as usize;
+    // Every simulated design of the search has its entry; beside them are the report's runs
+    // (the traces and lift-off tests of the baseline and the recommendation, the study's own
+    // designs the search did not simulate), which go through the evaluator and its cache too.
+    let entries_ref = cache_entries(&dir.join("cache-ref"));
+    assert!(
+        entries_ref.len() > total,
+        "the search's {total} simulations and the report's runs are cached: {} entries",
+        entries_ref.len()
+    );
+    // A warm re-run simulates nothing, the report's runs included: every simulation writes its
+    // entry (a new file renamed into place), so not one entry may change.
+    let modified = |paths: &[PathBuf]| -> Vec<(PathBuf, std::time::SystemTime)> {
+        paths
+            .iter()
+            .map(|p| (p.clone(), std::fs::metadata(p).unwrap().modified().unwrap()))
+            .collect()
+    };
+    let before = modified(&entries_ref);
+    let (warm, _) = main_job(
+        &dir,
+        &study,
+        "reference-warm",
+        &dir.join("cache-ref"),
+        &["--quiet", "--jobs", JOBS],
+    );
+    warm.expect_code(0);
     assert_eq!(
-        cache_entries(&dir.join("cache-ref")).len(),
-        total,
-        "one cache entry per simulated design (robustness is off)"
+        modified(&cache_entries(&dir.join("cache-ref"))),
+        before,
+        "a warm run writes no cache entry (it simulates nothing)"
     );
     assert_eq!(
         cache_verdicts(&dir.join("cache-ref")).len(),
