@@ -380,11 +380,10 @@ fn the_calibrated_baseline_shows_the_documented_episode() {
         "{e:?}"
     );
     let dissipated = e.slip_dissipation_j + e.damping_dissipation_j + e.cage_dissipation_j;
-    // Measured: 0.011 J of 5.77 J dissipated (1.9e-3), the same at 10× and 100× tighter
-    // tolerances, so it is not integration error but a leak of the model not yet found
-    // (6E closes to 1e-4, see `reruns_are_bit_identical_and_the_energy_balance_closes`).
-    // This bound keeps it from growing unseen.
-    assert!(e.residual_j.abs() < 2.5e-3 * dissipated, "{e:?}");
+    // Measured 9e-7 of the 5.9 J dissipated. (It was 1.9e-3 while a sprag pushed in joined
+    // with the interference that the ring's deflection under the loaded sprag had already
+    // closed at its slot: the jump in stored energy at the push; see `Engine::start_wedge`.)
+    assert!(e.residual_j.abs() < 1e-3 * dissipated, "{e:?}");
 }
 
 #[test]

@@ -105,6 +105,10 @@ pub(crate) struct SpragMode {
     /// Wind-up past `u_lim` at which the limit is reached again (rad): 0, or
     /// [`LIMIT_HYSTERESIS_RAD`] after a re-grip at the limit.
     pub limit_slack: f64,
+    /// Interference the rings' deflection under the other loaded sprags already gave this
+    /// slot when the episode started (m, ≥ 0), taken off its imposed approach: a sprag joins
+    /// at zero local approach, so no load (and no elastic energy) appears in a jump.
+    pub approach_offset_m: f64,
 }
 
 impl SpragMode {
@@ -116,6 +120,7 @@ impl SpragMode {
             k_roll: 1.0,
             u_lim: 0.0,
             limit_slack: 0.0,
+            approach_offset_m: 0.0,
         }
     }
 }
@@ -410,12 +415,24 @@ impl<'a> Engine<'a> {
     /// Starts a wedged episode of sprag `k` from zero interference at ψ = `psi`: it meets the
     /// races at the relative speed it finds, and its contact law (material damping included)
     /// carries the impact that follows.
+    ///
+    /// The load state must be current (an evaluation at the event's `t`, `y`): the rings'
+    /// deflection at slot `k` under the loads of the sprags already loaded, `(C N)_k`, closes
+    /// the slot's gap by `−(C N)_k` where it is negative (ring bending ovalises the rings), and
+    /// that interference is not the sprag's: it is offset, so the sprag starts at zero local
+    /// approach. Where the deflection opens the gap the sprag starts short of contact and takes
+    /// load once its wind-up closes it.
     pub fn start_wedge(&mut self, k: usize, psi: f64, w_i: f64, w_o: f64) {
         let growth = self.compliance.centrifugal_gap_growth_m(w_i, w_o);
         let th = self.touch_attitude(k, growth);
+        let deflection: f64 = (0..self.sprags.len())
+            .filter(|&b| b != k && self.is_loaded(b))
+            .map(|b| self.coupling[(k, b)] * self.kin[b].n_el)
+            .sum();
         let g = &self.sprags[k].geom;
         let kr = g.race_rotation_per_attitude(th);
         let m = &mut self.mode.sprags[k];
+        m.approach_offset_m = (-deflection).max(0.0);
         m.contact = Contact::Wedged;
         m.psi_touch = psi;
         m.theta_touch = th;
@@ -697,7 +714,7 @@ impl<'a> Engine<'a> {
                     let th = m.theta_touch + u / m.k_roll;
                     kin.theta = th;
                     kin.u = u;
-                    kin.d = g.height(th) - self.gap - growth;
+                    kin.d = g.height(th) - self.gap - growth - m.approach_offset_m;
                     if u < 0.0 {
                         // Turned back past the touch point (within the unload band): the
                         // contact is open, whatever the periodic height function says.

@@ -15,6 +15,9 @@ fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shor
         tt.rub_time += t - a;
     }
     if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 {
+        // The loads of the sprags already on set the slot's ring deflection.
+        eng.invalidate();
+        eng.evaluate(t, y);
         eng.start_wedge(k, y[PSI], y[WI], w_outer(y));
         see_contact(eng, tr, t);
         if let Some(s) = tr.sync
