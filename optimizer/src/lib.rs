@@ -11,5 +11,5 @@ pub mod summary;
 /// so that `optimizer::search::Strategy`, `crate::evaluator::Evaluator` and the like keep working
 /// for the clutch code and for downstream crates. See the `search` crate for what each holds.
 pub use ::search::{
-    cache, evaluator, pareto, problem, progress, rng, robustness, rule, sampling, search, surrogate,
+    cache, evaluator, pareto, problem, progress, rng, rule, sampling, search, surrogate,
 };

@@ -15,7 +15,6 @@
 //! * [`rule`]: the declared rule that picks one recommended design from the front;
 //! * [`surrogate`]: Gaussian-process models and multi-objective acquisitions;
 //! * [`search`]: strategies (exhaustive, surrogate) and the executor that owns the loop;
-//! * [`robustness`]: does the recommendation survive perturbed unknowns and weights?
 //! * [`sampling`]: Latin-hypercube sampling;
 //! * [`rng`]: the small seeded generator all of the above use.
 
@@ -25,7 +24,6 @@ pub mod pareto;
 pub mod problem;
 pub mod progress;
 pub mod rng;
-pub mod robustness;
 pub mod rule;
 pub mod sampling;
 pub mod search;

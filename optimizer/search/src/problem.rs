@@ -58,31 +58,6 @@ pub trait Problem: Sync {
     fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<Self::Design>> {
         None
     }
-
-    /// Number of perturbable calibrated unknowns (for robustness); default 0.
-    fn perturbation_dims(&self) -> usize {
-        0
-    }
-
-    /// Names of the perturbable unknowns, `perturbation_dims()` long; defaults to `u0, u1, ...`.
-    fn perturbation_names(&self) -> Vec<String> {
-        (0..self.perturbation_dims())
-            .map(|i| format!("u{i}"))
-            .collect()
-    }
-
-    /// A copy of the problem whose unknowns are scaled by `factors` (`len ==
-    /// perturbation_dims()`, e.g. each in `0.9..=1.1`). `None` if the problem cannot be
-    /// perturbed (the default) or `factors` has the wrong length.
-    ///
-    /// The copy's [`context_key`](Problem::context_key) must differ from the original's whenever
-    /// a factor differs from 1, so that cached results are never mixed up.
-    fn perturbed(&self, _factors: &[f64]) -> Option<Self>
-    where
-        Self: Sized,
-    {
-        None
-    }
 }
 
 /// One constraint's verdict on a design.

@@ -133,21 +133,6 @@ impl Problem for Toy {
         )
         .with_metric("long_count", f64::from(d.i % 3))
     }
-
-    fn perturbation_dims(&self) -> usize {
-        2
-    }
-
-    fn perturbed(&self, factors: &[f64]) -> Option<Self> {
-        let [a, b] = factors else { return None };
-        Some(Self {
-            n: self.n,
-            unknowns: [self.unknowns[0] * a, self.unknowns[1] * b],
-            calls: AtomicUsize::new(0),
-            screens: AtomicUsize::new(0),
-            interrupt: None,
-        })
-    }
 }
 
 /// A toy design of [`TwinToy`]: a grid point and a `twin` level that changes nothing.

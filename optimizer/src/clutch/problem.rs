@@ -33,16 +33,6 @@ use super::design::Design;
 use super::setup::ClutchSetup;
 use super::space::ClutchEncoding;
 
-/// Names of the perturbable calibrated unknowns, in `perturbed` order.
-pub const PERTURBATION_NAMES: [&str; 6] = [
-    "inner_inertia_kg_m2",
-    "outer_inertia_kg_m2",
-    "motor_torque_n_m",
-    "load_torque_n_m",
-    "baseline_critical_speed_rad_s",
-    "contact_viscous_time_s",
-];
-
 /// Start of the failure reason of a design whose inputs the engine rejects before running (see
 /// [`ClutchProblem::rejected_inputs`]).
 pub const ENGINE_REJECTED: &str = "the engine rejected the design: ";
@@ -654,42 +644,6 @@ impl Problem for ClutchProblem {
 
     fn evaluate(&self, design: &Design) -> Outcome {
         self.evaluate_run(design, false).0
-    }
-
-    fn perturbation_dims(&self) -> usize {
-        PERTURBATION_NAMES.len()
-    }
-
-    fn perturbation_names(&self) -> Vec<String> {
-        PERTURBATION_NAMES.iter().map(|s| s.to_string()).collect()
-    }
-
-    fn perturbed(&self, factors: &[f64]) -> Option<Self> {
-        if factors.len() != PERTURBATION_NAMES.len() {
-            return None;
-        }
-        let mut e = self.engine;
-        e.inner_inertia_kg_m2 *= factors[0];
-        e.outer_inertia_kg_m2 *= factors[1];
-        e.motor_torque_n_m *= factors[2];
-        e.load_torque_n_m *= factors[3];
-        e.baseline_critical_speed_rad_s *= factors[4];
-        e.contact_viscous_time_s *= factors[5];
-        let mut ctx: serde_json::Value = serde_json::from_str(&self.context).ok()?;
-        ctx["engine"] = serde_json::to_value(e).ok()?;
-        Some(Self {
-            setup: self.setup.clone(),
-            compliance: ChainCompliance::new(self.setup.clutch()),
-            engine: e,
-            scenario: self.scenario,
-            solver: self.solver,
-            enabled: self.enabled.clone(),
-            objectives: self.objectives.clone(),
-            context: ctx.to_string(),
-            difference_scale_m: self.difference_scale_m,
-            screened_checks: Mutex::new(HashMap::new()),
-            encoding: self.encoding.clone(),
-        })
     }
 }
 
