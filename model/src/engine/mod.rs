@@ -62,9 +62,11 @@
 //! → wedged when Δω turns positive (*first sync* or later); wedged → rubbing when u returns
 //! to 0 (*unload*; lifted at once if M_k < 0); wedged → at limit at u = u_lim (*limit*); at
 //! limit → wedged when Δω reverses (*regrip*). A sprag that joins while the races slip
-//! (re-bond or push) starts from zero interference at the relative rotation and speed it
-//! meets: its contact law carries the impact that follows (a second-stage impact where the
-//! physics makes one). A loaded sprag does not lift: its contact force holds it.
+//! (re-bond or push) starts from zero local approach at the relative rotation and speed it
+//! meets (the interference that the rings' deflection under the sprags already loaded gives
+//! its slot is offset, so no load and no stored energy appear in a jump): its contact law
+//! carries the impact that follows (a second-stage impact where the physics makes one). A
+//! loaded sprag does not lift: its contact force holds it.
 //!
 //! **Load solve, ring bending coupled.** The loaded sprags' local approaches x solve
 //! `x + C F(x) = d` with F the local contact + strut law and `C = B + c_g 1 1ᵀ`, B the
