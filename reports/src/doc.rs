@@ -4,7 +4,9 @@
 //! The report's content is built once as a [`Document`] (see [`crate::content`]) and
 //! rendered twice, so `report.md` and `report.html` cannot drift apart. The HTML inlines
 //! every SVG, carries its own CSS, and needs no script, network or external file; the
-//! Markdown links the same plots by relative path (`plots/<name>.svg`).
+//! Markdown links the same plots by relative path (`plots/<name>.svg`). A [`Block::Verdict`]
+//! is rendered first, right under the title and above the contents, wherever it stands in
+//! the document.
 
 use std::fmt::Write as _;
 
@@ -17,6 +19,8 @@ pub enum Span {
     Code(String),
     /// Emphasised text.
     Strong(String),
+    /// A link to an element of the same document: (text, element id).
+    Link(String, String),
 }
 
 /// Plain text span.
@@ -30,6 +34,24 @@ pub fn code(s: impl Into<String>) -> Span {
 /// Emphasised span.
 pub fn strong(s: impl Into<String>) -> Span {
     Span::Strong(s.into())
+}
+
+/// Link span to the element `id` of the same document.
+pub fn link(text: impl Into<String>, id: impl Into<String>) -> Span {
+    Span::Link(text.into(), id.into())
+}
+
+/// One finding of a [`Block::Verdict`]: a label, the finding, and the section that shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerdictRow {
+    /// What the row answers ("Pick", "Robustness", …).
+    pub label: String,
+    /// The finding.
+    pub text: Vec<Span>,
+    /// The element id of the section with the details.
+    pub section_id: String,
+    /// That section's title.
+    pub section_title: String,
 }
 
 /// Pass/fail colouring of a table cell.
@@ -124,6 +146,16 @@ pub enum Block {
     },
     /// A highlighted note.
     Notice(Vec<Span>),
+    /// The verdict box: the answer at a glance, each finding with a link to its section.
+    /// HTML: `<aside id class="verdict">` (not a section, so not in the contents).
+    Verdict {
+        /// Element id.
+        id: String,
+        /// Heading text.
+        title: String,
+        /// The findings.
+        rows: Vec<VerdictRow>,
+    },
 }
 
 /// A whole report.
@@ -169,6 +201,9 @@ fn md_spans(spans: &[Span]) -> String {
                     let trail = &x[x.trim_end().len()..];
                     let _ = write!(out, "{lead}**{}**{trail}", md_escape(core));
                 }
+            }
+            Span::Link(text, id) => {
+                let _ = write!(out, "[{}](#{id})", md_escape(text));
             }
             Span::Code(x) => {
                 let x = x.replace('\n', " ");
@@ -222,6 +257,13 @@ fn toc(blocks: &[Block]) -> Vec<(String, String)> {
 pub fn to_markdown(doc: &Document) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# {}\n", md_escape(&doc.title));
+    for b in doc
+        .blocks
+        .iter()
+        .filter(|b| matches!(b, Block::Verdict { .. }))
+    {
+        md_block(&mut out, b);
+    }
     let toc = toc(&doc.blocks);
     if !toc.is_empty() {
         out.push_str("Contents:\n\n");
@@ -230,7 +272,11 @@ pub fn to_markdown(doc: &Document) -> String {
         }
         out.push('\n');
     }
-    for b in &doc.blocks {
+    for b in doc
+        .blocks
+        .iter()
+        .filter(|b| !matches!(b, Block::Verdict { .. }))
+    {
         md_block(&mut out, b);
     }
     while out.ends_with("\n\n") {
@@ -324,6 +370,20 @@ fn md_block(out: &mut String, b: &Block) {
         Block::Notice(spans) => {
             let _ = writeln!(out, "> {}\n", md_spans(spans));
         }
+        Block::Verdict { id, title, rows } => {
+            let _ = writeln!(out, "<a id=\"{id}\"></a>\n\n## {}\n", md_escape(title));
+            for r in rows {
+                let _ = writeln!(
+                    out,
+                    "- **{}:** {} ([{}](#{}))",
+                    md_escape(&r.label),
+                    md_spans(&r.text),
+                    md_escape(&r.section_title),
+                    r.section_id
+                );
+            }
+            out.push('\n');
+        }
     }
 }
 
@@ -358,6 +418,14 @@ fn html_spans(spans: &[Span]) -> String {
             Span::Code(x) => {
                 let _ = write!(out, "<code>{}</code>", html_escape(x));
             }
+            Span::Link(text, id) => {
+                let _ = write!(
+                    out,
+                    "<a href=\"#{}\">{}</a>",
+                    html_escape(id),
+                    html_escape(text)
+                );
+            }
         }
     }
     out
@@ -383,6 +451,11 @@ figcaption{font-size:.9em;color:#333;margin-top:.3em}\
 code{font-family:'DejaVu Sans Mono',Consolas,monospace;font-size:.92em;background:#f3f3f3;\
 padding:0 .2em}\
 nav ul{columns:2}\
+aside.verdict{border:2px solid #0072b2;background:#f2f8fc;padding:.4em 1.2em .8em;margin:1em 0 1.5em}\
+aside.verdict h2{margin-top:.4em;border-bottom:none}\
+aside.verdict dl{display:grid;grid-template-columns:max-content 1fr;gap:.35em 1em;margin:0}\
+aside.verdict dt{font-weight:bold}aside.verdict dd{margin:0}\
+a.more{font-size:.88em;white-space:nowrap}\
 @media print{body{max-width:none;padding:0}h2{break-after:avoid}table{break-inside:avoid}}";
 
 /// Render the document as one self-contained HTML page (inline CSS and SVG, no script).
@@ -396,6 +469,13 @@ pub fn to_html(doc: &Document) -> String {
         html_escape(&doc.title),
         html_escape(&doc.title)
     );
+    for b in doc
+        .blocks
+        .iter()
+        .filter(|b| matches!(b, Block::Verdict { .. }))
+    {
+        html_block(&mut out, b);
+    }
     let toc = toc(&doc.blocks);
     if !toc.is_empty() {
         out.push_str("<nav><strong>Contents</strong>\n<ul>\n");
@@ -409,7 +489,11 @@ pub fn to_html(doc: &Document) -> String {
         }
         out.push_str("</ul></nav>\n");
     }
-    for b in &doc.blocks {
+    for b in doc
+        .blocks
+        .iter()
+        .filter(|b| !matches!(b, Block::Verdict { .. }))
+    {
         html_block(&mut out, b);
     }
     out.push_str("</body>\n</html>\n");
@@ -521,6 +605,25 @@ fn html_block(out: &mut String, b: &Block) {
         },
         Block::Notice(spans) => {
             let _ = writeln!(out, "<div class=\"notice\">{}</div>", html_spans(spans));
+        }
+        Block::Verdict { id, title, rows } => {
+            let _ = writeln!(
+                out,
+                "<aside id=\"{}\" class=\"verdict\">\n<h2>{}</h2>\n<dl>",
+                html_escape(id),
+                html_escape(title)
+            );
+            for r in rows {
+                let _ = writeln!(
+                    out,
+                    "<dt>{}</dt><dd>{} <a class=\"more\" href=\"#{}\">({})</a></dd>",
+                    html_escape(&r.label),
+                    html_spans(&r.text),
+                    html_escape(&r.section_id),
+                    html_escape(&r.section_title)
+                );
+            }
+            out.push_str("</dl>\n</aside>\n");
         }
     }
 }

@@ -131,6 +131,11 @@ fn trace(label: &str, long_slots: &[usize], long_type: &str, long_first: bool) -
                 .collect()
         })
         .collect();
+    let forces: Vec<Vec<f64>> = forces;
+    let sprag_peak_force_n = forces
+        .iter()
+        .map(|f| f.iter().copied().fold(0.0, f64::max))
+        .collect();
     Trace {
         label: label.to_owned(),
         time_s,
@@ -138,6 +143,8 @@ fn trace(label: &str, long_slots: &[usize], long_type: &str, long_first: bool) -
         outer_speed_rad_s: outer,
         outer_accel_rad_s2: accel,
         sprag_normal_force_n: forces,
+        force: "elastic (Hertz) normal force, damping excluded".into(),
+        sprag_peak_force_n,
         sprag_types,
         sprag_long,
     }
@@ -184,6 +191,7 @@ impl ReportInput {
             trace("baseline", &[], "baseline", false),
             trace("6E", &rec_slots, "E", true),
         ];
+        let traces_for_strength = traces[1].clone();
         let counts = counts(&evaluations);
         let rule = "among feasible designs on the front, minimise peak_accel_rad_s2; \
                     ties within 2 % broken by engagement_time_s"
@@ -212,6 +220,27 @@ impl ReportInput {
             sensitivity: sensitivity(),
             sensitivity_objective: "peak outer-ring acceleration".into(),
             scatter: scatter(),
+            decision: Some(DecisionBasis {
+                decided_by: "9E, the next candidate, drops out on peak outer-ring acceleration."
+                    .into(),
+                tolerance_rel: 0.02,
+                ranking_objective: "peak_accel_rad_s2".into(),
+                objectives: vec![
+                    "peak_accel_rad_s2".into(),
+                    "engagement_time_s".into(),
+                    "response_time_s".into(),
+                ],
+                engine_rtol: 1e-6,
+                calibration_residual_max: Some(0.012),
+                calibration_residual_quantity: Some("engagement time".into()),
+                closest_constraint: Some(ClosestConstraint {
+                    key: "pce".into(),
+                    name: "limit attitude (PCE)".into(),
+                    margin: 0.05,
+                    detail: "smallest margin to the limit attitude during the run 0.15".into(),
+                }),
+            }),
+            strength: Some(strength_check(&traces_for_strength)),
             summary,
         }
     }
@@ -656,11 +685,40 @@ fn scatter() -> Vec<ScatterSummary> {
                     p50: values[20],
                     p95: values[37],
                     values,
+                    key: "peak_accel_rad_s2".into(),
+                    nominal: Some(6510.0 + 30.0 * k as f64),
                 }],
                 failures: vec!["limit attitude (PCE): 2".into()],
             }
         })
         .collect()
+}
+
+/// The strength check of the example's recommended trace: a line contact's p0 ∝ √N, scaled
+/// so that 5900 N gives 2200 MPa.
+fn strength_check(trace: &Trace) -> StrengthCheck {
+    let p0 = |n: f64| 2200.0 * (n / 5900.0).sqrt();
+    let sprags: Vec<SpragStrength> = trace
+        .sprag_peak_force_n
+        .iter()
+        .enumerate()
+        .map(|(slot, &n)| SpragStrength {
+            slot,
+            type_name: trace.sprag_types[slot].clone(),
+            peak_force_n: n,
+            p0_mpa: p0(n),
+            peak_total_force_n: 1.4 * n,
+        })
+        .collect();
+    let limit_mpa = 4200.0;
+    let p_max = sprags.iter().map(|s| s.p0_mpa).fold(0.0, f64::max);
+    StrengthCheck {
+        design: trace.label.clone(),
+        force: trace.force.clone(),
+        limit_mpa,
+        margin: 1.0 - p_max / limit_mpa,
+        sprags,
+    }
 }
 
 /// The example's summary.json: the typed summary, shaped like a run's.

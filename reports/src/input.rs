@@ -62,9 +62,85 @@ pub struct ReportInput {
     /// The source study's own designs as the model predicts them (empty: not run).
     #[serde(default)]
     pub study_designs: Vec<StudyDesignRow>,
+    /// What decided the rule's choice and how finely the model tells designs apart (`None`:
+    /// no recommendation).
+    #[serde(default)]
+    pub decision: Option<DecisionBasis>,
+    /// The contact-strength check of the recommended design, per sprag (`None`: not run).
+    #[serde(default)]
+    pub strength: Option<StrengthCheck>,
     /// The run's machine-readable result, written (pretty-printed, keys sorted) as
     /// `summary.json`.
     pub summary: optimizer::summary::Summary,
+}
+
+/// What decided the rule's choice, and the model's resolution the report compares
+/// differences between designs with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecisionBasis {
+    /// What settled the choice, one sentence from the rule's explanation.
+    pub decided_by: String,
+    /// The rule's relative tolerance (fraction): designs within it of the front are its
+    /// candidates, and a lexicographic stage keeps designs within it of the best.
+    pub tolerance_rel: f64,
+    /// The objective the rule ranks by first (an objective key, `peak_accel_rad_s2`, …).
+    pub ranking_objective: String,
+    /// The study's objectives (keys), in the study's order.
+    pub objectives: Vec<String>,
+    /// The engine's relative integration tolerance (dimensionless).
+    pub engine_rtol: f64,
+    /// The largest relative calibration residual on the baseline's quantities (fraction), if
+    /// the model was calibrated.
+    pub calibration_residual_max: Option<f64>,
+    /// The quantity of that residual, in words.
+    pub calibration_residual_quantity: Option<String>,
+    /// The recommended design's closest constraint: its name in words, margin and detail.
+    pub closest_constraint: Option<ClosestConstraint>,
+}
+
+/// The constraint with the smallest margin, as the check states it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClosestConstraint {
+    /// Constraint key (`strength_hertz`).
+    pub key: String,
+    /// Its name in words.
+    pub name: String,
+    /// Dimensionless margin (≥ 0 holds).
+    pub margin: f64,
+    /// The check's own statement of the margin (values and limits).
+    pub detail: String,
+}
+
+/// The Hertz contact-strength check of one design: per sprag the force it reads and the
+/// pressure at that force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrengthCheck {
+    /// Design SPEC.
+    pub design: String,
+    /// The force the check reads, in words ("peak elastic (Hertz) normal force, damping
+    /// excluded").
+    pub force: String,
+    /// Limit of the peak Hertz pressure, MPa.
+    pub limit_mpa: f64,
+    /// The check's margin, `1 − p0_max / limit` (dimensionless).
+    pub margin: f64,
+    /// Every sprag that carried load, by slot.
+    pub sprags: Vec<SpragStrength>,
+}
+
+/// One sprag of a [`StrengthCheck`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpragStrength {
+    /// Slot index (0–14).
+    pub slot: usize,
+    /// Type name.
+    pub type_name: String,
+    /// Peak of the force the check reads, N (the value the force plot marks).
+    pub peak_force_n: f64,
+    /// Peak Hertz pressure at that force, MPa.
+    pub p0_mpa: f64,
+    /// Peak of the total normal force (elastic plus contact damping), N, for comparison.
+    pub peak_total_force_n: f64,
 }
 
 /// The lift-off test of one design: the release speed of each slot.
@@ -161,6 +237,12 @@ pub struct ScatterObjective {
     pub p95: f64,
     /// Every build's value, ascending.
     pub values: Vec<f64>,
+    /// The objective's key (`peak_accel_rad_s2`, …; empty: not given).
+    #[serde(default)]
+    pub key: String,
+    /// The design's nominal value (unscattered), in `unit` (`None`: not given).
+    #[serde(default)]
+    pub nominal: Option<f64>,
 }
 
 /// What was studied and how.
@@ -451,8 +533,16 @@ pub struct Trace {
     pub outer_speed_rad_s: Vec<f64>,
     /// Outer ring angular acceleration per sample, rad/s².
     pub outer_accel_rad_s2: Vec<f64>,
-    /// Normal contact force per sprag (outer index: slot 0–14), per sample, N.
+    /// Normal contact force per sprag (outer index: slot 0–14), per sample, N: the force the
+    /// strength check reads (see [`Trace::force`]).
     pub sprag_normal_force_n: Vec<Vec<f64>>,
+    /// Which force `sprag_normal_force_n` is, in words (empty: not stated).
+    #[serde(default)]
+    pub force: String,
+    /// Per sprag: the peak of that force as the engine recorded it over the whole run (every
+    /// integration point, not only the samples above), N; empty if not given.
+    #[serde(default)]
+    pub sprag_peak_force_n: Vec<f64>,
     /// Type name per sprag slot ("baseline", "E", ...).
     pub sprag_types: Vec<String>,
     /// Whether each sprag slot holds a long sprag.

@@ -36,6 +36,7 @@
 
 #![warn(missing_docs)]
 
+pub mod assess;
 pub mod atomic;
 pub mod content;
 pub mod doc;

@@ -63,13 +63,14 @@ pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<u8> {
     }
 }
 
-/// Traces of the baseline and the recommendation (re-simulated with a time history).
-fn traces(r: &Results<'_>) -> Vec<ri::Trace> {
+/// Traces of the baseline and the recommendation (re-simulated with a time history), and the
+/// recommendation's strength check read from the same run the force plot shows.
+fn traces(r: &Results<'_>) -> (Vec<ri::Trace>, Option<ri::StrengthCheck>) {
     let problem = r.job.problem;
     let outcome = r.outcome;
     let (baseline_design, chosen_idx) = (&r.choice.baseline_design, r.choice.chosen_idx);
-    // Traces of the baseline and the recommendation (re-simulated with a time history).
     let mut traces = Vec::new();
+    let mut strength = None;
     let (_, base_run) = problem.evaluate_run(baseline_design, true);
     if let Some(r) = &base_run
         && let Some(t) = trace_of("baseline", baseline_design, r)
@@ -79,14 +80,105 @@ fn traces(r: &Results<'_>) -> Vec<ri::Trace> {
     if let Some(ci) = chosen_idx {
         let d = &outcome.records[ci].record.design;
         let (_, rec_run) = problem.evaluate_run(d, true);
-        if let Some(r) = &rec_run
-            && let Some(t) = trace_of(&problem.short_spec(d), d, r)
+        if let Some(run) = &rec_run
+            && let Some(t) = trace_of(&problem.short_spec(d), d, run)
         {
+            strength = Some(strength_check(problem, &t.label, run));
             traces.push(t);
         }
     }
+    (traces, strength)
+}
 
-    traces
+/// What the strength check reads and the force plot shows, in words.
+pub(super) const CHECKED_FORCE: &str =
+    "elastic (Hertz) part of the inner contact's normal force, contact damping excluded";
+
+/// The Hertz strength check of one run, per loaded sprag: the peak of the force the check
+/// reads ([`CHECKED_FORCE`]), the pressure the engine computed at it, and the margin
+/// `1 − p0_max / limit` as `optimizer::clutch::problem` computes it.
+fn strength_check(
+    problem: &ClutchProblem,
+    design: &str,
+    run: &model::engine::RunResult,
+) -> ri::StrengthCheck {
+    let limit_pa = problem.setup.study.constraints.hertz_limit_pa;
+    let sprags: Vec<ri::SpragStrength> = run
+        .sprags
+        .iter()
+        .filter(|s| s.peak_elastic_force_n > 0.0)
+        .map(|s| ri::SpragStrength {
+            slot: s.slot,
+            type_name: s.type_name.clone(),
+            peak_force_n: s.peak_elastic_force_n,
+            p0_mpa: s.peak_elastic_pressure_pa * 1e-6,
+            peak_total_force_n: s.peak_normal_force_n,
+        })
+        .collect();
+    let p_max = run
+        .sprags
+        .iter()
+        .map(|s| s.peak_elastic_pressure_pa)
+        .fold(f64::NAN, f64::max);
+    ri::StrengthCheck {
+        design: design.to_string(),
+        force: CHECKED_FORCE.to_string(),
+        limit_mpa: limit_pa * 1e-6,
+        margin: 1.0 - p_max / limit_pa,
+        sprags,
+    }
+}
+
+/// What decided the rule's choice and the model's resolution (`None`: no recommendation).
+fn decision_basis(r: &Results<'_>) -> Option<ri::DecisionBasis> {
+    use optimizer::rule::Criterion;
+    let problem = r.job.problem;
+    let outcome = r.outcome;
+    let choice = &r.choice;
+    let (sel, ci) = (choice.selection.as_ref()?, choice.chosen_idx?);
+    let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
+    let o = &outcome.records[ci].record.outcome;
+    // The calibration's residuals on the quantities the rule compares: the baseline's
+    // objectives (the calibration names the peak acceleration as the engine's metric).
+    let objective_of = |n: &str| match n {
+        "peak_outer_accel_rad_s2" => "peak_accel_rad_s2".to_string(),
+        other => other.to_string(),
+    };
+    let residual_max = r.calibration.as_ref().and_then(|(v, _)| {
+        v.residuals
+            .iter()
+            .filter_map(|r| Some((r.residual.abs(), r.name.strip_prefix("baseline.")?)))
+            .filter(|(_, n)| choice.names.contains(&objective_of(n)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    });
+    let ranking_objective = match &r.job.rule.criterion {
+        Criterion::Lexicographic { order, .. } => order.first().cloned(),
+        Criterion::MinObjective { objective } => Some(objective.clone()),
+        _ => None,
+    }
+    .or_else(|| choice.names.first().cloned())
+    .unwrap_or_default();
+    Some(ri::DecisionBasis {
+        decided_by: super::text::decision_sentence(
+            &sel.explanation.decided_by,
+            sel.runner_up.map(spec_of).as_deref(),
+        ),
+        tolerance_rel: choice.eps,
+        ranking_objective,
+        objectives: choice.names.clone(),
+        engine_rtol: problem.solver.rtol,
+        calibration_residual_max: residual_max.map(|(v, _)| v),
+        calibration_residual_quantity: residual_max.map(|(_, n)| metric_label(&objective_of(n))),
+        closest_constraint: o.binding_constraint().map(|c| ri::ClosestConstraint {
+            key: c.name.clone(),
+            name: constraint_label(&c.name),
+            margin: c.margin,
+            detail: o.detail["reasons"][&c.name]
+                .as_str()
+                .unwrap_or_default()
+                .to_string(),
+        }),
+    })
 }
 
 /// The rows of evaluations.parquet / .csv, in the search's record order.
@@ -256,7 +348,7 @@ fn report_input(
     let statics_v = crate::cmd::statics::statics_report(&problem.setup)?;
     let statics = statics_rows(&statics_v);
     let evaluations = evaluation_rows(r);
-    let traces = traces(r);
+    let (traces, strength) = traces(r);
     let calibration_info = calibration_info(r);
     let (why, rec_summary, runner_up_spec) = (rec.why, rec.summary, rec.runner_up_spec);
     let reference = reference_rows(study, base_o, &statics_v, calibration.as_ref());
@@ -266,8 +358,7 @@ fn report_input(
             description: study.description.clone(),
             file: study.file.display().to_string(),
             unit_reading: crate::shared::units_note(study.unit_reading),
-            // Compact JSON with sorted keys, as summary.json writes it.
-            strategy: serde_json::to_value(&summary.strategy)?.to_string(),
+            strategy: super::text::strategy_text(&summary.strategy),
             seed,
             rule: rule_text(rule),
             assumptions: assumptions(problem),
@@ -337,6 +428,12 @@ fn report_input(
                         p50: crate::decision::percentile(v, 0.5),
                         p95: crate::decision::percentile(v, 0.95),
                         values: v.clone(),
+                        key: n.clone(),
+                        nominal: outcome
+                            .records
+                            .iter()
+                            .find(|rec| rec.record.design == r.design)
+                            .and_then(|rec| rec.record.outcome.metrics.get(n).copied()),
                     })
                     .collect(),
                 failures: r
@@ -348,6 +445,8 @@ fn report_input(
             .collect(),
         liftoff_tests: liftoff_tests(problem, baseline_design, nominal_design.as_ref()),
         study_designs: study_designs(problem, outcome),
+        decision: decision_basis(r),
+        strength,
         summary,
     })
 }
@@ -449,8 +548,23 @@ pub(super) fn trace_of(
         inner_speed_rad_s: t.points.iter().map(|p| p.omega_inner_rad_s).collect(),
         outer_speed_rad_s: t.points.iter().map(|p| p.omega_outer_rad_s).collect(),
         outer_accel_rad_s2: t.points.iter().map(|p| p.outer_accel_rad_s2).collect(),
+        // The force the strength check reads, so that the plot and the check agree.
         sprag_normal_force_n: (0..n)
-            .map(|k| t.points.iter().map(|p| p.normal_force_n[k]).collect())
+            .map(|k| {
+                t.points
+                    .iter()
+                    .map(|p| p.elastic_force_n.get(k).copied().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect(),
+        force: CHECKED_FORCE.to_string(),
+        sprag_peak_force_n: (0..n)
+            .map(|k| {
+                run.sprags
+                    .iter()
+                    .find(|s| s.slot == k)
+                    .map_or(f64::NAN, |s| s.peak_elastic_force_n)
+            })
             .collect(),
         sprag_types: design.slot_types.clone(),
         sprag_long: design

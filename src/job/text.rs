@@ -11,6 +11,23 @@ pub(super) fn pct(new: f64, old: f64) -> String {
     format!("{:+.1} %", 100.0 * (new / old - 1.0))
 }
 
+/// The search strategy in words ("exhaustive: every candidate simulated", or the surrogate's
+/// budget, batches and seed).
+pub fn strategy_text(s: &optimizer::summary::StrategySummary) -> String {
+    use optimizer::summary::StrategySummary;
+    match s {
+        StrategySummary::Exhaustive => "exhaustive (every candidate evaluated)".to_string(),
+        StrategySummary::Surrogate {
+            budget,
+            initial,
+            batch,
+            seed,
+        } => format!(
+            "surrogate-guided (at most {budget} simulations: {initial} in the initial batch, then {batch} per iteration; seed {seed})"
+        ),
+    }
+}
+
 /// The rule in words.
 pub fn rule_text(rule: &SelectionRule) -> String {
     use optimizer::rule::{Criterion, Prefer};

@@ -299,8 +299,13 @@ pub struct TracePoint {
     pub relative_rotation_rad: f64,
     /// Clutch torque (N·m).
     pub clutch_torque_n_m: f64,
-    /// Per slot: normal force (N).
+    /// Per slot: normal force (N), the contact's total (elastic plus damping).
     pub normal_force_n: Vec<f64>,
+    /// Per slot: the elastic (Hertz) part of the normal force, damping excluded (N); 0 for a
+    /// sprag that carries no load. The strength check reads its peak
+    /// ([`SpragResult::peak_elastic_force_n`]).
+    #[serde(default)]
+    pub elastic_force_n: Vec<f64>,
     /// Per slot: state.
     pub state: Vec<SpragState>,
 }

@@ -956,9 +956,14 @@ fn push_trace(tc: &mut Trace, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
     let e = eng.evaluate(t, y);
     let n = eng.sprags.len();
     let mut forces = vec![0.0; n];
+    let mut elastic = vec![0.0; n];
     let mut states = vec![SpragState::Lifted; n];
     for k in 0..n {
         forces[k] = eng.kin[k].n_total;
+        // As the strength check reads it (`observe_point`): loaded sprags only.
+        if eng.is_loaded(k) {
+            elastic[k] = eng.kin[k].n_el;
+        }
         states[k] = sprag_state(eng, k);
     }
     tc.points.push(TracePoint {
@@ -969,6 +974,7 @@ fn push_trace(tc: &mut Trace, eng: &mut Engine<'_>, t: f64, y: &[f64]) {
         relative_rotation_rad: y[PSI],
         clutch_torque_n_m: e.torque,
         normal_force_n: forces,
+        elastic_force_n: elastic,
         state: states,
     });
 }

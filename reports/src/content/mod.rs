@@ -2,7 +2,8 @@
 //! [`ReportInput`] and the rendered plots. `report.md` and `report.html` are both rendered
 //! from this one document.
 //!
-//! Order: study and unit reading, calibration and residuals, assumptions, statics per type
+//! Order: the verdict box ([`verdict`]: the answer at a glance, each finding linked to its
+//! section), study and unit reading, calibration and residuals, assumptions, statics per type
 //! with pass/fail per constraint, the design search (evaluation counts, hypervolume, Pareto
 //! plot and table, infeasible designs), ring speeds and acceleration (baseline vs
 //! recommended), per-sprag forces, lift-off bands, the recommendation (rule, reasons,
@@ -25,6 +26,7 @@ mod runs;
 mod search;
 mod statics;
 mod study;
+mod verdict;
 
 use recommendation::{recommendation_section, scatter_section, sensitivity_section};
 use reference::reference_section;
@@ -32,6 +34,7 @@ use runs::{engagement_section, forces_section, liftoff_section, study_designs_se
 use search::search_section;
 use statics::statics_section;
 use study::{assumptions_section, calibration_section, study_section};
+use verdict::verdict_block;
 
 /// Largest number of infeasible/failed designs listed in the report (all are in
 /// `evaluations.csv`).
@@ -84,6 +87,7 @@ fn margin_cell(margin: f64) -> Cell {
 /// written alongside it.
 pub fn build(input: &ReportInput, plots: &[PlotOutcome], files: &[String]) -> Document {
     let mut blocks = vec![
+        verdict_block(input),
         study_section(input),
         calibration_section(input),
         assumptions_section(input),

@@ -140,7 +140,7 @@ pub(super) fn forces_section(input: &ReportInput, plots: &[PlotOutcome]) -> Bloc
             blocks.push(table(
                 Some(&format!(
                     "Sprags of {} by slot: load onset (force ≥ {:.0} % of the run's largest \
-                     sprag force) and peak normal force",
+                     sprag force) and peak of the plotted (checked) force",
                     trace.label,
                     crate::plots::LOAD_ONSET_FRACTION * 100.0
                 )),
@@ -150,7 +150,7 @@ pub(super) fn forces_section(input: &ReportInput, plots: &[PlotOutcome]) -> Bloc
                     "length",
                     "load onset [ms]",
                     "load order",
-                    "peak force [N]",
+                    "peak checked force [N]",
                 ],
                 loads
                     .iter()
@@ -174,7 +174,77 @@ pub(super) fn forces_section(input: &ReportInput, plots: &[PlotOutcome]) -> Bloc
             ));
         }
     }
+    blocks.extend(strength_blocks(input));
     section("sprag-forces", "Per-sprag normal forces", blocks)
+}
+
+/// The Hertz strength check of the plotted design: which force it reads, the largest
+/// pressure and its margin, and per sprag the force, the pressure at it and the total force
+/// with contact damping for comparison.
+fn strength_blocks(input: &ReportInput) -> Vec<Block> {
+    let Some(sc) = &input.strength else {
+        return Vec::new();
+    };
+    let top = sc
+        .sprags
+        .iter()
+        .max_by(|a, b| a.p0_mpa.total_cmp(&b.p0_mpa));
+    let mut blocks = vec![Block::Para(vec![
+        crate::doc::strong("Contact strength (strength_hertz): "),
+        t(match top {
+            Some(s) => format!(
+                "the check reads the {} — the force plotted above. Its largest peak, {} N \
+                 (slot {}, type {}), gives a peak Hertz line-contact pressure of {} MPa against \
+                 the limit {} MPa: margin 1 − p0/limit = {}. The total force with the contact \
+                 damping peaks higher ({} N at that slot); the damping term is a rate effect \
+                 of the calibrated contact law that lumps the drivetrain's dissipation, not a \
+                 static contact pressure, so it is shown for comparison and not checked.",
+                sc.force,
+                fmt::num(s.peak_force_n, 1),
+                s.slot,
+                s.type_name,
+                fmt::num(s.p0_mpa, 1),
+                fmt::num(sc.limit_mpa, 0),
+                fmt::num(sc.margin, 4),
+                fmt::num(s.peak_total_force_n, 1),
+            ),
+            None => format!(
+                "no sprag of {} carried load in the run; nothing to check.",
+                sc.design
+            ),
+        }),
+    ])];
+    if !sc.sprags.is_empty() {
+        blocks.push(table(
+            Some(&format!(
+                "Hertz strength check of {} per loaded sprag: the peak of the checked force \
+                 (the plot's force), the peak pressure at it, and the total force with damping",
+                sc.design
+            )),
+            &[
+                "slot",
+                "type",
+                "peak checked force [N]",
+                "p0 at it [MPa]",
+                "p0 / limit",
+                "peak total force incl. damping [N]",
+            ],
+            sc.sprags
+                .iter()
+                .map(|s| {
+                    vec![
+                        s.slot.to_string().into(),
+                        s.type_name.clone().into(),
+                        fmt::num(s.peak_force_n, 1).into(),
+                        fmt::num(s.p0_mpa, 1).into(),
+                        fmt::num(s.p0_mpa / sc.limit_mpa, 4).into(),
+                        fmt::num(s.peak_total_force_n, 1).into(),
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    blocks
 }
 
 pub(super) fn liftoff_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {

@@ -100,9 +100,42 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
             cells
         })
         .collect();
+    // A long type that fails alone, and whether the recommendation uses it.
+    let failing: Vec<&str> = rows
+        .iter()
+        .filter(|s| !s.constraints.iter().all(|c| c.ok))
+        .map(|s| s.type_name.as_str())
+        .collect();
+    let rec_types: Vec<String> = input
+        .recommended_design()
+        .and_then(|d| input.evaluations.iter().find(|r| r.design == d))
+        .map(|r| r.types.split('+').map(str::to_owned).collect())
+        .unwrap_or_default();
+    let used_failing: Vec<&str> = failing
+        .iter()
+        .copied()
+        .filter(|f| rec_types.iter().any(|t| t == f))
+        .collect();
+    let mut note = vec![t(
+        "Configuration checked here: a single-type clutch, every sprag of the row's type, at \
+         the design torque (the study's limit state). A design uses a long type in a few slots \
+         beside short sprags that share the torque, and the search checks every design as its \
+         own mixed set (lift and ring stress from the mixed set's load sharing, PCE and Hertz \
+         pressure from its engagement run). So a type that fails here alone can still be used \
+         in a mix; the designs' own margins are in the search and recommendation sections.",
+    )];
+    if !used_failing.is_empty() {
+        note.push(t(format!(
+            " The recommendation uses type {} — which fails alone — and passes as its mix: see \
+             its margins.",
+            used_failing.join(" and ")
+        )));
+    }
     let checks = Block::Table {
         caption: Some(
-            "Design checks per type: pass/fail with the dimensionless margin (≥ 0 passes)".into(),
+            "Design checks per type, each as a single-type clutch at the design torque: \
+             pass/fail with the dimensionless margin (≥ 0 passes)"
+                .into(),
         ),
         header,
         rows: check_rows,
@@ -119,6 +152,7 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
             geometry,
             stress,
             checks,
+            Block::Para(note),
         ],
     )
 }

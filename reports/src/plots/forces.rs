@@ -16,7 +16,8 @@ pub struct SpragLoad {
     pub long: bool,
     /// First time the force reaches the onset threshold, s (`None`: never).
     pub onset_s: Option<f64>,
-    /// Peak normal force, N (`None`: no finite sample).
+    /// Peak normal force, N: the engine's recorded peak ([`Trace::sprag_peak_force_n`], over
+    /// every integration point) where given, else the largest sample (`None`: neither).
     pub peak_force_n: Option<f64>,
 }
 
@@ -52,7 +53,12 @@ pub fn sprag_loads(trace: &Trace) -> Vec<SpragLoad> {
                 type_name: trace.sprag_types.get(slot).cloned().unwrap_or_default(),
                 long: trace.sprag_long.get(slot).copied().unwrap_or(false),
                 onset_s,
-                peak_force_n: (!peak.is_empty()).then_some(peak.hi),
+                peak_force_n: trace
+                    .sprag_peak_force_n
+                    .get(slot)
+                    .copied()
+                    .filter(|f| f.is_finite())
+                    .or((!peak.is_empty()).then_some(peak.hi)),
             }
         })
         .collect()
@@ -106,10 +112,17 @@ pub(super) fn sprag_forces_plot(input: &ReportInput) -> PlotOutcome {
     let trace = force_trace(input);
     let label = trace.map_or_else(|| "?".to_owned(), |t| t.label.clone());
     let title = format!("Per-sprag normal force, design {label}");
+    let force = trace
+        .map(|t| t.force.as_str())
+        .filter(|f| !f.is_empty())
+        .unwrap_or("normal contact force");
     let caption = format!(
-        "Normal contact force of each sprag, N, against time, ms, for design {label}. Long \
-         sprags: thick vermillion lines; short sprags: thin blue lines. Triangles mark where \
-         each sprag first carries load (force ≥ {:.0} % of the largest sprag force in the run).",
+        "Force plotted: the {force}, N, of each sprag against time, ms, for design {label} — \
+         the force the Hertz strength check reads, so the plot, the check and the strength \
+         table below show the same force. Long sprags: thick vermillion lines; short sprags: \
+         thin blue lines. Triangles mark where each sprag first carries load (force ≥ {:.0} % \
+         of the largest sprag force in the run); the dashed line and its label mark the largest \
+         peak force, the one the check's margin comes from.",
         LOAD_ONSET_FRACTION * 100.0
     );
     let rendered = match trace {
@@ -148,6 +161,14 @@ fn draw_forces(trace: &Trace, title: &str) -> Result<String, String> {
         ));
     }
     yb.add(0.0);
+    // The largest peak, as the engine recorded it (the strength check's force).
+    let top = loads
+        .iter()
+        .filter_map(|l| Some((l.peak_force_n?, l.slot)))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((f, _)) = top {
+        yb.add(f * 1.08);
+    }
     let (xr, yr) = (xb.padded(0.0), yb.padded(0.05));
     let long_label = group_label(&loads, true);
     let short_label = group_label(&loads, false);
@@ -203,6 +224,23 @@ fn draw_forces(trace: &Trace, title: &str) -> Result<String, String> {
                     .into_iter()
                     .map(|p| TriangleMarker::new(p, 8, marker)),
             )?;
+        }
+        if let Some((f, slot)) = top {
+            let dashed = BLACK_.stroke_width(1);
+            chart.draw_series(DashedLineSeries::new(
+                [(xr.start, f), (xr.end, f)],
+                6,
+                4,
+                dashed,
+            ))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((xr.start, f))
+                    + Text::new(
+                        format!("peak {f:.1} N (slot {slot})"),
+                        (8, -22),
+                        text_style(LEGEND_PX).color(&BLACK_),
+                    ),
+            ))?;
         }
         chart
             .configure_series_labels()

@@ -405,11 +405,11 @@ mod tests {
         }
     }
 
-    /// Vermillion (front) labels of a Pareto SVG: (x, y, text).
+    /// The labels of a Pareto SVG: (x, y, text).
     fn front_labels(svg: &str) -> Vec<(i32, i32, String)> {
         let mut out = Vec::new();
         for chunk in svg.split("<text").skip(1) {
-            if !chunk.contains("fill=\"#D55E00\"") {
+            if !chunk.contains("class=\"pareto-label\"") {
                 continue;
             }
             let attr = |name: &str| -> i32 {
@@ -450,7 +450,7 @@ mod tests {
         assert!(
             labels
                 .iter()
-                .any(|l| l.2 == format!("{} (+3 layouts)", base.design)),
+                .any(|l| l.2.starts_with(&format!("{} (+3 layouts)", base.design))),
             "{labels:?}"
         );
         assert!(!labels.iter().any(|l| l.2.contains('@')), "{labels:?}");
@@ -485,6 +485,8 @@ mod tests {
             t.inner_speed_rad_s.truncate(10);
             t.sprag_normal_force_n[2].truncate(5);
             t.sprag_normal_force_n[4].clear();
+            // No recorded peak either for slot 4 and beyond.
+            t.sprag_peak_force_n.truncate(4);
         }
         for p in render_all(&input) {
             assert!(p.rendered.is_ok(), "{}: {:?}", p.file_name, p.rendered);
