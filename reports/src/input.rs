@@ -568,10 +568,10 @@ pub struct ReferenceComparison {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Hypervolume {
     /// Hypervolume dominated by the front up to the reference point, in the product of the
-    /// objective units (rad/s² · s · s).
+    /// units of the objectives it is over (the study's, [`DecisionBasis::objectives`]).
     pub value: f64,
-    /// Reference point, one coordinate per objective, in the objectives' units
-    /// (peak_accel_rad_s2, engagement_time_s, response_time_s).
+    /// Reference point, one coordinate per objective, in the objectives' units and the
+    /// study's objective order.
     pub reference_point: Vec<f64>,
 }
 

@@ -10,11 +10,11 @@
 //! | --- | --- |
 //! | `evaluations.parquet`, `evaluations.csv` | every design evaluated, with margins and failure reasons ([`tables`]) |
 //! | `pareto.parquet`, `pareto.csv` | the reported Pareto front, same columns |
-//! | `plots/pareto.svg` | peak outer-ring acceleration vs engagement time |
+//! | `plots/pareto.svg` | peak outer-ring acceleration vs engagement time, the front labelled in a column beside the chart |
 //! | `plots/speeds.svg`, `plots/accel.svg` | ring speeds and outer-ring acceleration, baseline vs recommended |
-//! | `plots/sprag_forces.svg` | per-sprag normal force of the recommended design |
+//! | `plots/sprag_forces.svg` | per-sprag normal force of the recommended design (the force the Hertz strength check reads) |
 //! | `plots/liftoff.svg` | lift-off band per sprag type vs the rated overrun speed |
-//! | `report.md`, `report.html` | the review document (same content; HTML self-contained) |
+//! | `report.md`, `report.html` | the review document (same content; HTML self-contained), a verdict box at the top |
 //! | `summary.json` | [`ReportInput::summary`] (the optimiser's typed [`optimizer::summary::Summary`]), pretty-printed with sorted keys, written last |
 //!
 //! The set is written whole ([`output`]): into a temporary sibling folder that is renamed into
@@ -22,6 +22,10 @@
 //! or the new one, never a mix and never half a file. `summary.json` is written last. A plot
 //! without data is skipped and the report says why. Files are readable by everyone (0644
 //! under the usual umask).
+//!
+//! The report's interpretations (designs within the model's resolution, the scatter's effect on
+//! the rule's choice) are derived from the input in [`assess`], shared by the verdict box and
+//! the sections.
 //!
 //! Crates used: optimizer (the `Summary` type only), polars (CSV + Parquet; only the `csv` and
 //! `parquet` features), plotters (SVG backend only), serde/serde_json, tempfile (the atomic

@@ -141,3 +141,78 @@ pub fn dump_dom(bin: &Path, work: &Path, tag: &str, url: &str) -> String {
     fs::read_to_string(&stdout_file)
         .unwrap_or_else(|e| panic!("reading the DOM dumped to {}: {e}", stdout_file.display()))
 }
+
+/// Element id of the `<pre>` a measuring script writes its JSON into (see
+/// [`measure_in_page`]).
+pub const MEASUREMENT_ID: &str = "render-check-measurement";
+
+/// Runs `script` in the rendered page of the HTML file `html` and returns what it measured.
+///
+/// The HTML is copied into `work` (`<tag>.html`) with the script appended before `</body>`;
+/// the script must set the text of `<pre id="render-check-measurement">` (which this helper
+/// adds to the page) to its result, e.g. `JSON.stringify(...)`. Chromium loads the copy, runs
+/// the script, and the dumped DOM's `<pre>` is returned, HTML entities decoded.
+///
+/// # Panics
+///
+/// As [`run_chromium`], if `html` cannot be read or the copy written, and if the dumped DOM
+/// holds no measurement.
+pub fn measure_in_page(bin: &Path, work: &Path, tag: &str, html: &Path, script: &str) -> String {
+    let text = fs::read_to_string(html)
+        .unwrap_or_else(|e| panic!("reading {} to measure it: {e}", html.display()));
+    let at = text.rfind("</body>").unwrap_or(text.len());
+    let page = format!(
+        "{}<pre id=\"{MEASUREMENT_ID}\"></pre>\n<script>\n{script}\n</script>\n{}",
+        &text[..at],
+        &text[at..]
+    );
+    let copy = work.join(format!("{tag}.html"));
+    fs::write(&copy, page).unwrap_or_else(|e| panic!("writing {}: {e}", copy.display()));
+    let copy = fs::canonicalize(&copy).unwrap();
+    let dom = dump_dom(bin, work, tag, &format!("file://{}", copy.display()));
+    let open = format!("<pre id=\"{MEASUREMENT_ID}\">");
+    let start = dom
+        .find(&open)
+        .unwrap_or_else(|| panic!("the dumped DOM of {tag} holds no measurement"))
+        + open.len();
+    let end = start
+        + dom[start..]
+            .find("</pre>")
+            .expect("the measurement's <pre> closes");
+    dom[start..end]
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&#39;", "'")
+        .replace("&amp;", "&")
+}
+
+/// A script for [`measure_in_page`] that measures a report: the verdict box's and the first
+/// section's positions and document order, the bounding boxes (SVG user units, `getBBox`) of
+/// the Pareto plot's labels (`text.pareto-label`) and of its axes (the long black polylines
+/// plotters draws), the SVG's size, and every table's header and cells.
+pub const REPORT_MEASUREMENT_SCRIPT: &str = r#"(function () {
+  const box = (b) => ({ x: b.x, y: b.y, w: b.width, h: b.height });
+  const out = {};
+  const verdict = document.getElementById('verdict');
+  const first = document.querySelector('section');
+  out.verdict = verdict ? box(verdict.getBoundingClientRect()) : null;
+  out.first_section = first ? box(first.getBoundingClientRect()) : null;
+  out.verdict_precedes_first_section = !!(verdict && first &&
+    (verdict.compareDocumentPosition(first) & Node.DOCUMENT_POSITION_FOLLOWING));
+  const svg = document.querySelector('#pareto-plot svg');
+  out.pareto_size = svg ? { w: svg.width.baseVal.value, h: svg.height.baseVal.value } : null;
+  out.labels = svg ? [...svg.querySelectorAll('text.pareto-label')].map((t) =>
+    Object.assign({ text: t.textContent }, box(t.getBBox()))) : [];
+  out.axes = svg ? [...svg.querySelectorAll('polyline')]
+    .filter((p) => (p.getAttribute('stroke') || '').toUpperCase() === '#000000' &&
+      !p.classList.contains('pareto-leader'))
+    .map((p) => box(p.getBBox()))
+    .filter((b) => b.w > 200 || b.h > 200) : [];
+  out.tables = [...document.querySelectorAll('table')].map((t) => ({
+    header: [...t.querySelectorAll('thead th')].map((th) => th.textContent),
+    rows: [...t.querySelectorAll('tbody tr')].map((tr) =>
+      [...tr.querySelectorAll('td')].map((td) => ({ text: td.textContent, num: td.classList.contains('num') }))),
+  }));
+  document.getElementById('render-check-measurement').textContent = JSON.stringify(out);
+})();"#;

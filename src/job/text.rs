@@ -16,7 +16,10 @@ pub(super) fn pct(new: f64, old: f64) -> String {
 pub fn strategy_text(s: &optimizer::summary::StrategySummary) -> String {
     use optimizer::summary::StrategySummary;
     match s {
-        StrategySummary::Exhaustive => "exhaustive (every candidate evaluated)".to_string(),
+        StrategySummary::Exhaustive => {
+            "exhaustive (every candidate of the design space; none skipped by a surrogate)"
+                .to_string()
+        }
         StrategySummary::Surrogate {
             budget,
             initial,

@@ -214,6 +214,7 @@ pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
     if let Some(p) = find_plot(plots, "scatter.svg") {
         blocks.push(figure(p));
     }
+    blocks.extend(scatter_effect_blocks(input));
     let mut rows = Vec::new();
     for s in &input.scatter {
         for o in &s.objectives {
@@ -222,6 +223,9 @@ pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
                 s.builds.to_string().into(),
                 fmt::pct(s.pass_share).into(),
                 format!("{} [{}]", o.name, o.unit).into(),
+                o.nominal
+                    .map_or_else(|| "—".to_owned(), |v| fmt::sig_trim(v, 5))
+                    .into(),
                 fmt::sig_trim(o.p5, 5).into(),
                 fmt::sig_trim(o.p50, 5).into(),
                 fmt::sig_trim(o.p95, 5).into(),
@@ -241,6 +245,7 @@ pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
             "builds",
             "pass every constraint",
             "objective",
+            "nominal",
             "p5",
             "p50",
             "p95",
@@ -249,4 +254,104 @@ pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
         rows,
     ));
     section("scatter", "Manufacturing scatter", blocks)
+}
+
+/// The scatter's effect on the rule's choice: the pick and the runner-up side by side on the
+/// ranking objective, whether each one's builds leave the rule's tolerance, and whether the
+/// pick survives (all from [`crate::assess::scatter_effect`]).
+fn scatter_effect_blocks(input: &ReportInput) -> Vec<Block> {
+    use super::verdict::rel_pct;
+    let Some(e) = crate::assess::scatter_effect(input) else {
+        return Vec::new();
+    };
+    let tol = rel_pct(e.tolerance_rel);
+    let mut designs = vec![("pick", &e.pick)];
+    if let Some(ru) = &e.runner_up {
+        designs.push(("runner-up", ru));
+    }
+    let mut header: Vec<String> = vec!["quantity".into()];
+    header.extend(
+        designs
+            .iter()
+            .map(|(role, d)| format!("{} ({role})", d.design)),
+    );
+    let line = |name: &str, f: &dyn Fn(&crate::assess::DesignScatter) -> Cell| {
+        let mut r = vec![Cell::plain(name)];
+        r.extend(designs.iter().map(|(_, d)| f(d)));
+        r
+    };
+    let num = |v: f64| Cell::plain(fmt::sig_trim(v, 5));
+    let rows = vec![
+        line("number of builds", &|d| Cell::plain(d.builds.to_string())),
+        line("pass every constraint", &|d| {
+            Cell::plain(fmt::pct(d.pass_share))
+        }),
+        line("nominal", &|d| {
+            d.nominal.map_or_else(|| Cell::plain("—"), num)
+        }),
+        line("p5", &|d| num(d.p5)),
+        line("p50", &|d| num(d.p50)),
+        line("p95", &|d| num(d.p95)),
+        line("largest distance of p5 or p95 from nominal", &|d| {
+            d.spread_rel
+                .map_or_else(|| Cell::plain("—"), |r| Cell::plain(rel_pct(r)))
+        }),
+        line(&format!("within the rule's tolerance ({tol})"), &|d| {
+            if d.spread_rel.is_none() {
+                Cell::plain("—")
+            } else {
+                Cell::check(
+                    if d.exceeds_tolerance { "no" } else { "yes" },
+                    !d.exceeds_tolerance,
+                )
+            }
+        }),
+    ];
+    let mut blocks = Vec::new();
+    let mut flags = Vec::new();
+    for (role, d) in &designs {
+        if d.exceeds_tolerance {
+            flags.push(format!(
+                "the {role} {}'s builds reach {} from its nominal value, more than the rule's \
+                 tolerance of {tol}",
+                d.design,
+                d.spread_rel.map_or_else(String::new, rel_pct)
+            ));
+        }
+    }
+    let verdict = match (&e.runner_up, e.pick_survives) {
+        (Some(ru), Some(true)) => format!(
+            "The rule's pick survives scatter: judged on its builds' median ({}) against \
+             {}'s ({}), it stays within the tolerance and keeps its rank.",
+            fmt::sig_trim(e.pick.p50, 5),
+            ru.design,
+            fmt::sig_trim(ru.p50, 5)
+        ),
+        (Some(ru), Some(false)) => format!(
+            "The rule's pick does not survive scatter: its builds' median ({}) is more than \
+             the tolerance above {}'s ({}), so on the builds the rule would rank {} first.",
+            fmt::sig_trim(e.pick.p50, 5),
+            ru.design,
+            fmt::sig_trim(ru.p50, 5),
+            ru.design
+        ),
+        _ => "No scatter of a runner-up to compare the pick's rank with.".to_owned(),
+    };
+    if flags.is_empty() {
+        blocks.push(Block::Para(vec![strong(verdict)]));
+    } else {
+        let mut spans = vec![strong("Scatter exceeds the rule's tolerance: ")];
+        spans.push(t(format!("{}. ", flags.join("; "))));
+        spans.push(strong(verdict));
+        blocks.push(Block::Notice(spans));
+    }
+    blocks.push(Block::Table {
+        caption: Some(format!(
+            "The pick and the runner-up side by side on the rule's first objective, {} ({})",
+            e.objective, e.unit
+        )),
+        header,
+        rows,
+    });
+    blocks
 }

@@ -160,7 +160,9 @@ pub(super) fn forces_section(input: &ReportInput, plots: &[PlotOutcome]) -> Bloc
                             l.slot.to_string().into(),
                             l.type_name.clone().into(),
                             (if l.long { "long" } else { "short" }).into(),
-                            fmt::opt(l.onset_s.map(|t| t * 1e3), 2).into(),
+                            l.onset_s
+                                .map_or_else(|| "never".to_owned(), |t| fmt::num(t * 1e3, 2))
+                                .into(),
                             if l.onset_s.is_some() {
                                 rank[i].to_string()
                             } else {

@@ -47,55 +47,124 @@ pub(super) fn search_section(input: &ReportInput, plots: &[PlotOutcome]) -> Bloc
     section("search", "Design search and Pareto front", blocks)
 }
 
-/// The evaluation counts of the search and of the evaluations table.
+/// The evaluation counts: what the search did with each candidate (rows that add up to the
+/// candidates), then the evaluations table's feasible, failed and front designs.
 fn counts_table(input: &ReportInput) -> Block {
     let ev = &input.evaluations;
-    let c = input.evaluation_counts;
+    let c = &input.summary.evaluations;
     let front: BTreeSet<usize> = input.pareto_rows().into_iter().collect();
     let n_feasible = ev.iter().filter(|r| r.feasible && !r.failed).count();
     let n_failed = ev.iter().filter(|r| r.failed).count();
-    table(
-        Some("Evaluation counts"),
-        &["count", "value"],
+    let accounted =
+        c.screened_by_constraints + c.screened_by_surrogate + c.simulated + c.from_cache;
+    let mut rows: Vec<Vec<Cell>> = vec![
         vec![
-            vec![
-                "simulated in this run".into(),
-                c.simulated.to_string().into(),
-            ],
-            vec![
-                "read from the evaluation cache".into(),
-                c.from_cache.to_string().into(),
-            ],
-            vec![
-                "screened out by the surrogate (not simulated)".into(),
-                c.screened_by_surrogate.to_string().into(),
-            ],
-            vec!["infeasible".into(), c.infeasible.to_string().into()],
-            vec![
-                "designs in evaluations table".into(),
-                ev.len().to_string().into(),
-            ],
-            vec!["of which feasible".into(), n_feasible.to_string().into()],
-            vec![
-                "of which failed simulations".into(),
-                n_failed.to_string().into(),
-            ],
-            vec!["on the Pareto front".into(), front.len().to_string().into()],
+            "candidates in the design space".into(),
+            c.candidates.to_string().into(),
         ],
+        vec![
+            "… screened out by the static constraint checks (not simulated)".into(),
+            c.screened_by_constraints.to_string().into(),
+        ],
+        vec![
+            "… screened out by the surrogate (not simulated)".into(),
+            c.screened_by_surrogate.to_string().into(),
+        ],
+        vec![
+            "… simulated in this run".into(),
+            c.simulated.to_string().into(),
+        ],
+        vec![
+            "… read from the evaluation cache".into(),
+            c.from_cache.to_string().into(),
+        ],
+    ];
+    if accounted != c.candidates {
+        rows.push(vec![
+            "… not evaluated (the search stopped before them)".into(),
+            c.candidates.saturating_sub(accounted).to_string().into(),
+        ]);
+    }
+    rows.extend([
+        vec![
+            "simulated or cached designs violating a constraint".into(),
+            c.infeasible.to_string().into(),
+        ],
+        vec![
+            "designs in the evaluations table".into(),
+            ev.len().to_string().into(),
+        ],
+        vec!["of which feasible".into(), n_feasible.to_string().into()],
+        vec![
+            "of which failed simulations".into(),
+            n_failed.to_string().into(),
+        ],
+        vec!["on the Pareto front".into(), front.len().to_string().into()],
+    ]);
+    table(
+        Some("Evaluation counts (the rows marked … add up to the candidates)"),
+        &["count", "designs"],
+        rows,
     )
 }
 
-/// The front's hypervolume and its reference point.
+/// The unit of an objective key, from its suffix.
+fn key_unit(key: &str) -> &'static str {
+    if key.ends_with("_rad_s2") {
+        "rad/s²"
+    } else if key.ends_with("_rad_s") {
+        "rad/s"
+    } else if key.ends_with("_s") {
+        "s"
+    } else if key.ends_with("_mm") {
+        "mm"
+    } else {
+        "1"
+    }
+}
+
+/// The objectives the hypervolume is over: the study's (from the decision basis) when they
+/// match the reference point's dimension, else the first ones of the report's three.
+fn hypervolume_objectives(input: &ReportInput, n: usize) -> Vec<String> {
+    match &input.decision {
+        Some(d) if d.objectives.len() == n => d.objectives.clone(),
+        _ => ["peak_accel_rad_s2", "engagement_time_s", "response_time_s"]
+            .iter()
+            .take(n)
+            .map(|s| (*s).to_owned())
+            .collect(),
+    }
+}
+
+/// The front's hypervolume and its reference point, in the units of the objectives used.
 fn hypervolume_para(input: &ReportInput) -> Block {
     match &input.hypervolume {
         Some(h) => {
-            let refp: Vec<String> = h.reference_point.iter().map(|v| fmt::sig(*v)).collect();
+            let keys = hypervolume_objectives(input, h.reference_point.len());
+            let units: Vec<&str> = keys.iter().map(|k| key_unit(k)).collect();
+            let refp: Vec<String> = h
+                .reference_point
+                .iter()
+                .zip(&units)
+                .map(|(v, u)| format!("{} {u}", fmt::sig(*v)))
+                .collect();
+            let origin = match &input.summary.hypervolume {
+                Some(sh) if sh.declared => "declared in the study",
+                Some(_) => "derived from the results",
+                None => "as given",
+            };
             Block::Para(vec![
                 strong("Hypervolume: "),
                 t(format!(
-                    "{} (rad/s² · s · s), dominated by the front up to the reference point \
-                     (peak_accel_rad_s2, engagement_time_s, response_time_s) = ({}).",
+                    "{} {}, dominated by the front in the {} objectives ({}) up to the \
+                     reference point ({}), {origin}.",
                     fmt::sig(h.value),
+                    units.join(" · "),
+                    keys.len(),
+                    keys.iter()
+                        .map(|k| crate::assess::objective_words(k))
+                        .collect::<Vec<_>>()
+                        .join(", "),
                     refp.join(", ")
                 )),
             ])

@@ -34,7 +34,7 @@ pub(super) fn spec_list(specs: &[String]) -> String {
 }
 
 /// A relative difference as a percentage with enough digits to be told from zero.
-pub(super) fn rel_pct(v: f64) -> String {
+pub(crate) fn rel_pct(v: f64) -> String {
     let p = 100.0 * v;
     if p == 0.0 {
         "0 %".into()

@@ -14,7 +14,8 @@ pub(super) fn scatter_plot(input: &ReportInput) -> PlotOutcome {
     let caption = format!(
         "Histogram of the {name} ({unit}) over the Monte Carlo builds of each design, every \
          long sprag's wedge difference Δ drawn uniformly within ±{} mm of its nominal value. \
-         Legend: share of the builds that pass every constraint.",
+         Dashed lines: each design's nominal value (no scatter). Legend: share of the builds \
+         that pass every constraint.",
         input
             .scatter
             .first()
@@ -39,6 +40,17 @@ fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
             (!v.is_empty()).then(|| (s.design.clone(), v, s.pass_share))
         })
         .collect();
+    // Each design's nominal (unscattered) value, marked by a dashed line.
+    let nominals: Vec<Option<f64>> = input
+        .scatter
+        .iter()
+        .filter(|s| {
+            s.objectives
+                .first()
+                .is_some_and(|o| o.values.iter().any(|x| x.is_finite()))
+        })
+        .map(|s| s.objectives.first()?.nominal.filter(|v| v.is_finite()))
+        .collect();
     if sets.is_empty() {
         return Err("no manufacturing-scatter build produced an objective value".into());
     }
@@ -53,6 +65,9 @@ fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
         for x in v {
             xb.add(*x);
         }
+    }
+    for n in nominals.iter().flatten() {
+        xb.add(*n);
     }
     if xb.hi - xb.lo < 1e-12 * xb.hi.abs().max(1.0) {
         let d = 1e-3 * xb.hi.abs().max(1.0);
@@ -96,6 +111,28 @@ fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
                 let x0 = xb.lo + b as f64 * w;
                 Rectangle::new([(x0, 0.0), (x0 + w, *n as f64)], colour.stroke_width(1))
             }))?;
+        }
+        for (k, ((design, _, _), nominal)) in sets.iter().zip(&nominals).enumerate() {
+            let Some(n) = *nominal else { continue };
+            let colour = colours[k % colours.len()];
+            let style = colour.stroke_width(3);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(n, 0.0), (n, ymax * 1.12)],
+                    8,
+                    5,
+                    style,
+                ))?
+                .label(format!("{design} nominal: {}", crate::fmt::sig_trim(n, 5)))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((n, ymax * 1.12))
+                    + Text::new(
+                        format!("{design} nominal"),
+                        (4, -4 - 18 * k as i32),
+                        text_style(LEGEND_PX).color(&colour),
+                    ),
+            ))?;
         }
         chart
             .configure_series_labels()
