@@ -16,6 +16,7 @@
 //! | `simulate_evaluate`, `evaluate_stream` | `optimize simulate` and `optimize evaluate` |
 //! | `statics_regression` | regression checks of the statics (inputs reproduced) and its physics |
 //! | `results_whole` | a results set written whole: unwritable `--out` found first, a failed re-run (EFBIG) leaves the old set, SIGTERM/SIGHUP as SIGINT, file modes |
+//! | `readme_table` | the README's headline tables are what the binary gives (and the command that prints them) |
 //! | `report_render` | the real report in headless Chromium (fails when Chromium is missing) |
 //! | `study_errors`, `study_fuzz_corpus` | every class of bad study file; the fuzz corpus |
 
@@ -28,6 +29,7 @@ mod evaluate_stream;
 mod infeasible;
 mod interrupt;
 mod main_job;
+mod readme_table;
 mod report_render;
 mod results_whole;
 mod rule_is_real;
