@@ -188,7 +188,7 @@ pub fn scatter_effect(input: &ReportInput) -> Option<ScatterEffect> {
         .and_then(|ru| input.scatter.iter().find(|s| s.design == ru))
         .and_then(|s| Some(design_scatter(s, ranking_objective(s, key)?, tol)));
     let pick_survives = runner_up.as_ref().and_then(|ru| {
-        (pick.p50.is_finite() && ru.p50.is_finite()).then(|| pick.p50 <= ru.p50 * (1.0 + tol))
+        (pick.p50.is_finite() && ru.p50.is_finite()).then_some(pick.p50 <= ru.p50 * (1.0 + tol))
     });
     Some(ScatterEffect {
         objective: pick_o.name.clone(),

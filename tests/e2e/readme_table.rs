@@ -80,9 +80,13 @@ fn pct(v: Option<f64>, b: Option<f64>) -> String {
     }
 }
 
-/// The study's per-type averages and its baseline, from the calibration's targets:
-/// (type, counts, [t_r, t_e, peak]) and the baseline's [t_r, t_e, peak].
-fn study_targets() -> (Vec<(String, Vec<i64>, [f64; 3])>, [f64; 3]) {
+/// One type's average in the study: type name, the counts it averages over, and
+/// [t_r, t_e, peak].
+type TypeAverage = (String, Vec<i64>, [f64; 3]);
+
+/// The study's per-type averages and its baseline, from the calibration's targets: the
+/// averages and the baseline's [t_r, t_e, peak].
+fn study_targets() -> (Vec<TypeAverage>, [f64; 3]) {
     let path = repo().join("studies/calibration/baseline.toml");
     let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let doc: toml::Table = toml::from_str(&text).unwrap();

@@ -309,7 +309,7 @@ fn real_report_renders_in_headless_chromium() {
     let bin = chromium_for_test();
     let (dir, out) = report_run();
     let (dir, out) = (dir.as_path(), out.as_path());
-    let design = summary(&out)["recommended"]["design"]
+    let design = summary(out)["recommended"]["design"]
         .as_str()
         .expect("a recommendation")
         .to_string();
@@ -367,14 +367,14 @@ fn real_report_renders_in_headless_chromium() {
     fs::write(&blank_html, "<!doctype html><html><body></body></html>").unwrap();
     let blank = screenshot(
         &bin,
-        &dir,
+        dir,
         "blank",
         &format!(
             "file://{}",
             fs::canonicalize(&blank_html).unwrap().display()
         ),
     );
-    let shot = screenshot(&bin, &dir, "report", &url);
+    let shot = screenshot(&bin, dir, "report", &url);
     assert_eq!(png_size(&shot), (WIDTH, HEIGHT), "screenshot size");
     assert_eq!(png_size(&blank), (WIDTH, HEIGHT));
     eprintln!(

@@ -40,6 +40,8 @@ pub(crate) fn rel_pct(v: f64) -> String {
         "0 %".into()
     } else if p.abs() >= 0.1 {
         format!("{p:.2} %")
+    } else if p.abs() >= 0.001 {
+        format!("{p:.3} %")
     } else {
         format!("{p:.1e} %")
     }

@@ -233,8 +233,18 @@ fn draw_forces(trace: &Trace, title: &str) -> Result<String, String> {
                 4,
                 dashed,
             ))?;
+            // On the side the legend leaves free.
+            let legend_left = matches!(
+                legend_pos,
+                SeriesLabelPosition::UpperLeft | SeriesLabelPosition::LowerLeft
+            );
+            let at = if legend_left {
+                xr.start + 0.62 * (xr.end - xr.start)
+            } else {
+                xr.start
+            };
             chart.draw_series(std::iter::once(
-                EmptyElement::at((xr.start, f))
+                EmptyElement::at((at, f))
                     + Text::new(
                         format!("peak {f:.1} N (slot {slot})"),
                         (8, -22),

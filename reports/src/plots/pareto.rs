@@ -255,19 +255,19 @@ fn label_svg(labels: &[Label], x: i32) -> String {
     let hex = |c: RGBColor| format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
     for l in labels {
         if let Some((ax, ay)) = l.anchor {
-            let _ = write!(
+            let _ = writeln!(
                 out,
                 "<polyline class=\"pareto-leader\" fill=\"none\" stroke=\"#8C8C8C\" \
-                 stroke-width=\"1\" stroke-dasharray=\"2,3\" points=\"{},{ay} {},{} \"/>\n",
+                 stroke-width=\"1\" stroke-dasharray=\"2,3\" points=\"{},{ay} {},{} \"/>",
                 ax + 8,
                 x - 4,
                 l.y - LABEL_PX / 3
             );
         }
-        let _ = write!(
+        let _ = writeln!(
             out,
             "<text class=\"pareto-label\" x=\"{x}\" y=\"{}\" font-family=\"{FONT}\" \
-             font-size=\"{LABEL_PX}\" fill=\"{}\">{}</text>\n",
+             font-size=\"{LABEL_PX}\" fill=\"{}\">{}</text>",
             l.y,
             hex(l.colour),
             html_escape(&l.text)
