@@ -672,6 +672,39 @@ mod tests {
     }
 
     #[test]
+    fn the_verdict_comes_first_wherever_it_stands() {
+        let mut doc = sample();
+        doc.blocks.push(Block::Verdict {
+            id: "verdict".into(),
+            title: "Verdict".into(),
+            rows: vec![VerdictRow {
+                label: "Pick".into(),
+                text: vec![strong("6E"), t(" <x>")],
+                section_id: "s".into(),
+                section_title: "Sec".into(),
+            }],
+        });
+        let html = to_html(&doc);
+        let (v, s) = (
+            html.find("<aside id=\"verdict\"").unwrap(),
+            html.find("<section").unwrap(),
+        );
+        assert!(v < s && v < html.find("<nav").unwrap());
+        assert!(html.contains("<a class=\"more\" href=\"#s\">(Sec)</a>"));
+        assert!(html.contains("<strong>6E</strong> &lt;x&gt;"));
+        let md = to_markdown(&doc);
+        let (v, c) = (
+            md.find("## Verdict").unwrap(),
+            md.find("Contents:").unwrap(),
+        );
+        assert!(v < c);
+        assert!(
+            md.contains("- **Pick:** **6E** \\<x\\> ([Sec](#s))"),
+            "{md}"
+        );
+    }
+
+    #[test]
     fn html_escapes_and_keeps_ids() {
         let html = to_html(&sample());
         assert!(html.contains("<h1>T &lt;1&gt;</h1>"));

@@ -305,3 +305,58 @@ pub(super) fn verdict_block(input: &ReportInput) -> Block {
         rows,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_finding_links_to_a_section_of_the_report() {
+        let input = ReportInput::example();
+        let plots = crate::plots::render_all(&input);
+        let doc = build(&input, &plots, &[]);
+        let ids: Vec<&str> = doc
+            .blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Section { id, .. } => Some(id.as_str()),
+                _ => None,
+            })
+            .collect();
+        let Block::Verdict { rows, .. } = &doc.blocks[0] else {
+            panic!("the verdict is the document's first block");
+        };
+        let labels: Vec<&str> = rows.iter().map(|r| r.label.as_str()).collect();
+        for expected in [
+            "Pick",
+            "Decided by",
+            "Strict-front pick",
+            "Within the model's resolution",
+            "Robustness",
+            "Manufacturing scatter",
+            "Closest constraint",
+        ] {
+            assert!(labels.contains(&expected), "{expected} in {labels:?}");
+        }
+        for r in rows {
+            assert!(
+                ids.contains(&r.section_id.as_str()),
+                "{}: links to {} which is no section",
+                r.label,
+                r.section_id
+            );
+        }
+    }
+
+    #[test]
+    fn without_a_recommendation_the_verdict_says_so() {
+        let mut input = ReportInput::example();
+        input.recommendation = None;
+        input.recommended = None;
+        let Block::Verdict { rows, .. } = verdict_block(&input) else {
+            panic!("a verdict block");
+        };
+        assert_eq!(rows.len(), 1);
+        assert!(matches!(&rows[0].text[0], Span::Strong(s) if s == "none"));
+    }
+}
