@@ -185,7 +185,7 @@ pub(super) fn decision_sentence(d: &optimizer::rule::Decision, next: Option<&str
                 .unwrap_or_else(|| "n/a".into()),
         ),
         Decision::LowestId => format!(
-            "It and {next} are tied on every criterion and tie-break (identical results); the first in the candidate list is reported."
+            "It and {next} are tied under the rule (each criterion within its tolerance, every tie-break equal); the first in the candidate list is reported."
         ),
     }
 }
