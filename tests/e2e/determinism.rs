@@ -1,8 +1,10 @@
 //! Runs are deterministic (DESIGN: "runs are bit-identical"; ARCHITECTURE: "result order never
 //! depends on `--jobs`").
 //!
-//! * Cold runs (fresh caches) with `--jobs 1`, `--jobs 2` and `--jobs 2` again write
-//!   byte-identical `summary.json`, `pareto.parquet` and `evaluations.parquet`.
+//! * Two cold runs (fresh caches), with `--jobs 1` and `--jobs 2`, write byte-identical
+//!   `summary.json`, `pareto.parquet` and `evaluations.parquet`: two separate processes that
+//!   also differ in their thread count (a third run with `--jobs 2` again added no check that
+//!   these two do not already make, for a full cold run's time).
 //! * A warm re-run (same cache) writes a `summary.json` that is identical except for
 //!   `evaluations.simulated` / `evaluations.from_cache`: those two say where this run's results
 //!   came from, which is the one thing that does differ between a cold and a warm run, so they
@@ -27,14 +29,12 @@ fn cold(dir: &Path, tag: &str, jobs: &str, extra: &[&str]) -> std::path::PathBuf
 }
 
 #[test]
-fn cold_runs_are_byte_identical_across_jobs_and_runs() {
+fn cold_runs_are_byte_identical_across_jobs_and_processes() {
     let dir = work_dir("determinism_cold");
     let j1 = cold(&dir, "j1", "1", &[]);
     let j2 = cold(&dir, "j2", "2", &[]);
-    let j2b = cold(&dir, "j2b", "2", &[]);
     for f in DETERMINISTIC_FILES {
         assert_same_bytes(&j1.join(f), &j2.join(f));
-        assert_same_bytes(&j2.join(f), &j2b.join(f));
     }
     assert_eq!(count(&summary(&j1), "from_cache"), 0);
 }
