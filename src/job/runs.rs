@@ -17,9 +17,11 @@ use crate::selection::Interrupted;
 
 /// What the report shows besides the search's records.
 pub(super) struct ReportRuns {
-    /// Label, design and time history of the baseline, then of the recommendation (a design
-    /// whose run did not start has none and is left out).
-    pub traces: Vec<(String, Design, model::engine::Trace)>,
+    /// The baseline's run with its time history (`None`: the run did not start).
+    pub baseline_run: Option<(Design, model::engine::RunResult)>,
+    /// The recommendation's run with its time history (`None`: no recommendation, or the run
+    /// did not start).
+    pub recommended_run: Option<(Design, model::engine::RunResult)>,
     /// The engine's lift-off test of the baseline, then of the recommendation (a design whose
     /// test failed is left out).
     pub liftoff: Vec<(Design, model::engine::LiftoffResult)>,
@@ -37,12 +39,12 @@ pub(super) fn report_runs(
 ) -> Result<ReportRuns> {
     let problem = evaluator.problem();
     let traced = Traced::new(problem);
-    let mut designs = vec![("baseline".to_string(), choice.baseline_design.clone())];
-    if let Some(ci) = choice.chosen_idx {
-        let d = &outcome.records[ci].record.design;
-        designs.push((problem.short_spec(d), d.clone()));
-    }
-    let to_trace: Vec<Design> = designs.iter().map(|(_, d)| d.clone()).collect();
+    let mut to_trace = vec![choice.baseline_design.clone()];
+    to_trace.extend(
+        choice
+            .chosen_idx
+            .map(|ci| outcome.records[ci].record.design.clone()),
+    );
     let traced_records = evaluate(evaluator, &traced, &to_trace)?;
     let tested = evaluate(evaluator, &LiftoffTested::new(problem), &to_trace)?;
     let liftoff = to_trace
@@ -50,13 +52,15 @@ pub(super) fn report_runs(
         .zip(tested)
         .filter_map(|(d, o)| LiftoffTested::result(&o).map(|r| (d.clone(), r)))
         .collect();
-    let traces = designs
-        .into_iter()
-        .zip(traced_records)
-        .filter_map(|((label, d), o)| Traced::trace(&o).map(|t| (label, d, t)))
-        .collect();
+    let mut runs = to_trace
+        .iter()
+        .zip(&traced_records)
+        .map(|(d, o)| Traced::run(o).map(|r| (d.clone(), r)));
+    let baseline_run = runs.next().flatten();
+    let recommended_run = runs.next().flatten();
     Ok(ReportRuns {
-        traces,
+        baseline_run,
+        recommended_run,
         liftoff,
         study_designs: study_designs(evaluator, outcome)?,
     })

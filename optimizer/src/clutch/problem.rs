@@ -33,16 +33,6 @@ use super::design::Design;
 use super::setup::ClutchSetup;
 use super::space::ClutchEncoding;
 
-/// Names of the perturbable calibrated unknowns, in `perturbed` order.
-pub const PERTURBATION_NAMES: [&str; 6] = [
-    "inner_inertia_kg_m2",
-    "outer_inertia_kg_m2",
-    "motor_torque_n_m",
-    "load_torque_n_m",
-    "baseline_critical_speed_rad_s",
-    "contact_viscous_time_s",
-];
-
 /// Start of the failure reason of a design whose inputs the engine rejects before running (see
 /// [`ClutchProblem::rejected_inputs`]).
 pub const ENGINE_REJECTED: &str = "the engine rejected the design: ";
@@ -655,48 +645,12 @@ impl Problem for ClutchProblem {
     fn evaluate(&self, design: &Design) -> Outcome {
         self.evaluate_run(design, false).0
     }
-
-    fn perturbation_dims(&self) -> usize {
-        PERTURBATION_NAMES.len()
-    }
-
-    fn perturbation_names(&self) -> Vec<String> {
-        PERTURBATION_NAMES.iter().map(|s| s.to_string()).collect()
-    }
-
-    fn perturbed(&self, factors: &[f64]) -> Option<Self> {
-        if factors.len() != PERTURBATION_NAMES.len() {
-            return None;
-        }
-        let mut e = self.engine;
-        e.inner_inertia_kg_m2 *= factors[0];
-        e.outer_inertia_kg_m2 *= factors[1];
-        e.motor_torque_n_m *= factors[2];
-        e.load_torque_n_m *= factors[3];
-        e.baseline_critical_speed_rad_s *= factors[4];
-        e.contact_viscous_time_s *= factors[5];
-        let mut ctx: serde_json::Value = serde_json::from_str(&self.context).ok()?;
-        ctx["engine"] = serde_json::to_value(e).ok()?;
-        Some(Self {
-            setup: self.setup.clone(),
-            compliance: ChainCompliance::new(self.setup.clutch()),
-            engine: e,
-            scenario: self.scenario,
-            solver: self.solver,
-            enabled: self.enabled.clone(),
-            objectives: self.objectives.clone(),
-            context: ctx.to_string(),
-            difference_scale_m: self.difference_scale_m,
-            screened_checks: Mutex::new(HashMap::new()),
-            encoding: self.encoding.clone(),
-        })
-    }
 }
 
-/// The clutch problem with the time history of each run kept, for the report's traces: a
-/// design's outcome is [`ClutchProblem::evaluate_run`]'s with the trace, its detail holding
-/// the governing run's [`Trace`](model::engine::Trace) under `"trace"` (read it back with
-/// [`Traced::trace`]). Through the evaluator, a traced run is cached like any other (a warm
+/// The clutch problem with the run of each design kept, for the report's traces and the
+/// strength check beside them: a design's outcome is [`ClutchProblem::evaluate_run`]'s with
+/// the time history, its detail holding the governing [`RunResult`] (trace included) under
+/// `"run"` (read it back with [`Traced::run`]). Through the evaluator, a traced run is cached like any other (a warm
 /// run simulates nothing), and a panic is a failed evaluation.
 ///
 /// No screening (a trace is asked for a design already chosen, such as the baseline, which
@@ -718,11 +672,11 @@ impl<'a> Traced<'a> {
         }
     }
 
-    /// The time history an outcome of this problem carries (`None`: the run did not start, or
-    /// the outcome is not a traced one).
-    pub fn trace(outcome: &Outcome) -> Option<model::engine::Trace> {
-        let t = outcome.detail.get("trace")?;
-        serde_json::from_value(t.clone()).ok()
+    /// The run an outcome of this problem carries (`None`: the run did not start, or the
+    /// outcome is not a traced one).
+    pub fn run(outcome: &Outcome) -> Option<RunResult> {
+        let r = outcome.detail.get("run")?;
+        serde_json::from_value(r.clone()).ok()
     }
 }
 
@@ -747,11 +701,11 @@ impl Problem for Traced<'_> {
 
     fn evaluate(&self, design: &Design) -> Outcome {
         let (mut o, run) = self.problem.evaluate_run(design, true);
-        if let Some(trace) = run.and_then(|r| r.trace) {
+        if let Some(run) = run {
             if !o.detail.is_object() {
                 o.detail = serde_json::json!({});
             }
-            o.detail["trace"] = serde_json::to_value(trace).unwrap_or(serde_json::Value::Null);
+            o.detail["run"] = serde_json::to_value(run).unwrap_or(serde_json::Value::Null);
         }
         o
     }
@@ -847,16 +801,17 @@ mod tests {
     }
 
     #[test]
-    fn a_traced_outcome_carries_the_run_s_time_history_under_its_own_key() {
+    fn a_traced_outcome_carries_the_run_and_its_time_history_under_its_own_key() {
         let p = problem("slow_connect.toml");
         let d = p.parse_design("baseline").expect("spec");
         let traced = Traced::new(&p);
         let o = traced.evaluate(&d);
         let (plain, run) = p.evaluate_run(&d, true);
-        let trace = Traced::trace(&o).expect("a traced run keeps its time history");
-        assert_eq!(Some(trace), run.and_then(|r| r.trace));
+        let kept = Traced::run(&o).expect("a traced outcome keeps its run");
+        assert!(kept.trace.is_some(), "with its time history");
+        assert_eq!(Some(kept), run);
         assert_eq!(o.objectives, plain.objectives);
-        assert!(Traced::trace(&plain).is_none());
+        assert!(Traced::run(&plain).is_none());
         assert_ne!(traced.context_key(), p.context_key());
         assert!(traced.screen(&d).is_none());
     }
