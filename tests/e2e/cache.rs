@@ -7,11 +7,19 @@
 //!   with the same summary, and the cache is whole afterwards: a third (warm) run reads every
 //!   simulated design from it (`from_cache` equals a cold run's `simulated`), warns about
 //!   nothing, and leaves no temporary files behind.
+//!
+//! The study is the bundled one with its analyses off ([`search_only_text`]): the search, the
+//! report's runs and the cache are the same code either way, at a fraction of the time.
 
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::common::*;
+
+/// The study these tests run, written into `dir`.
+fn study_in(dir: &Path) -> PathBuf {
+    write_study(dir, "search_only.toml", &search_only_text())
+}
 
 fn flip_middle_byte(path: &Path) {
     let mut bytes = fs::read(path).unwrap();
@@ -35,8 +43,9 @@ fn corrupt_warnings(stderr: &str) -> Vec<&str> {
 #[test]
 fn corrupt_entries_are_detected_and_recomputed() {
     let dir = work_dir("cache_corrupt");
+    let study = study_in(&dir);
     let clean = dir.join("cache-clean");
-    let (r, reference) = main_job(&dir, &study(), "reference", &clean, &["--quiet"]);
+    let (r, reference) = main_job(&dir, &study, "reference", &clean, &["--quiet"]);
     r.expect_code(0);
     let sref = summary(&reference);
     let entries = cache_entries(&clean);
@@ -49,7 +58,7 @@ fn corrupt_entries_are_detected_and_recomputed() {
     let (flipped, truncated) = (&damaged[0], &damaged[damaged.len() / 2]);
     flip_middle_byte(flipped);
     truncate_half(truncated);
-    let (run, out) = main_job(&dir, &study(), "two", &cache, &["--quiet"]);
+    let (run, out) = main_job(&dir, &study, "two", &cache, &["--quiet"]);
     run.expect_code(0);
     let warnings = corrupt_warnings(&run.stderr);
     assert_eq!(
@@ -81,7 +90,7 @@ fn corrupt_entries_are_detected_and_recomputed() {
         count(&sref, "simulated")
     );
     // Rewritten: the next run finds everything intact.
-    let (again, out) = main_job(&dir, &study(), "two-again", &cache, &["--quiet"]);
+    let (again, out) = main_job(&dir, &study, "two-again", &cache, &["--quiet"]);
     again.expect_code(0);
     assert!(
         corrupt_warnings(&again.stderr).is_empty(),
@@ -109,7 +118,7 @@ fn corrupt_entries_are_detected_and_recomputed() {
             truncate_half(p);
         }
     }
-    let (run, out) = main_job(&dir, &study(), "all", &cache, &["--quiet"]);
+    let (run, out) = main_job(&dir, &study, "all", &cache, &["--quiet"]);
     run.expect_code(0);
     assert_eq!(
         corrupt_warnings(&run.stderr).len(),
@@ -129,24 +138,15 @@ fn corrupt_entries_are_detected_and_recomputed() {
 #[test]
 fn two_processes_share_a_cache() {
     let dir = work_dir("cache_shared");
+    let study = study_in(&dir);
     let cache = dir.join("cache");
     let a = start(
         &dir,
-        main_args(
-            &study(),
-            &dir.join("a"),
-            &cache,
-            &["--quiet", "--jobs", "2"],
-        ),
+        main_args(&study, &dir.join("a"), &cache, &["--quiet", "--jobs", "2"]),
     );
     let b = start(
         &dir,
-        main_args(
-            &study(),
-            &dir.join("b"),
-            &cache,
-            &["--quiet", "--jobs", "2"],
-        ),
+        main_args(&study, &dir.join("b"), &cache, &["--quiet", "--jobs", "2"]),
     );
     let (ra, rb) = (a.wait(), b.wait());
     ra.expect_code(0);
@@ -178,7 +178,7 @@ fn two_processes_share_a_cache() {
     );
 
     // A third, warm run reads everything.
-    let (rc, out) = main_job(&dir, &study(), "c", &cache, &["--quiet"]);
+    let (rc, out) = main_job(&dir, &study, "c", &cache, &["--quiet"]);
     rc.expect_code(0);
     assert!(!rc.stderr.contains("warning"), "{}", rc.stderr);
     let sc = summary(&out);
@@ -191,7 +191,7 @@ fn two_processes_share_a_cache() {
     );
 
     // And a cold run elsewhere agrees on how many designs the job simulates.
-    let (rd, out) = main_job(&dir, &study(), "d", &dir.join("cache-fresh"), &["--quiet"]);
+    let (rd, out) = main_job(&dir, &study, "d", &dir.join("cache-fresh"), &["--quiet"]);
     rd.expect_code(0);
     assert_eq!(count(&summary(&out), "simulated"), cold_simulated);
 }

@@ -89,6 +89,23 @@ pub fn write_study(dir: &Path, file: &str, text: &str) -> PathBuf {
     path
 }
 
+/// The bundled study's text with its analyses off (no robustness samples, no sensitivity of
+/// the assumptions or of the calibrated unknowns, no manufacturing scatter): its search only,
+/// for the tests of the job's mechanics (cache, output files, signals) rather than of the
+/// analyses, at a small part of a full run's time.
+pub fn search_only_text() -> String {
+    let text = replace_key(
+        &study_text(),
+        "robustness_samples",
+        "robustness_samples = 0",
+    );
+    let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
+    match text.find("\n[uncertainty]") {
+        Some(cut) => format!("{}\n", &text[..cut]),
+        None => text,
+    }
+}
+
 /// `text` with the line that starts with `key =` (after indentation) replaced by `line`.
 /// Panics unless exactly one such line exists, so a test notices when the study changes.
 pub fn replace_key(text: &str, key: &str, line: &str) -> String {

@@ -28,15 +28,13 @@ use crate::common::*;
 const JOBS: &str = "2";
 
 fn variant(dir: &Path) -> PathBuf {
-    let text = replace_key(&study_text(), "two_long_types", "two_long_types = true");
-    let text = replace_key(&text, "robustness_samples", "robustness_samples = 0");
-    // No sensitivity (of the assumptions, nor of the calibrated unknowns: spread 0) or scatter
-    // either: every cache entry belongs to the search.
-    let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
-    let text = match text.find("\n[uncertainty]") {
-        Some(cut) => format!("{}\n", &text[..cut]),
-        None => text,
-    };
+    // No analyses (robustness, sensitivity, scatter): every cache entry belongs to the search
+    // or the report's runs.
+    let text = replace_key(
+        &search_only_text(),
+        "two_long_types",
+        "two_long_types = true",
+    );
     write_study(dir, "interrupt.toml", &text)
 }
 

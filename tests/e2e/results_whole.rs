@@ -27,18 +27,7 @@ use crate::common::*;
 
 /// The study's search only (no analyses), with the rule's `order` line replaced by `order`.
 fn search_only(dir: &Path, file: &str, order: &str) -> PathBuf {
-    let text = replace_key(
-        &study_text(),
-        "robustness_samples",
-        "robustness_samples = 0",
-    );
-    let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
-    let text = replace_key(&text, "order", order);
-    let text = match text.find("\n[uncertainty]") {
-        Some(cut) => format!("{}\n", &text[..cut]),
-        None => text,
-    };
-    write_study(dir, file, &text)
+    write_study(dir, file, &replace_key(&search_only_text(), "order", order))
 }
 
 /// Rule A (the study's: peak acceleration first) and rule B (engagement time first).
