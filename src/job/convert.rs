@@ -49,3 +49,26 @@ pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> r
         max_speed_difference_rad_s: o.metrics.get("max_speed_difference_rad_s").copied(),
     }
 }
+
+/// The model's resolution on the quantities the rule compares: the largest |relative
+/// residual| of the calibration's baseline figures among `names` (the study's objective
+/// names; the calibration calls the peak acceleration `peak_outer_accel_rad_s2`), with the
+/// objective it belongs to. The recommendation's sentences and the report's verdict both read
+/// this one figure.
+pub(super) fn objective_residual_max(
+    record: &model::calibration::CalibrationRecord,
+    names: &[String],
+) -> Option<(f64, String)> {
+    let objective_of = |n: &str| match n {
+        "peak_outer_accel_rad_s2" => "peak_accel_rad_s2".to_string(),
+        other => other.to_string(),
+    };
+    record
+        .residuals
+        .iter()
+        .filter_map(|r| {
+            let n = objective_of(r.name.strip_prefix("baseline.")?);
+            names.contains(&n).then_some((r.residual.abs(), n))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}

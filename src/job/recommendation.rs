@@ -10,7 +10,7 @@ use optimizer::summary::{self as summary_types, ResidualMax, StrictFrontPick, fi
 use reports::input as ri;
 
 use super::Results;
-use super::convert::run_summary;
+use super::convert::{objective_residual_max, run_summary};
 use super::summary::objectives;
 use super::text::{
     answer_short, capitalise, constraint_label, decision_sentence, fmt_value, metric_label, pct,
@@ -44,16 +44,9 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
         .map(|i| &outcome.records[i].record.outcome);
     let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
     let front_set: BTreeSet<usize> = outcome.front.iter().copied().collect();
-    // The baseline's residuals: the calibration's resolution on the quantities the rule reads.
-    let residual_max = calibration.as_ref().and_then(|(v, _)| {
-        v.residuals
-            .iter()
-            .filter_map(|r| {
-                let name = r.name.strip_prefix("baseline.")?;
-                Some((r.residual.abs(), name.to_string()))
-            })
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-    });
+    let residual_max = calibration
+        .as_ref()
+        .and_then(|(v, _)| objective_residual_max(v, &choice.names));
     let mut why = Vec::new();
     let mut rec_summary = None;
     let mut entry = None;

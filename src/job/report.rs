@@ -12,7 +12,7 @@ use optimizer::problem::Outcome;
 use reports::input as ri;
 
 use super::Results;
-use super::convert::{margins, objectives_of, run_summary, slots_text};
+use super::convert::{margins, objective_residual_max, objectives_of, run_summary, slots_text};
 use super::recommendation::recommend;
 use super::summary::summary;
 use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
@@ -132,19 +132,10 @@ fn decision_basis(r: &Results<'_>) -> Option<ri::DecisionBasis> {
     let (sel, ci) = (choice.selection.as_ref()?, choice.chosen_idx?);
     let spec_of = |i: usize| problem.short_spec(&outcome.records[i].record.design);
     let o = &outcome.records[ci].record.outcome;
-    // The calibration's residuals on the quantities the rule compares: the baseline's
-    // objectives (the calibration names the peak acceleration as the engine's metric).
-    let objective_of = |n: &str| match n {
-        "peak_outer_accel_rad_s2" => "peak_accel_rad_s2".to_string(),
-        other => other.to_string(),
-    };
-    let residual_max = r.calibration.as_ref().and_then(|(v, _)| {
-        v.residuals
-            .iter()
-            .filter_map(|r| Some((r.residual.abs(), r.name.strip_prefix("baseline.")?)))
-            .filter(|(_, n)| choice.names.contains(&objective_of(n)))
-            .max_by(|a, b| a.0.total_cmp(&b.0))
-    });
+    let residual_max = r
+        .calibration
+        .as_ref()
+        .and_then(|(v, _)| objective_residual_max(v, &choice.names));
     let ranking_objective = match &r.job.rule.criterion {
         Criterion::Lexicographic { order, .. } => order.first().cloned(),
         Criterion::MinObjective { objective } => Some(objective.clone()),
@@ -161,8 +152,8 @@ fn decision_basis(r: &Results<'_>) -> Option<ri::DecisionBasis> {
         ranking_objective,
         objectives: choice.names.clone(),
         engine_rtol: problem.solver.rtol,
-        calibration_residual_max: residual_max.map(|(v, _)| v),
-        calibration_residual_quantity: residual_max.map(|(_, n)| metric_label(&objective_of(n))),
+        calibration_residual_max: residual_max.as_ref().map(|(v, _)| *v),
+        calibration_residual_quantity: residual_max.as_ref().map(|(_, n)| metric_label(n)),
         closest_constraint: o.binding_constraint().map(|c| ri::ClosestConstraint {
             key: c.name.clone(),
             name: constraint_label(&c.name),
