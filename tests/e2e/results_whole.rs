@@ -30,9 +30,12 @@ fn search_only(dir: &Path, file: &str, order: &str) -> PathBuf {
     write_study(dir, file, &replace_key(&search_only_text(), "order", order))
 }
 
-/// Rule A (the study's: peak acceleration first) and rule B (engagement time first).
+/// Rule A (the study's: peak acceleration first, then engagement time) and rule B (engagement
+/// time alone, then the study's tie-breaks: fewer long sprags first). With engine-4.1 the
+/// engagement-time-first order with the peak second also picks 12B, so B drops the peak: the
+/// test needs two rules that pick different designs from the same simulations.
 const ORDER_A: &str = r#"order = ["peak_accel_rad_s2", "engagement_time_s"]"#;
-const ORDER_B: &str = r#"order = ["engagement_time_s", "peak_accel_rad_s2"]"#;
+const ORDER_B: &str = r#"order = ["engagement_time_s"]"#;
 
 /// A cache warmed once by a run of study A, shared by the tests that need no cold run.
 fn warm() -> &'static (PathBuf, PathBuf, PathBuf) {
