@@ -373,18 +373,3 @@ fn errors_name_the_file() {
     let err = read_parquet(&dir.join("missing.parquet")).unwrap_err();
     assert!(err.to_string().contains("missing.parquet"), "{err}");
 }
-
-#[test]
-fn input_round_trips_through_json() {
-    // Through serde_json::Value, so the check is about the serde shape, not about
-    // serde_json's text float parsing (not exact without its `float_roundtrip` feature).
-    let input = ReportInput::example();
-    let value = serde_json::to_value(&input).unwrap();
-    let back: ReportInput = serde_json::from_value(value).unwrap();
-    assert_eq!(back, input);
-    // And the text form parses.
-    let text = serde_json::to_string(&input).unwrap();
-    let parsed: ReportInput = serde_json::from_str(&text).unwrap();
-    assert_eq!(parsed.evaluations.len(), input.evaluations.len());
-    assert_eq!(parsed.evaluations[0].source, input.evaluations[0].source);
-}

@@ -13,6 +13,7 @@
 //! | `cache` | cache corruption and sharing |
 //! | `infeasible` | studies without a feasible design |
 //! | `decision` | robustness, sensitivity and scatter in summary.json |
+//! | `golden` | the main job on a small study writes exactly the reviewed `tests/golden/summary.json` |
 //! | `simulate_evaluate`, `evaluate_stream` | `optimize simulate` and `optimize evaluate` |
 //! | `statics_regression` | regression checks of the statics (inputs reproduced) and its physics |
 //! | `results_whole` | a results set written whole: unwritable `--out` found first, a failed re-run (EFBIG) leaves the old set, SIGTERM/SIGHUP as SIGINT, file modes |
@@ -26,6 +27,7 @@ mod cache;
 mod decision;
 mod determinism;
 mod evaluate_stream;
+mod golden;
 mod infeasible;
 mod interrupt;
 mod main_job;

@@ -451,7 +451,7 @@ mod tests {
     }
 
     /// Budget sweep on the 3600-point toy (measurement, not a check):
-    /// `cargo test --release -p optimizer budget_sweep -- --ignored --nocapture`.
+    /// `cargo test --release -p search budget_sweep -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn budget_sweep() {
