@@ -18,7 +18,11 @@ use crate::common::*;
 /// The small study's text: the bundled study, one robustness sample without the calibrated
 /// unknowns, the Hertz limit as the only assumption, one bisection step, two scatter builds.
 fn small_study_text() -> String {
-    let text = replace_key(&study_text(), "robustness_samples", "robustness_samples = 1");
+    let text = replace_key(
+        &study_text(),
+        "robustness_samples",
+        "robustness_samples = 1",
+    );
     let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
     let text = replace_key(&text, "bisection_steps", "bisection_steps = 1");
     let text = replace_key(&text, "scatter_builds", "scatter_builds = 2");
@@ -65,5 +69,8 @@ fn summary_json_is_the_reviewed_golden_file() {
         "the golden summary.json and this run's (GOLDEN_WRITE=1 rewrites the golden file)",
     );
     // Byte for byte too: the same values written the same way.
-    assert_eq!(expected, written, "summary.json's bytes differ from the golden file's");
+    assert_eq!(
+        expected, written,
+        "summary.json's bytes differ from the golden file's"
+    );
 }
