@@ -306,6 +306,23 @@ pub fn main_args(study: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Vec<
     v
 }
 
+/// `optimize simulate STUDY --design DESIGN --json` run in `dir`: its JSON (exit 0 asserted).
+pub fn simulate_json(dir: &Path, study: &Path, design: &str) -> serde_json::Value {
+    let run = optimize(
+        dir,
+        [
+            "simulate",
+            &study.display().to_string(),
+            "--design",
+            design,
+            "--json",
+        ],
+    );
+    run.expect_code(0);
+    serde_json::from_str(&run.stdout)
+        .unwrap_or_else(|e| panic!("simulate {design}: JSON: {e}\n{}", run.stdout))
+}
+
 /// Runs the main job on `study` writing to `dir/<tag>` with cache `cache`; returns the run and
 /// its output folder.
 pub fn main_job(

@@ -163,7 +163,7 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     }
     if let Some(runner) = d["runner_up"].as_str() {
         let spec = |design: &str| -> (Vec<String>, u64) {
-            let v = simulate(&dir, &study, design);
+            let v = simulate_json(&dir, &study, design);
             let types = v["types"]
                 .as_array()
                 .unwrap()
@@ -186,21 +186,6 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
             "{w}"
         );
     }
-}
-
-fn simulate(dir: &Path, study: &Path, design: &str) -> serde_json::Value {
-    let run = optimize(
-        dir,
-        [
-            "simulate",
-            &study.display().to_string(),
-            "--design",
-            design,
-            "--json",
-        ],
-    );
-    run.expect_code(0);
-    serde_json::from_str(&run.stdout).unwrap()
 }
 
 #[test]

@@ -35,20 +35,7 @@ struct Sim {
 }
 
 fn simulate(dir: &std::path::Path, design: &str) -> Sim {
-    let study = study();
-    let run = optimize(
-        dir,
-        [
-            "simulate",
-            &study.display().to_string(),
-            "--design",
-            design,
-            "--json",
-        ],
-    );
-    run.expect_code(0);
-    let v: serde_json::Value = serde_json::from_str(&run.stdout)
-        .unwrap_or_else(|e| panic!("simulate {design}: JSON: {e}"));
+    let v = simulate_json(dir, &study(), design);
     let m = &v["metrics"];
     let num = |k: &str| {
         m[k].as_f64()
