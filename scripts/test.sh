@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test suite on any Debian-like machine, fresh or not: installs what the tests need and is
-# missing (Chromium, for the two render tests of the HTML report), then runs the workspace's
+# missing (Chromium, for the render tests of the HTML report), then runs the workspace's
 # tests in release (the physics is slow in debug). Extra arguments go to `cargo test`
 # (e.g. `bash scripts/test.sh -j 1`, or `-- --skip render`). `.ci/run` calls this script.
 #
