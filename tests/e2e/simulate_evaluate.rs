@@ -14,27 +14,11 @@ use std::process::{Command, Stdio};
 
 use crate::common::*;
 
-fn simulate_json(dir: &Path, spec: &str) -> serde_json::Value {
-    let run = optimize(
-        dir,
-        [
-            "simulate",
-            &study().display().to_string(),
-            "--design",
-            spec,
-            "--json",
-        ],
-    );
-    run.expect_code(0);
-    serde_json::from_str(&run.stdout)
-        .unwrap_or_else(|e| panic!("simulate --json prints JSON ({e}):\n{}", run.stdout))
-}
-
 #[test]
 fn simulate_json_has_the_documented_keys() {
     let dir = work_dir("simulate_json");
     let declared: toml::Table = study_text().parse().unwrap();
-    let v = simulate_json(&dir, "6E");
+    let v = simulate_json(&dir, &study(), "6E");
     for k in [
         "design",
         "unit_reading",
@@ -80,7 +64,7 @@ fn simulate_json_has_the_documented_keys() {
     assert!(v["wall_time_ms"].as_f64().is_some_and(|t| t >= 0.0));
 
     // Too few long sprags to carry the required torque.
-    let f = simulate_json(&dir, "3E");
+    let f = simulate_json(&dir, &study(), "3E");
     assert_eq!(f["failed"], serde_json::json!(true));
     let reason = f["reason"].as_str().expect("a reason");
     assert!(reason.contains("min_long_count"), "{reason}");
@@ -235,7 +219,7 @@ fn evaluate_answers_json_lines_through_the_cache() {
     );
 
     // The same numbers as `simulate` (same evaluator, deterministic engine).
-    let sim = simulate_json(&dir, "6E");
+    let sim = simulate_json(&dir, &study(), "6E");
     assert_eq!(
         first[0]["metrics"]["peak_accel_rad_s2"],
         sim["metrics"]["peak_outer_accel_rad_s2"]
