@@ -1,20 +1,13 @@
 //! `optimize`: the slow-connect sprag clutch optimiser's command line.
 //!
-//! Thin by design: argument parsing and exit codes live here; every subcommand is one module of
-//! [`cmd`] on top of the library crates; the main job's steps are [`job`], the analyses behind
-//! its recommendation [`decision`]. The modules form no import circle: `cmd` → `job` →
-//! `decision` → `selection` → `shared`. Exit codes: 0 done; 1 done but no feasible
+//! Thin by design: argument parsing, printing and exit codes live here; every subcommand is one
+//! module of [`cmd`] on top of the library crates (the main job and its analyses are the
+//! `workflow` crate). Exit codes: 0 done; 1 done but no feasible
 //! design; 2 bad input or error (the message names the file, key and line and lists every
 //! problem found); 130 the main job was interrupted (SIGINT, SIGTERM or SIGHUP; run the same
 //! command again to resume from the cache).
 
 mod cmd;
-mod decision;
-mod job;
-#[cfg(test)]
-mod layering;
-mod selection;
-mod shared;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -140,7 +133,9 @@ fn main() -> ExitCode {
             // Not `eprintln!`: stderr may be gone (a closed terminal after SIGHUP).
             use std::io::Write as _;
             let _ = writeln!(std::io::stderr(), "optimize: {e:#}");
-            if e.is::<selection::Interrupted>() {
+            if e.downcast_ref::<workflow::Error>()
+                .is_some_and(workflow::Error::is_interrupted)
+            {
                 ExitCode::from(130)
             } else {
                 ExitCode::from(2)

@@ -10,7 +10,8 @@ use model::calibration::{
     CalibrationCase, CalibrationResult, CalibrationSetup, CalibrationTargets, FreeParam,
 };
 
-use crate::shared::{self, read_toml, write_file_atomic};
+use anyhow::Context as _;
+use workflow::shared;
 
 /// The calibration file (`studies/calibration/baseline.toml`).
 #[derive(Debug, serde::Deserialize)]
@@ -195,4 +196,23 @@ fn print_fit(result: &CalibrationResult, seconds: f64) {
             );
         }
     }
+}
+
+/// Reads a TOML file into `T`, naming the file and line on error.
+fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str(&text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+            .unwrap_or(0);
+        anyhow::anyhow!("{}:{line}: {}", path.display(), e.message().trim())
+    })
+}
+
+/// Writes a file atomically: [`reports::atomic::write_atomic`] (temporary file in the same
+/// folder, fsync, rename), the one atomic-write helper of the reports and the binary.
+fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    reports::atomic::write_atomic(path, bytes).map_err(|e| anyhow::anyhow!("{e}"))
 }

@@ -5,10 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use optimizer::clutch::design::Design;
-use optimizer::clutch::problem::ClutchProblem;
-use optimizer::problem::Problem;
 
-use crate::shared::{self, finite_or_null};
+use workflow::shared;
 
 /// What `optimize evaluate --help` says about its input and output lines (shown after the
 /// options).
@@ -117,7 +115,7 @@ pub fn evaluate(
             let v = match slot {
                 Pending::Answer(v) => v,
                 Pending::Design { line, .. } => match rec.next() {
-                    Some(r) => evaluate_answer(&problem, line, &r),
+                    Some(r) => workflow::single::EvaluateAnswer::new(&problem, line, &r).to_json(),
                     // The evaluator returns one record per design; never skip a line.
                     None => serde_json::json!({"line": line, "error": "internal: no result"}),
                 },
@@ -176,25 +174,4 @@ pub fn evaluate(
         c.simulated, c.from_cache, c.screened
     );
     Ok(0)
-}
-
-/// The JSON answer of `optimize evaluate` for one evaluated design.
-fn evaluate_answer(
-    problem: &ClutchProblem,
-    line: usize,
-    r: &optimizer::evaluator::Record<Design>,
-) -> serde_json::Value {
-    let o = &r.outcome;
-    serde_json::json!({
-        "line": line,
-        "design": problem.short_spec(&r.design),
-        "explicit": r.design.explicit_spec(),
-        "source": format!("{:?}", r.source).to_lowercase(),
-        "feasible": o.is_feasible(),
-        "failure": o.failure,
-        "objectives": o.objectives.as_ref().map(|v| problem.objective_names().into_iter().zip(v.iter().copied()).collect::<std::collections::BTreeMap<_, _>>()),
-        "metrics": o.metrics,
-        "margins": o.constraints.iter().map(|c| (c.name.clone(), serde_json::json!({"ok": c.ok, "margin": finite_or_null(c.margin)}))).collect::<serde_json::Map<_, _>>(),
-        "unit_reading": problem.setup.study.unit_reading.tag(),
-    })
 }

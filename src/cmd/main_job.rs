@@ -1,9 +1,14 @@
-//! `optimize STUDY`: the main job's command-line options; the job itself is [`crate::job`].
+//! `optimize STUDY`: the main job's command-line options, its signal handling and what it
+//! prints; the job itself is [`workflow::job`].
 
 use std::path::{Path, PathBuf};
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use anyhow::Result;
 use optimizer::study::StrategyKind;
+use workflow::job::Options;
 
 /// Options of the main job.
 #[derive(Debug, clap::Args)]
@@ -45,22 +50,71 @@ fn default_jobs() -> usize {
         .unwrap_or(1)
 }
 
-impl From<&RunArgs> for crate::job::Options {
-    fn from(a: &RunArgs) -> Self {
-        Self {
-            out: a.out.clone(),
-            jobs: a.jobs,
-            cache_dir: a.cache_dir.clone(),
-            no_cache: a.no_cache,
-            strategy: a.strategy,
-            seed: a.seed,
-            quiet: a.quiet,
+impl RunArgs {
+    /// The library's options for these arguments, stopped by `interrupt`.
+    fn options(&self, interrupt: Arc<AtomicBool>) -> Options {
+        Options {
+            out: self.out.clone(),
+            jobs: self.jobs,
+            cache_dir: self.cache_dir.clone(),
+            no_cache: self.no_cache,
+            strategy: self.strategy,
+            seed: self.seed,
+            quiet: self.quiet,
+            interrupt: Some(interrupt),
         }
     }
 }
 
-/// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
-/// returns the error [`crate::selection::Interrupted`].
+/// The main job ([`workflow::job::run`]) with SIGINT, SIGTERM and SIGHUP stopping it; prints
+/// the recommendation (or the binding constraints) and returns the exit code (0 done, 1 no
+/// feasible design). An interruption is the error [`workflow::Error::Interrupted`].
 pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
-    crate::job::run(path, &args.into())
+    let report = workflow::job::run(path, &args.options(interrupt_flag()))?;
+    let html = report.out_dir.join("report.html");
+    match &report.summary.recommended {
+        Some(rec) => {
+            println!(
+                "recommended design: {} ({}); report: {}",
+                rec.design,
+                rec.explicit,
+                html.display()
+            );
+            Ok(0)
+        }
+        None => {
+            println!("no feasible design. Binding constraints of the evaluated designs:");
+            for b in &report.binding_constraints {
+                println!(
+                    "  {}: binds {} designs, worst margin {:.4}",
+                    b.name, b.designs, b.worst_margin
+                );
+            }
+            println!("report: {}", html.display());
+            Ok(1)
+        }
+    }
+}
+
+/// Set by the handler of SIGINT, SIGTERM and SIGHUP (ctrlc's `termination` feature: a
+/// `kill`, a closed terminal or a batch system's stop end the run as Ctrl-C does, nothing
+/// computed lost); the evaluator stops starting new work when it is set.
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    // A second signal while finishing in-flight work ends the process at once (the cache is
+    // still consistent: every entry is written atomically).
+    let _ = ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        // Not `eprintln!`: after SIGHUP the terminal may be gone, and a failed write must not
+        // panic the handler.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "optimize: interrupted — finishing in-flight evaluations and flushing the cache"
+        );
+    });
+    flag
 }

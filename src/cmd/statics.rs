@@ -4,8 +4,8 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use crate::shared;
-use crate::shared::statics::{TypeStaticsRow, statics_report};
+use workflow::shared;
+use workflow::shared::statics::{TypeStaticsRow, statics_report};
 
 /// `optimize statics STUDY`.
 pub fn statics(path: &Path, json: bool) -> Result<u8> {

@@ -18,7 +18,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context, Result};
 use optimizer::cache::Cache;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
@@ -31,14 +30,14 @@ use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
 use optimizer::study::Study;
 
 use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
-use crate::selection::{
-    Interrupted, feasible_objectives, interrupt_flag, rule, rule_tolerance, select_in_pool,
-    strategy,
-};
+use crate::selection::{feasible_objectives, rule, rule_tolerance, select_in_pool, strategy};
+use crate::{Error, Result};
+
+pub use report::JobReport;
 
 /// The main job's options: plain data, so that the job does not depend on the command line
 /// that fills it (the binary's clap arguments, `cmd::main_job::RunArgs`, convert into it).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default)]
 pub struct Options {
     /// Output folder (`None`: `results/<study name>/`).
     pub out: Option<PathBuf>,
@@ -54,11 +53,15 @@ pub struct Options {
     pub seed: Option<u64>,
     /// No progress output.
     pub quiet: bool,
+    /// Set from outside (a signal handler, a notebook's stop button) to stop the job: the
+    /// evaluator starts no new work, what completed is in the cache, and the job ends with
+    /// [`Error::Interrupted`]. `None`: the job cannot be interrupted.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
-/// The main job. Returns the exit code (0 done, 1 no feasible design); an interrupted run
-/// returns the error [`Interrupted`].
-pub fn run(path: &Path, args: &Options) -> Result<u8> {
+/// The main job: the results set written into the output folder and what it recommends. An
+/// interrupted run returns [`Error::Interrupted`].
+pub fn run(path: &Path, args: &Options) -> Result<JobReport> {
     let problem = crate::shared::problem(path)?;
     let study = &problem.setup.study;
     let rule = rule(&problem)?;
@@ -68,17 +71,22 @@ pub fn run(path: &Path, args: &Options) -> Result<u8> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
     // Before any simulation: an unwritable results folder is found now, not after the work.
-    let out = reports::OutputDir::prepare(&out_dir)
-        .map_err(|e| anyhow::anyhow!("results folder (--out): {e}"))?;
+    let out = reports::OutputDir::prepare(&out_dir).map_err(|cause| Error::Output {
+        context: "results folder (--out)".into(),
+        cause,
+    })?;
     let cache = if args.no_cache {
         None
     } else {
         let dir = Cache::resolve_dir(args.cache_dir.as_deref());
-        Some(Cache::open(&dir).with_context(|| format!("opening the cache {}", dir.display()))?)
+        Some(Cache::open(&dir).map_err(|cause| Error::Cache {
+            path: dir.clone(),
+            cause,
+        })?)
     };
-    let flag = interrupt_flag();
+    let flag = args.interrupt.clone().unwrap_or_default();
     let evaluator = Evaluator::new(&problem, cache, args.jobs)
-        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .map_err(|e| Error::Search(e.to_string()))?
         .with_interrupt(flag.clone())
         .with_progress(optimizer::progress::auto_progress(args.quiet));
     let candidates = space::candidates(study);
@@ -196,23 +204,23 @@ fn search(
         },
         study.unit_reading.tag()
     ));
-    let mut executor = Executor::new(evaluator, strategy).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut executor =
+        Executor::new(evaluator, strategy).map_err(|e| Error::Search(e.to_string()))?;
     if let Some(r) = &study.search.hypervolume_reference {
         executor = executor.with_reference(
             ReferencePoint::new(r.clone())
-                .map_err(|e| anyhow::anyhow!("search.hypervolume_reference: {e}"))?,
+                .map_err(|e| Error::failed("search.hypervolume_reference", e))?,
         );
     }
     let outcome: SearchOutcome<Design> = match executor.run(candidates) {
         Ok(o) => o,
         Err(SearchError::Interrupted(i)) => {
-            return Err(Interrupted(format!(
+            return Err(Error::Interrupted(format!(
                 "interrupted after {} of {} evaluations; everything completed is in the cache — run the same command again to resume",
                 i.completed, i.requested
-            ))
-            .into());
+            )));
         }
-        Err(e) => return Err(anyhow::anyhow!("{e}")),
+        Err(e) => return Err(Error::Search(e.to_string())),
     };
     for w in &outcome.warnings {
         eprintln!("optimize: warning: {w}");
@@ -399,11 +407,10 @@ fn analyse(
         eprintln!("optimize: warning: {w}");
     }
     if flag.load(Ordering::SeqCst) {
-        return Err(Interrupted(
+        return Err(Error::Interrupted(
             "interrupted; everything completed is in the cache — run the same command again to resume"
                 .to_owned(),
-        )
-        .into());
+        ));
     }
 
     Ok(Analyses {

@@ -1,10 +1,9 @@
 //! The report: its input (plain data for `reports`: tables of the evaluations and the statics,
-//! traces, the calibration, the recommendation and the analyses), the files it writes, and the
-//! line the main job prints.
+//! traces, the calibration, the recommendation and the analyses), the files it writes, and
+//! the job's answer ([`JobReport`]).
 
 use std::path::PathBuf;
 
-use anyhow::Result;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::evaluator::Source;
@@ -17,50 +16,85 @@ use super::recommendation::recommend;
 use super::summary::summary;
 use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
 use crate::shared::statics::{StaticsReport, TypeStaticsRow};
+use crate::{Error, Result};
 
-/// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`
-/// and prints the recommendation; returns the exit code (0 done, 1 no feasible design).
-pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<u8> {
+/// What the main job answers: where its results set is, the typed content of its
+/// `summary.json` (the recommendation, its reasons and the analyses) and, without a feasible
+/// design, the constraints that bound the evaluated designs.
+#[derive(Debug, Clone)]
+pub struct JobReport {
+    /// The results folder (report.html, summary.json, tables, plots).
+    pub out_dir: PathBuf,
+    /// The files written, with their paths.
+    pub files: Vec<PathBuf>,
+    /// What `summary.json` holds.
+    pub summary: optimizer::summary::Summary,
+    /// Without a feasible design: each constraint that binds an evaluated design, with the
+    /// number of designs it binds and its worst margin (name order). Empty otherwise.
+    pub binding_constraints: Vec<BindingConstraint>,
+}
+
+/// A constraint that keeps evaluated designs infeasible (see [`JobReport`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BindingConstraint {
+    /// The constraint's name (`study::CONSTRAINT_NAMES`).
+    pub name: String,
+    /// Designs it binds.
+    pub designs: usize,
+    /// Its worst relative margin among them (< 0).
+    pub worst_margin: f64,
+}
+
+impl JobReport {
+    /// Whether the job found a feasible design to recommend.
+    pub fn has_recommendation(&self) -> bool {
+        self.summary.recommended.is_some()
+    }
+}
+
+/// Step 4: writes the report (summary.json, tables, plots, report.md/.html) into `out_dir`;
+/// returns what it recommends.
+pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<JobReport> {
     let out_dir = out.path();
     let outcome = r.outcome;
     let mut rec = recommend(r);
     let summary = summary(r, rec.entry.take());
     let input = report_input(r, rec, summary)?;
-    let written =
-        reports::write_set(&input, out).map_err(|e| anyhow::anyhow!("writing the results: {e}"))?;
+    let written = reports::write_set(&input, out).map_err(|cause| Error::Output {
+        context: "writing the results".into(),
+        cause,
+    })?;
     for s in &written.skipped_plots {
         eprintln!("optimize: plot {} skipped: {}", s.file_name, s.reason);
     }
     for w in &written.warnings {
         eprintln!("optimize: warning: {w}");
     }
-    match &input.summary.recommended {
-        Some(rec) => {
-            println!(
-                "recommended design: {} ({}); report: {}",
-                rec.design,
-                rec.explicit,
-                out_dir.join("report.html").display()
-            );
-            Ok(0)
-        }
-        None => {
-            println!("no feasible design. Binding constraints of the evaluated designs:");
-            let mut worst: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
-            for r in &outcome.records {
-                if let Some(bc) = r.record.outcome.binding_constraint().filter(|c| !c.ok) {
-                    let e = worst.entry(bc.name.clone()).or_insert((0, f64::INFINITY));
-                    e.0 += 1;
-                    e.1 = e.1.min(bc.margin);
-                }
+    let mut binding_constraints = Vec::new();
+    if input.summary.recommended.is_none() {
+        let mut worst: std::collections::BTreeMap<String, (usize, f64)> = Default::default();
+        for r in &outcome.records {
+            if let Some(bc) = r.record.outcome.binding_constraint().filter(|c| !c.ok) {
+                let e = worst.entry(bc.name.clone()).or_insert((0, f64::INFINITY));
+                e.0 += 1;
+                e.1 = e.1.min(bc.margin);
             }
-            for (k, (n, m)) in worst {
-                println!("  {k}: binds {n} designs, worst margin {m:.4}");
-            }
-            println!("report: {}", out_dir.join("report.html").display());
-            Ok(1)
         }
+        binding_constraints = worst
+            .into_iter()
+            .map(|(name, (designs, worst_margin))| BindingConstraint {
+                name,
+                designs,
+                worst_margin,
+            })
+            .collect();
     }
+    Ok(JobReport {
+        out_dir: out_dir.to_path_buf(),
+        files: written.files,
+        summary: input.summary,
+        binding_constraints,
+    })
 }
 
 /// Traces of the baseline and the recommendation (run with a time history through the

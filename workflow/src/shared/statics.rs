@@ -4,11 +4,11 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{Context, Result};
 use optimizer::clutch::setup::ClutchSetup;
 use serde::Serialize;
 
 use super::units_note;
+use crate::{Error, Result};
 
 /// Statics of every type of a study: what `optimize statics --json` prints and the report's
 /// statics table reads. Fields are declared in alphabetical order so that the JSON keys keep
@@ -170,9 +170,12 @@ pub fn statics_report(setup: &ClutchSetup) -> Result<StaticsReport> {
     let mut types = Vec::new();
     for entry in setup.catalog.types() {
         let st = constraints::statics::type_statics(&entry.sprag, clutch)
-            .with_context(|| format!("statics of type {}", entry.sprag.name))?;
+            .map_err(|e| Error::failed(format!("statics of type {}", entry.sprag.name), e))?;
         let long_only_capacity = if entry.is_long {
-            constraints::statics::capacity_table(&entry.sprag, clutch)?
+            constraints::statics::capacity_table(&entry.sprag, clutch)
+                .map_err(|e| {
+                    Error::failed(format!("capacity table of type {}", entry.sprag.name), e)
+                })?
                 .into_iter()
                 .map(|r| CapacityJson {
                     capacity_n_m: r.capacity_n_m,

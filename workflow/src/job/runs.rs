@@ -5,7 +5,6 @@
 //! evaluation; they are made before the report is written, so an interruption here resumes
 //! like one in the search.
 
-use anyhow::Result;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::{ClutchProblem, LiftoffTested, Traced};
 use optimizer::evaluator::Evaluator;
@@ -13,7 +12,7 @@ use optimizer::problem::{Outcome, Problem, Unscreened};
 use optimizer::search::SearchOutcome;
 
 use super::Choice;
-use crate::selection::Interrupted;
+use crate::{Error, Result};
 
 /// What the report shows besides the search's records.
 pub(super) struct ReportRuns {
@@ -140,7 +139,7 @@ fn evaluate<P: Problem<Design = Design>>(
     )
     .with_interrupt(evaluator.interrupt_flag().clone());
     let records = ev.evaluate(designs).map_err(|e| {
-        Interrupted(format!(
+        Error::Interrupted(format!(
             "interrupted while running the report's designs ({e}); everything completed is in the cache — run the same command again to resume"
         ))
     })?;

@@ -24,7 +24,6 @@ use std::sync::Arc;
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::Result;
 use optimizer::cache::Cache;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
@@ -38,7 +37,8 @@ use optimizer::rule::SelectionRule;
 use optimizer::search::{Executor, SearchError, Strategy};
 use rayon::prelude::*;
 
-use crate::selection::{Interrupted, pick};
+use crate::selection::pick;
+use crate::{Error, Result};
 
 /// What the rule recommends under one set of inputs.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,20 +94,19 @@ impl Searcher<'_> {
     pub fn answer(&self, problem: &ClutchProblem) -> Result<Answered> {
         let ev = Evaluator::with_pool(problem, self.cache.clone(), self.pool.clone())
             .with_interrupt(self.flag.clone());
-        let mut ex = Executor::new(&ev, self.strategy).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut ex = Executor::new(&ev, self.strategy).map_err(|e| Error::Search(e.to_string()))?;
         if let Some(r) = &self.reference {
             ex = ex.with_reference(r.clone());
         }
         let outcome = match ex.run(self.candidates) {
             Ok(o) => o,
             Err(SearchError::Interrupted(i)) => {
-                return Err(Interrupted(format!(
+                return Err(Error::Interrupted(format!(
                     "interrupted during the robustness and sensitivity searches ({} of {} evaluations of one search); everything completed is in the cache — run the same command again to resume",
                     i.completed, i.requested
-                ))
-                .into());
+                )));
             }
-            Err(e) => return Err(anyhow::anyhow!("{e}")),
+            Err(e) => return Err(Error::Search(e.to_string())),
         };
         {
             let mut c = self.counts.lock().unwrap_or_else(|e| e.into_inner());
@@ -155,7 +154,7 @@ impl Searcher<'_> {
             .with_interrupt(self.flag.clone());
         let baseline = Design::baseline(p.setup.study.clutch.sprag_count);
         let records = ev.evaluate(&[baseline]).map_err(|e| {
-            Interrupted(format!(
+            Error::Interrupted(format!(
                 "interrupted ({e}); everything completed is in the cache — run the same command again to resume"
             ))
         })?;
@@ -306,10 +305,7 @@ pub fn inputs(
         Ok(out)
     } else {
         problems.sort();
-        Err(anyhow::anyhow!(
-            "{}",
-            optimizer::study::StudyError { problems }
-        ))
+        Err(Error::Study(optimizer::study::StudyError { problems }))
     }
 }
 
@@ -640,7 +636,7 @@ fn build_outcome(
     let ev = Evaluator::with_pool(&full, searcher.cache.clone(), searcher.pool.clone())
         .with_interrupt(searcher.flag.clone());
     let records = ev.evaluate(&[build]).map_err(|e| {
-        Interrupted(format!(
+        Error::Interrupted(format!(
             "interrupted during the manufacturing scatter ({e}); everything completed is in the cache — run the same command again to resume"
         ))
     })?;
@@ -653,5 +649,10 @@ fn build_outcome(
         .into_iter()
         .next()
         .map(|r| r.outcome)
-        .ok_or_else(|| anyhow::anyhow!("internal: the evaluator returned no record for a build"))
+        .ok_or_else(|| {
+            Error::failed(
+                "scatter build",
+                "internal: the evaluator returned no record",
+            )
+        })
 }

@@ -1,6 +1,6 @@
-//! The root crate's import order, as a test: ARCHITECTURE.md documents `cmd` → `job` →
-//! `decision` → `selection` → `shared` (each module may use the ones after it, never one before
-//! it), and within a folder of modules (`job/`) no two sibling files may import each other in a
+//! The workflow crate's import order, as a test: ARCHITECTURE.md documents `job` → `decision`
+//! → `selection` → `single` → `shared` (each module may use the ones after it, never one before it; the
+//! crate root's `Error` and `Result` are for all), and within a folder of modules (`job/`) no two sibling files may import each other in a
 //! circle. The test reads the `crate::…` and `super::…` paths of `src/**/*.rs` (comments
 //! skipped), so a new import against the order fails here rather than in review.
 
@@ -8,7 +8,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The documented order, from the top (may import everything below) to the bottom.
-const LAYERS: [&str; 5] = ["cmd", "job", "decision", "selection", "shared"];
+const LAYERS: [&str; 5] = ["job", "decision", "selection", "single", "shared"];
+
+/// Items of the crate root that every module may use.
+const ROOT_ITEMS: [&str; 2] = ["Error", "Result"];
 
 /// Every `.rs` file under `dir`, sorted.
 fn rust_files(dir: &Path) -> Vec<PathBuf> {
@@ -60,13 +63,13 @@ fn names_after(code: &str, prefix: &str) -> BTreeSet<String> {
         .collect()
 }
 
-/// The top-level module a file of `src/` belongs to (`None` for `main.rs`, which wires them
+/// The top-level module a file of `src/` belongs to (`None` for `lib.rs`, which declares them
 /// all, and for this file).
 fn top_module(src: &Path, file: &Path) -> Option<String> {
     let rel = file.strip_prefix(src).ok()?;
     let first = rel.components().next()?.as_os_str().to_str()?;
     let name = first.strip_suffix(".rs").unwrap_or(first);
-    (name != "main" && name != "layering").then(|| name.to_string())
+    (name != "lib" && name != "layering").then(|| name.to_string())
 }
 
 /// Violations of the order: `file imports crate::module`, where the module is not below the
@@ -91,6 +94,9 @@ fn order_violations(src: &Path) -> Vec<String> {
             continue;
         };
         for used in names_after(&code, "crate::") {
+            if ROOT_ITEMS.contains(&used.as_str()) {
+                continue;
+            }
             match rank(&used) {
                 Some(r) if r > own_rank || used == own => {}
                 Some(_) => out.push(format!(
@@ -160,7 +166,7 @@ fn modules_import_only_below_them_in_the_documented_order() {
     let bad = order_violations(&src);
     assert!(
         bad.is_empty(),
-        "imports against `cmd → job → decision → selection → shared`:\n{}",
+        "imports against `job → decision → selection → single → shared`:\n{}",
         bad.join("\n")
     );
 }

@@ -1,53 +1,13 @@
 //! What the main job and its analyses share about choosing: the study's strategy and rule,
-//! the near-front pool the rule chooses from, the rule's pick, and the interrupt flag (SIGINT,
-//! SIGTERM, SIGHUP) with the error an interrupted search ends in.
+//! the near-front pool the rule chooses from and the rule's pick.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-use anyhow::Result;
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::pareto::near_front;
 use optimizer::rule::{Candidate, Selection, SelectionRule};
 use optimizer::search::{SearchOutcome, Strategy};
 
-/// Set by the handler of SIGINT, SIGTERM and SIGHUP (ctrlc's `termination` feature: a
-/// `kill`, a closed terminal or a batch system's stop end the run as Ctrl-C does, nothing
-/// computed lost); the evaluator stops starting new work when it is set.
-pub fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    // A second signal while finishing in-flight work ends the process at once (the cache is
-    // still consistent: every entry is written atomically).
-    let _ = ctrlc::set_handler(move || {
-        if f.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        // Not `eprintln!`: after SIGHUP the terminal may be gone, and a failed write must not
-        // panic the handler.
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "optimize: interrupted — finishing in-flight evaluations and flushing the cache"
-        );
-    });
-    flag
-}
-
-/// The main job stopped on SIGINT, SIGTERM or SIGHUP: what was completed is in the cache and
-/// running the same command again resumes. `main` exits with 130 (the shell's code for
-/// SIGINT) for this error, whichever of the three signals it was.
-#[derive(Debug)]
-pub struct Interrupted(pub String);
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Interrupted {}
+use crate::{Error, Result};
 
 /// The search strategy the study declares, with the command line's overrides.
 pub fn strategy(
@@ -60,7 +20,8 @@ pub fn strategy(
 
 /// The study's declared rule, checked against the problem's objectives.
 pub fn rule(problem: &ClutchProblem) -> Result<SelectionRule> {
-    optimizer::clutch::plan::rule(problem).map_err(|e| anyhow::anyhow!("{e}"))
+    optimizer::clutch::plan::rule(problem)
+        .map_err(|p| Error::Study(optimizer::study::StudyError { problems: vec![p] }))
 }
 
 /// The relative tolerance of a lexicographic rule (0 for the other criteria): the ε of the
@@ -94,7 +55,7 @@ pub fn select_in_pool(
         .as_ref()
         .map(|h| h.reference_point.clone());
     rule.select(names, &cands, reference.as_ref())
-        .map_err(|e| anyhow::anyhow!("rule: {e}"))
+        .map_err(|e| Error::failed("rule", e))
 }
 
 /// The rule's pick from a search: the selection (ids are indices into `outcome.records`) and
