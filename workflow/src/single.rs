@@ -154,20 +154,14 @@ impl SimulateReport {
         run: Option<&RunResult>,
         wall_ms: f64,
     ) -> Self {
-        let reason_of = |name: &str| -> Option<String> {
-            outcome.detail["reasons"][name].as_str().map(str::to_owned)
-        };
         let infeasible: Vec<String> = outcome
             .constraints
             .iter()
             .filter(|c| !c.ok)
-            .map(|c| {
-                let why = reason_of(&c.name).unwrap_or_default();
-                format!("{} (margin {:.4}): {why}", c.name, c.margin)
-            })
+            .map(|c| format!("{} (margin {:.4}): {}", c.name, c.margin, c.reason))
             .collect();
         let reason = match (&outcome.failure, infeasible.is_empty()) {
-            (Some(f), _) => Some(f.clone()),
+            (Some(f), _) => Some(f.message.clone()),
             (None, false) => Some(format!("infeasible: {}", infeasible.join("; "))),
             (None, true) => None,
         };
@@ -178,7 +172,7 @@ impl SimulateReport {
                 let report = ConstraintReport {
                     ok: c.ok,
                     margin: c.margin,
-                    detail: reason_of(&c.name),
+                    detail: (!c.reason.is_empty()).then(|| c.reason.clone()),
                 };
                 (c.name.clone(), report)
             })
@@ -324,7 +318,7 @@ impl EvaluateAnswer {
             explicit: r.design.explicit_spec(),
             source: format!("{:?}", r.source).to_lowercase(),
             feasible: o.is_feasible(),
-            failure: o.failure.clone(),
+            failure: o.failure_message().map(str::to_owned),
             objectives: o.objectives.as_ref().map(|v| {
                 problem
                     .objective_names()

@@ -44,7 +44,9 @@ enum EntryKind {
 }
 
 /// Version of the entry format and of the key derivation; bump it to invalidate every entry.
-pub const CACHE_FORMAT_VERSION: u32 = 1;
+/// 2: an outcome's failure is typed (`problem::Failure`) and each constraint carries its
+/// reason.
+pub const CACHE_FORMAT_VERSION: u32 = 2;
 
 /// Environment variable naming the default cache directory.
 pub const CACHE_DIR_ENV: &str = "OPTIMIZE_CACHE_DIR";
@@ -525,7 +527,10 @@ pub(crate) mod tests {
         let text = fs::read_to_string(cache.entry_path(&other)).unwrap();
         fs::write(
             cache.entry_path(&other),
-            text.replace("\"format_version\":1", "\"format_version\":99"),
+            text.replace(
+                &format!("\"format_version\":{CACHE_FORMAT_VERSION}"),
+                "\"format_version\":99",
+            ),
         )
         .unwrap();
         assert!(matches!(cache.get(&other), Lookup::Corrupt { .. }));

@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cache::{Cache, CacheKey, Lookup, canonical_json};
-use crate::problem::{Outcome, Problem};
+use crate::problem::{FailureKind, Outcome, Problem};
 use crate::progress::{Progress, SilentProgress};
 
 /// Where a record's outcome came from.
@@ -338,10 +338,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
     fn screen_one(&self, design: &P::Design) -> Option<Outcome> {
         let screened = catch_unwind(AssertUnwindSafe(|| self.problem.screen(design)))
             .unwrap_or_else(|p| {
-                Some(Outcome::failed(format!(
-                    "screen panicked: {}",
-                    panic_text(&p)
-                )))
+                Some(Outcome::failed(
+                    FailureKind::Panicked,
+                    format!("screen panicked: {}", panic_text(&p)),
+                ))
             });
         screened.map(|mut o| {
             // Screening never yields results: the design must not reach the Pareto front.
@@ -386,9 +386,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                         }
                         Err((k, why)) => (
                             k,
-                            Prescreen::Rejected(Outcome::failed(format!(
-                                "design cannot be serialised: {why}"
-                            ))),
+                            Prescreen::Rejected(Outcome::failed(
+                                FailureKind::Invalid,
+                                format!("design cannot be serialised: {why}"),
+                            )),
                         ),
                     };
                     let pass = passing.fetch_add(
@@ -553,7 +554,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                 // Every slot is filled: `completed == unique.len()`.
                 let (outcome, source) = results[slot].clone().unwrap_or_else(|| {
                     (
-                        Outcome::failed("internal: missing result"),
+                        Outcome::failed(FailureKind::Invalid, "internal: missing result"),
                         Source::Simulated,
                     )
                 });
@@ -589,7 +590,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                     "design {:?} cannot be serialised: {why}",
                     designs[*i]
                 ));
-                let o = Outcome::failed(format!("design cannot be serialised: {why}"));
+                let o = Outcome::failed(
+                    FailureKind::Invalid,
+                    format!("design cannot be serialised: {why}"),
+                );
                 self.counters.screened.fetch_add(1, Ordering::Relaxed);
                 self.counters.classify(&o);
                 results[slot] = Some((o, Source::Screened));
@@ -648,7 +652,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
     fn simulate(&self, design: &P::Design) -> Outcome {
         let mut outcome = catch_unwind(AssertUnwindSafe(|| self.problem.evaluate(design)))
             .unwrap_or_else(|p| {
-                Outcome::failed(format!("simulation panicked: {}", panic_text(&p)))
+                Outcome::failed(
+                    FailureKind::Panicked,
+                    format!("simulation panicked: {}", panic_text(&p)),
+                )
             });
         outcome.sanitise(self.objective_count);
         outcome
@@ -873,16 +880,14 @@ mod tests {
         assert!(
             recs[0]
                 .outcome
-                .failure
-                .as_ref()
+                .failure_message()
                 .unwrap()
                 .contains("panicked")
         );
         assert!(
             recs[1]
                 .outcome
-                .failure
-                .as_ref()
+                .failure_message()
                 .unwrap()
                 .contains("not finite")
         );
@@ -921,13 +926,7 @@ mod tests {
         assert!(designs.iter().any(|d| toy.screen(d).is_some()));
         // A panicking design is a failed evaluation, not a crash.
         let last = first.last().unwrap();
-        assert!(
-            last.outcome
-                .failure
-                .as_deref()
-                .unwrap()
-                .contains("panicked")
-        );
+        assert!(last.outcome.failure_message().unwrap().contains("panicked"));
         let calls = toy.calls();
         let warm = Evaluator::new(&full, Some(Cache::open(&dir).unwrap()), 2).unwrap();
         let second = warm.evaluate(&designs).unwrap();

@@ -448,7 +448,7 @@ mod tests {
             ok(1.0, 2.0),
             bad(0.0, -0.5), // dominates everything but infeasible
             ok(2.0, 1.0),
-            Outcome::failed("x"),
+            Outcome::failed(crate::problem::FailureKind::NoValue, "x"),
             ok(3.0, 3.0),
             bad(0.0, -0.1),
         ];
@@ -551,7 +551,7 @@ mod tests {
             let outcomes: Vec<Outcome> = pts.iter().zip(&flags).map(|(p, f)| match f {
                 0 => Outcome::new(p.clone(), vec![ConstraintMargin::new("c", 0.5)]),
                 1 => Outcome::new(p.clone(), vec![ConstraintMargin::new("c", -0.5)]),
-                _ => Outcome::failed("x"),
+                _ => Outcome::failed(crate::problem::FailureKind::NoValue, "x"),
             }).collect();
             let refs: Vec<&Outcome> = outcomes.iter().collect();
             let r = rank_outcomes(&refs);

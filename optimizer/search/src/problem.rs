@@ -119,6 +119,9 @@ pub struct ConstraintMargin {
     pub margin: f64,
     /// Whether the constraint is satisfied (normally `margin >= 0`).
     pub ok: bool,
+    /// The check's verdict in words (what was compared with what); empty when it gave none.
+    #[serde(default)]
+    pub reason: String,
 }
 
 impl ConstraintMargin {
@@ -128,7 +131,64 @@ impl ConstraintMargin {
             name: name.into(),
             margin,
             ok: margin >= 0.0,
+            reason: String::new(),
         }
+    }
+
+    /// The same margin with its reason in words (builder style).
+    pub fn with_reason(mut self, reason: impl Into<String>) -> Self {
+        self.reason = reason.into();
+        self
+    }
+}
+
+/// What kind of failure an evaluation ended in: what code branches on, apart from the message
+/// a user reads.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FailureKind {
+    /// The problem rejected the design's inputs before running: no run was made (e.g. the
+    /// engine refuses a free play the sprag cannot take up).
+    RejectedInputs,
+    /// The run started and failed; `cause` is the problem's own name for why (e.g. the
+    /// engine's `no_lock_up`).
+    Run {
+        /// The problem's name of the failure site.
+        cause: String,
+    },
+    /// The run completed without a usable value for an objective or a constraint (missing,
+    /// not finite, or the wrong number of them).
+    NoValue,
+    /// The screen or the simulation panicked (caught by the evaluator).
+    Panicked,
+    /// The design could not be set up or stored (its layout, its serialisation, an internal
+    /// error).
+    Invalid,
+}
+
+/// Why an evaluation produced no result: its kind and the message a user reads.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Failure {
+    /// What code branches on.
+    #[serde(flatten)]
+    pub kind: FailureKind,
+    /// What a user reads.
+    pub message: String,
+}
+
+impl Failure {
+    /// A failure of `kind` with its message.
+    pub fn new(kind: FailureKind, message: impl Into<String>) -> Self {
+        Self {
+            kind,
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
     }
 }
 
@@ -144,7 +204,7 @@ pub struct Outcome {
     pub constraints: Vec<ConstraintMargin>,
     /// Why the evaluation failed, if it did (a failed run is data, not a crash).
     #[serde(default)]
-    pub failure: Option<String>,
+    pub failure: Option<Failure>,
     /// Named scalar metrics (e.g. `"long_count"`) used by tie-breaks and reports.
     #[serde(default)]
     pub metrics: BTreeMap<String, f64>,
@@ -177,15 +237,20 @@ impl Outcome {
         }
     }
 
-    /// A failed evaluation with its reason.
-    pub fn failed(reason: impl Into<String>) -> Self {
+    /// A failed evaluation of `kind` with its message.
+    pub fn failed(kind: FailureKind, message: impl Into<String>) -> Self {
         Self {
             objectives: None,
             constraints: Vec::new(),
-            failure: Some(reason.into()),
+            failure: Some(Failure::new(kind, message)),
             metrics: BTreeMap::new(),
             detail: serde_json::Value::Null,
         }
+    }
+
+    /// The failure's message, if the evaluation failed.
+    pub fn failure_message(&self) -> Option<&str> {
+        self.failure.as_ref().map(|f| f.message.as_str())
     }
 
     /// Adds a named metric (builder style).
@@ -255,7 +320,7 @@ impl Outcome {
         if let Some(r) = &reason {
             self.objectives = None;
             self.constraints.retain(|c| c.margin.is_finite());
-            self.failure = Some(r.clone());
+            self.failure = Some(Failure::new(FailureKind::NoValue, r.clone()));
         }
         reason
     }
@@ -272,8 +337,8 @@ mod tests {
         let violated = Outcome::new(vec![1.0, 2.0], vec![ConstraintMargin::new("a", -0.1)]);
         assert!(!violated.is_feasible());
         assert!(!violated.is_failed());
-        assert!(!Outcome::failed("diverged").is_feasible());
-        assert!(Outcome::failed("diverged").is_failed());
+        assert!(!Outcome::failed(FailureKind::NoValue, "diverged").is_feasible());
+        assert!(Outcome::failed(FailureKind::NoValue, "diverged").is_failed());
         assert!(!Outcome::rejected(vec![]).is_feasible());
     }
 

@@ -123,7 +123,12 @@ impl Problem for Toy {
         }
         let [x1, x2] = self.x(d);
         if (x1 - 0.5).powi(2) + (x2 - 0.5).powi(2) < 0.06f64.powi(2) {
-            return Outcome::failed("toy simulation diverged");
+            return Outcome::failed(
+                crate::problem::FailureKind::Run {
+                    cause: "diverged".into(),
+                },
+                "toy simulation diverged",
+            );
         }
         let limit = 0.1 * self.unknowns[1];
         let [f1, f2] = self.objectives(d);

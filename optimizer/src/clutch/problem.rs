@@ -26,7 +26,7 @@ use model::engine::{
     self, ChainCompliance, ClutchModel, EngineParams, Layout, RunResult, Scenario, SolverSettings,
 };
 
-use crate::problem::{ConstraintMargin, Outcome, Problem};
+use crate::problem::{ConstraintMargin, FailureKind, Outcome, Problem};
 use crate::study::{Problem as StudyProblem, Proposal, StudyError, parameter_table};
 
 use super::design::Design;
@@ -240,7 +240,7 @@ impl ClutchProblem {
     pub fn evaluate_run(&self, design: &Design, trace: bool) -> (Outcome, Option<RunResult>) {
         let slots = match self.slot_indices(design) {
             Ok(s) => s,
-            Err(e) => return (Outcome::failed(e), None),
+            Err(e) => return (Outcome::failed(FailureKind::Invalid, e), None),
         };
         // The static checks do not depend on the start angle: taken (or made) once.
         let taken = self
@@ -274,7 +274,16 @@ impl ClutchProblem {
     /// baseline clutch's outcome it says whether the engine accepts this clutch at all (e.g.
     /// not a free play the baseline sprag cannot take up).
     pub fn rejected_inputs(outcome: &Outcome) -> Option<&str> {
-        outcome.failure.as_deref()?.strip_prefix(ENGINE_REJECTED)
+        let f = outcome
+            .failure
+            .as_ref()
+            .filter(|f| f.kind == FailureKind::RejectedInputs)?;
+        // The kind decides; the prefix only words the message for a reader.
+        Some(
+            f.message
+                .strip_prefix(ENGINE_REJECTED)
+                .unwrap_or(&f.message),
+        )
     }
 
     /// Metrics every outcome carries, whatever happened.
@@ -298,6 +307,7 @@ impl ClutchProblem {
             name: name.to_string(),
             margin: check.margin,
             ok: check.ok && check.margin.is_finite(),
+            reason: String::new(),
         }
     }
 
@@ -334,6 +344,7 @@ impl ClutchProblem {
                         name: name.to_string(),
                         margin: f64::NAN,
                         ok: false,
+                        reason: String::new(),
                     },
                     format!("could not evaluate: {e}"),
                 ),
@@ -359,6 +370,7 @@ impl ClutchProblem {
                     name: "pce".into(),
                     margin,
                     ok: margin >= -model::statics::MARGIN_TOLERANCE && margin.is_finite(),
+                    reason: String::new(),
                 },
                 format!(
                     "smallest margin to the limit attitude during the run {min:.4} (slot {slot}), required {:.4}",
@@ -379,6 +391,7 @@ impl ClutchProblem {
                     name: "strength_hertz".into(),
                     margin,
                     ok: margin >= 0.0,
+                    reason: String::new(),
                 },
                 format!(
                     "peak Hertz pressure {:.0} MPa at the peak elastic force (slot {slot}; {:.0} MPa with the lumped damping force) against {:.0} MPa",
@@ -423,7 +436,8 @@ impl ClutchProblem {
         let run = match self.simulate_in(design, trace, scenario) {
             Ok(r) => r,
             Err(e) => {
-                let mut o = Outcome::failed(format!("{ENGINE_REJECTED}{e}"));
+                let mut o =
+                    Outcome::failed(FailureKind::RejectedInputs, format!("{ENGINE_REJECTED}{e}"));
                 o.metrics = self.design_metrics(design);
                 return (o, None);
             }
@@ -453,27 +467,31 @@ impl ClutchProblem {
             }
         }
         let first_load: Vec<Option<f64>> = run.sprags.iter().map(|s| s.first_load_time_s).collect();
-        let detail = |checks: &[(ConstraintMargin, String)]| {
-            serde_json::json!({
-                "reasons": reasons(checks),
-                "first_load_time_s": first_load,
-                "min_limit_margin": run.sprags.iter().map(|s| s.min_limit_margin).collect::<Vec<_>>(),
-                "peak_normal_force_n": run.sprags.iter().map(|s| s.peak_normal_force_n).collect::<Vec<_>>(),
-                "limit_episodes": run.sprags.iter().map(|s| s.limit_episodes).collect::<Vec<_>>(),
-                "unit_reading": run.unit_reading,
-            })
-        };
+        let detail = serde_json::json!({
+            "first_load_time_s": first_load,
+            "min_limit_margin": run.sprags.iter().map(|s| s.min_limit_margin).collect::<Vec<_>>(),
+            "peak_normal_force_n": run.sprags.iter().map(|s| s.peak_normal_force_n).collect::<Vec<_>>(),
+            "limit_episodes": run.sprags.iter().map(|s| s.limit_episodes).collect::<Vec<_>>(),
+            "unit_reading": run.unit_reading,
+        });
         checks.extend(self.dynamic_checks(&run));
         self.add_first_stage_check(&mut checks, &run);
         if run.failed {
+            let cause = match run.status {
+                model::engine::RunStatus::Failed { kind, .. } => kind.name(),
+                _ => "unknown",
+            };
             let mut o = Outcome::failed(
+                FailureKind::Run {
+                    cause: cause.to_owned(),
+                },
                 run.reason
                     .clone()
                     .unwrap_or_else(|| "the run failed".to_string()),
             );
-            o.constraints = checks.iter().map(|(c, _)| c.clone()).collect();
+            o.constraints = with_reasons(&checks);
             o.metrics = metrics;
-            o.detail = detail(&checks);
+            o.detail = detail.clone();
             return (o, Some(run));
         }
         let objectives: Option<Vec<f64>> = self
@@ -482,17 +500,18 @@ impl ClutchProblem {
             .map(|n| Self::metric_value(&run, n))
             .collect();
         let mut o = match objectives {
-            Some(obj) => Outcome::new(obj, checks.iter().map(|(c, _)| c.clone()).collect()),
+            Some(obj) => Outcome::new(obj, with_reasons(&checks)),
             None => {
                 let mut o = Outcome::failed(
+                    FailureKind::NoValue,
                     "the run produced no value for an objective (no lock-up or no synchronisation)",
                 );
-                o.constraints = checks.iter().map(|(c, _)| c.clone()).collect();
+                o.constraints = with_reasons(&checks);
                 o
             }
         };
         o.metrics = metrics;
-        o.detail = detail(&checks);
+        o.detail = detail;
         (o, Some(run))
     }
 
@@ -534,7 +553,7 @@ fn worst_over_angles(
     if let Some(i) = runs.iter().position(|(o, _)| o.objectives.is_none()) {
         let (mut o, run) = runs.swap_remove(i);
         if let Some(f) = &mut o.failure {
-            *f = format!("{f} (start angle {:.3} rad)", angles[i]);
+            f.message = format!("{} (start angle {:.3} rad)", f.message, angles[i]);
         }
         with_angles(&mut o, angles[i]);
         return (o, run);
@@ -570,14 +589,12 @@ fn worst_over_angles(
     (o, run)
 }
 
-/// Human reasons of the checks, kept in the outcome's detail.
-fn reasons(checks: &[(ConstraintMargin, String)]) -> serde_json::Value {
-    serde_json::Value::Object(
-        checks
-            .iter()
-            .map(|(c, why)| (c.name.clone(), serde_json::Value::String(why.clone())))
-            .collect(),
-    )
+/// The checks' margins, each with its reason in words.
+fn with_reasons(checks: &[(ConstraintMargin, String)]) -> Vec<ConstraintMargin> {
+    checks
+        .iter()
+        .map(|(c, why)| c.clone().with_reason(why.clone()))
+        .collect()
 }
 
 impl Problem for ClutchProblem {
@@ -626,7 +643,7 @@ impl Problem for ClutchProblem {
     fn screen(&self, design: &Design) -> Option<Outcome> {
         let slots = match self.slot_indices(design) {
             Ok(s) => s,
-            Err(e) => return Some(Outcome::failed(e)),
+            Err(e) => return Some(Outcome::failed(FailureKind::Invalid, e)),
         };
         let checks = self.static_checks(&slots);
         if checks.iter().all(|(c, _)| c.ok) {
@@ -636,9 +653,8 @@ impl Problem for ClutchProblem {
                 .insert(slots, checks);
             return None;
         }
-        let mut o = Outcome::rejected(checks.iter().map(|(c, _)| c.clone()).collect());
+        let mut o = Outcome::rejected(with_reasons(&checks));
         o.metrics = self.design_metrics(design);
-        o.detail = serde_json::json!({ "reasons": reasons(&checks) });
         Some(o)
     }
 
@@ -764,7 +780,7 @@ impl Problem for LiftoffTested<'_> {
         let p = self.problem;
         let layout = match p.layout(design) {
             Ok(l) => l,
-            Err(e) => return Outcome::failed(e),
+            Err(e) => return Outcome::failed(FailureKind::Invalid, e),
         };
         let clutch = ClutchModel::from_installed(p.setup.clutch(), &p.compliance);
         match engine::liftoff_test(
@@ -779,7 +795,7 @@ impl Problem for LiftoffTested<'_> {
                 o.detail = serde_json::json!({ "liftoff": r });
                 o
             }
-            Err(e) => Outcome::failed(e.to_string()),
+            Err(e) => Outcome::failed(FailureKind::RejectedInputs, e.to_string()),
         }
     }
 }

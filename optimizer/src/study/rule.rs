@@ -42,8 +42,14 @@ fn parse(r: &mut Reader, rule: &toml::Table, objectives: &Objectives) -> Option<
                 Ok(()) => Some(parsed),
                 Err(RuleError::Invalid(list)) => {
                     for p in list {
-                        let key = rule_key(rule, &p);
-                        r.bad(&key, p);
+                        // At the key the problem is about; at `rule` when that key is absent
+                        // (a required key missing).
+                        let key = if rule.contains_key(&p.key) {
+                            join("rule", &p.key)
+                        } else {
+                            "rule".to_owned()
+                        };
+                        r.bad(&key, p.message);
                     }
                     None
                 }
@@ -62,7 +68,8 @@ fn parse(r: &mut Reader, rule: &toml::Table, objectives: &Objectives) -> Option<
     }
 }
 
-/// The rule key a message is about (`rule.order`), else `rule`.
+/// The rule key a serde message is about (`rule.order`), else `rule`: toml's deserialisation
+/// errors are text only.
 fn rule_key(rule: &toml::Table, message: &str) -> String {
     if let Some(rest) = message.strip_prefix("unknown field `")
         && let Some((field, _)) = rest.split_once('`')

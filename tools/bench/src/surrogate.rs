@@ -128,7 +128,12 @@ fn screen_all(
                         .step_by(workers)
                         .filter_map(|(i, d)| {
                             catch_unwind(AssertUnwindSafe(|| problem.screen(d)))
-                                .unwrap_or_else(|_| Some(Outcome::failed("screen panicked")))
+                                .unwrap_or_else(|_| {
+                                    Some(Outcome::failed(
+                                        optimizer::problem::FailureKind::Panicked,
+                                        "screen panicked",
+                                    ))
+                                })
                                 .map(|o| (i, o))
                         })
                         .collect::<Vec<_>>()

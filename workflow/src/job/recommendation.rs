@@ -103,7 +103,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
                 "Closest constraint: {} with margin {:.4} ({}).",
                 constraint_label(&bc.name),
                 bc.margin,
-                o.detail["reasons"][&bc.name].as_str().unwrap_or("")
+                bc.reason
             ));
         }
         let strict_pick = strict_front(r, o, ci, residual_max.as_ref(), &mut why);

@@ -192,10 +192,7 @@ fn decision_basis(r: &Results<'_>) -> Option<ri::DecisionBasis> {
             key: c.name.clone(),
             name: constraint_label(&c.name),
             margin: c.margin,
-            detail: o.detail["reasons"][&c.name]
-                .as_str()
-                .unwrap_or_default()
-                .to_string(),
+            detail: c.reason.clone(),
         }),
     })
 }
@@ -222,13 +219,14 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
                 difference_mm: o.metrics.get("difference_mm").copied().unwrap_or(0.0),
                 feasible: o.is_feasible(),
                 failed: o.is_failed(),
-                reason: o.failure.clone().or_else(|| {
+                reason: o.failure_message().map(str::to_owned).or_else(|| {
                     o.binding_constraint().filter(|c| !c.ok).map(|c| {
-                        format!(
-                            "{}: {}",
-                            c.name,
-                            o.detail["reasons"][&c.name].as_str().unwrap_or("violated")
-                        )
+                        let why = if c.reason.is_empty() {
+                            "violated"
+                        } else {
+                            &c.reason
+                        };
+                        format!("{}: {why}", c.name)
                     })
                 }),
                 binding_constraint: o.binding_constraint().map(|c| c.name.clone()),
@@ -578,7 +576,7 @@ fn study_designs(r: &Results<'_>) -> Vec<ri::StudyDesignRow> {
         .iter()
         .map(|(spec, design, o)| {
             let obj = |k: &str| o.metrics.get(k).copied();
-            let note = o.failure.clone().unwrap_or_else(|| {
+            let note = o.failure_message().map(str::to_owned).unwrap_or_else(|| {
                 o.constraints
                     .iter()
                     .filter(|c| !c.ok)

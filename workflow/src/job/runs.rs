@@ -8,7 +8,7 @@
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::{ClutchProblem, LiftoffTested, Traced};
 use optimizer::evaluator::Evaluator;
-use optimizer::problem::{Outcome, Problem, Unscreened};
+use optimizer::problem::{FailureKind, Outcome, Problem, Unscreened};
 use optimizer::search::SearchOutcome;
 
 use super::Choice;
@@ -116,7 +116,7 @@ fn study_designs(
         .map(|((spec, design), s)| {
             let o = s
                 .or_else(|| run.next())
-                .unwrap_or_else(|| Outcome::failed("internal: no outcome"));
+                .unwrap_or_else(|| Outcome::failed(FailureKind::Invalid, "internal: no outcome"));
             (spec, design, o)
         })
         .collect())

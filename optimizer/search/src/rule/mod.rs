@@ -158,7 +158,10 @@ impl TryFrom<RawRule> for SelectionRule {
         let mut problems = Vec::new();
         let mut unexpected = |name: &str, present: bool, kind: &str| {
             if present {
-                problems.push(format!("rule kind '{kind}' does not take '{name}'"));
+                problems.push(RuleProblem::at(
+                    name,
+                    format!("rule kind '{kind}' does not take '{name}'"),
+                ));
             }
         };
         let kind = raw.kind.as_str();
@@ -173,7 +176,10 @@ impl TryFrom<RawRule> for SelectionRule {
                         normalise: raw.normalise.unwrap_or_default(),
                     }),
                     None => {
-                        problems.push("rule kind 'weighted_sum' needs 'weights'".to_owned());
+                        problems.push(RuleProblem::at(
+                            "weights",
+                            "rule kind 'weighted_sum' needs 'weights'",
+                        ));
                         None
                     }
                 }
@@ -196,7 +202,10 @@ impl TryFrom<RawRule> for SelectionRule {
                         tolerance_rel: raw.tolerance_rel.unwrap_or(0.0),
                     }),
                     None => {
-                        problems.push("rule kind 'lexicographic' needs 'order'".to_owned());
+                        problems.push(RuleProblem::at(
+                            "order",
+                            "rule kind 'lexicographic' needs 'order'",
+                        ));
                         None
                     }
                 }
@@ -209,22 +218,26 @@ impl TryFrom<RawRule> for SelectionRule {
                 match raw.objective {
                     Some(objective) => Some(Criterion::MinObjective { objective }),
                     None => {
-                        problems.push("rule kind 'min_objective' needs 'objective'".to_owned());
+                        problems.push(RuleProblem::at(
+                            "objective",
+                            "rule kind 'min_objective' needs 'objective'",
+                        ));
                         None
                     }
                 }
             }
             other => {
-                problems.push(format!(
+                problems.push(RuleProblem::at("kind", format!(
                     "unknown rule kind '{other}' (expected weighted_sum, knee, lexicographic or min_objective)"
-                ));
+                )));
                 None
             }
         };
         let tie_tolerance = raw.tie_tolerance.unwrap_or(DEFAULT_TIE_TOLERANCE);
         if !(tie_tolerance.is_finite() && tie_tolerance >= 0.0) {
-            problems.push(format!(
-                "'tie_tolerance' must be finite and >= 0, got {tie_tolerance}"
+            problems.push(RuleProblem::at(
+                "tie_tolerance",
+                format!("'tie_tolerance' must be finite and >= 0, got {tie_tolerance}"),
             ));
         }
         match criterion {
@@ -270,12 +283,47 @@ impl From<SelectionRule> for RawRule {
     }
 }
 
+/// One problem of a rule, with the rule key it is about.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RuleProblem {
+    /// The key of the rule table (`order`, `weights`, `tie_break`, …) the problem is about.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl RuleProblem {
+    /// A problem about the rule key `key`.
+    pub fn at(key: &str, message: impl Into<String>) -> Self {
+        Self {
+            key: key.to_owned(),
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for RuleProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// The messages of `problems`, joined.
+fn join_problems(problems: &[RuleProblem]) -> String {
+    problems
+        .iter()
+        .map(|p| p.message.as_str())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// Errors of rule validation and application.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RuleError {
-    /// The rule is malformed or does not fit the problem; every problem found is listed.
-    #[error("invalid selection rule: {}", .0.join("; "))]
-    Invalid(Vec<String>),
+    /// The rule is malformed or does not fit the problem; every problem found is listed, each
+    /// with the rule key it is about.
+    #[error("invalid selection rule: {}", join_problems(.0))]
+    Invalid(Vec<RuleProblem>),
     /// There is nothing to choose from.
     #[error("no feasible candidate to choose from")]
     NoCandidates,
@@ -321,23 +369,28 @@ impl SelectionRule {
             Criterion::WeightedSum { weights, .. } => {
                 for (name, w) in weights {
                     if !known(name) {
-                        problems.push(format!(
-                            "weight for unknown objective '{name}' (objectives: {list})"
+                        problems.push(RuleProblem::at(
+                            "weights",
+                            format!("weight for unknown objective '{name}' (objectives: {list})"),
                         ));
                     }
                     if !(w.is_finite() && *w >= 0.0) {
-                        problems.push(format!(
-                            "weight of '{name}' must be finite and >= 0, got {w}"
+                        problems.push(RuleProblem::at(
+                            "weights",
+                            format!("weight of '{name}' must be finite and >= 0, got {w}"),
                         ));
                     }
                 }
                 if weights.values().filter(|w| w.is_finite()).sum::<f64>() <= 0.0 {
-                    problems.push("weights must not all be zero".to_owned());
+                    problems.push(RuleProblem::at("weights", "weights must not all be zero"));
                 }
             }
             Criterion::Knee => {
                 if objective_names.len() < 2 {
-                    problems.push("knee needs at least two objectives".to_owned());
+                    problems.push(RuleProblem::at(
+                        "kind",
+                        "knee needs at least two objectives",
+                    ));
                 }
             }
             Criterion::Lexicographic {
@@ -345,41 +398,53 @@ impl SelectionRule {
                 tolerance_rel,
             } => {
                 if order.is_empty() {
-                    problems.push("lexicographic 'order' is empty".to_owned());
+                    problems.push(RuleProblem::at("order", "lexicographic 'order' is empty"));
                 }
                 for (i, name) in order.iter().enumerate() {
                     if !known(name) {
-                        problems.push(format!(
-                            "unknown objective '{name}' in 'order' (objectives: {list})"
+                        problems.push(RuleProblem::at(
+                            "order",
+                            format!("unknown objective '{name}' in 'order' (objectives: {list})"),
                         ));
                     }
                     if order[..i].contains(name) {
-                        problems.push(format!("objective '{name}' appears twice in 'order'"));
+                        problems.push(RuleProblem::at(
+                            "order",
+                            format!("objective '{name}' appears twice in 'order'"),
+                        ));
                     }
                 }
                 if !(tolerance_rel.is_finite() && *tolerance_rel >= 0.0) {
-                    problems.push(format!(
-                        "'tolerance_rel' must be finite and >= 0, got {tolerance_rel}"
+                    problems.push(RuleProblem::at(
+                        "tolerance_rel",
+                        format!("'tolerance_rel' must be finite and >= 0, got {tolerance_rel}"),
                     ));
                 }
             }
             Criterion::MinObjective { objective } => {
                 if !known(objective) {
-                    problems.push(format!(
-                        "unknown objective '{objective}' (objectives: {list})"
+                    problems.push(RuleProblem::at(
+                        "objective",
+                        format!("unknown objective '{objective}' (objectives: {list})"),
                     ));
                 }
             }
         }
         if !(self.tie_tolerance.is_finite() && self.tie_tolerance >= 0.0) {
-            problems.push(format!(
-                "'tie_tolerance' must be finite and >= 0, got {}",
-                self.tie_tolerance
+            problems.push(RuleProblem::at(
+                "tie_tolerance",
+                format!(
+                    "'tie_tolerance' must be finite and >= 0, got {}",
+                    self.tie_tolerance
+                ),
             ));
         }
         for (i, tb) in self.tie_break.iter().enumerate() {
             if self.tie_break[..i].iter().any(|t| t.metric == tb.metric) {
-                problems.push(format!("tie-break metric '{}' appears twice", tb.metric));
+                problems.push(RuleProblem::at(
+                    "tie_break",
+                    format!("tie-break metric '{}' appears twice", tb.metric),
+                ));
             }
         }
         if problems.is_empty() {

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Criterion, Normalise, Prefer, RuleError, SelectionRule, TieBreak};
+use super::{Criterion, Normalise, Prefer, RuleError, RuleProblem, SelectionRule, TieBreak};
 use crate::pareto::ReferencePoint;
 
 /// A candidate for selection: a feasible, simulated design.
@@ -223,9 +223,9 @@ impl SelectionRule {
                     Normalise::Reference => {
                         let r = reference.ok_or(RuleError::NoReference)?;
                         if r.len() != k {
-                            return Err(RuleError::Invalid(vec![format!(
-                                "reference point has {} values, expected {k}",
-                                r.len()
+                            return Err(RuleError::Invalid(vec![RuleProblem::at(
+                                "normalise",
+                                format!("reference point has {} values, expected {k}", r.len()),
                             )]));
                         }
                         Some(r.values())
