@@ -125,6 +125,9 @@ impl ChainCompliance {
                 (approach_m / law.coefficient).powf(1.0 / law.exponent) * 1.5
             }
         };
+        // The law at the start point when it is already known (the guess's check), so the
+        // first iteration does not evaluate it again.
+        let mut at_start = None;
         let mut n = match guess {
             Some(g) if g > 0.0 && g.is_finite() => {
                 // Left of the root and far: a Newton step in ln N could overshoot by orders of
@@ -133,6 +136,7 @@ impl ChainCompliance {
                 if d < approach_m && (approach_m - d) / (g * dd) > 1.0 {
                     cold()
                 } else {
+                    at_start = Some((d, dd));
                     g
                 }
             }
@@ -140,7 +144,7 @@ impl ChainCompliance {
         };
         let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
         for _ in 0..60 {
-            let (d, dd) = self.forward(n);
+            let (d, dd) = at_start.take().unwrap_or_else(|| self.forward(n));
             let f = d - approach_m;
             if f > 0.0 {
                 hi = hi.min(n);
