@@ -14,7 +14,8 @@
 //! * [`pareto`]: constrained non-dominated sorting, crowding, hypervolume;
 //! * [`rule`]: the declared rule that picks one recommended design from the front;
 //! * [`surrogate`]: Gaussian-process models and multi-objective acquisitions;
-//! * [`search`]: strategies (exhaustive, surrogate) and the executor that owns the loop;
+//! * [`search`]: strategies (exhaustive, surrogate over a list or an encoding) and the executor
+//!   that owns the one loop;
 //! * [`sampling`]: Latin-hypercube sampling;
 //! * [`rng`]: the small seeded generator all of the above use.
 

@@ -52,9 +52,11 @@ pub trait Problem: Sync {
     /// catches a panic and records it as a failure, but that is a bug in the problem.)
     fn evaluate(&self, design: &Self::Design) -> Outcome;
 
-    /// The space as a mixed-integer encoding, when the surrogate search should propose designs
-    /// by optimising its acquisition over it instead of scoring a candidate list (spaces too
-    /// large to list); default `None`. See [`crate::surrogate::encoding`].
+    /// The space as a mixed-integer encoding, offered to the search; default `None`. A
+    /// surrogate with [`Proposal::Encoding`](crate::search::Proposal) proposes designs by
+    /// optimising its acquisition over it instead of scoring a candidate list (spaces too large
+    /// to list), and the exhaustive strategy is refused when it says the space cannot be
+    /// enumerated. See [`crate::surrogate::encoding`].
     fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<Self::Design>> {
         None
     }

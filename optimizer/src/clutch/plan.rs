@@ -19,6 +19,7 @@ pub fn strategy(study: &Study, strategy: Option<StrategyKind>, seed: Option<u64>
             batch: s.batch,
             seed: seed.unwrap_or(s.seed),
             acquisition: s.acquisition,
+            proposal: s.proposal,
             end_slots: s.end_slots,
             ..SurrogateSettings::default()
         }),

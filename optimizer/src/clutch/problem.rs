@@ -27,7 +27,7 @@ use model::engine::{
 };
 
 use crate::problem::{ConstraintMargin, Outcome, Problem};
-use crate::study::{Problem as StudyProblem, Proposal, StudyError, parameter_table};
+use crate::study::{Problem as StudyProblem, StudyError, parameter_table};
 
 use super::design::Design;
 use super::setup::ClutchSetup;
@@ -55,9 +55,10 @@ pub struct ClutchProblem {
     /// Static checks of designs that passed [`Problem::screen`], by slot assignment, taken
     /// (removed) by the design's evaluation so that the checks run once per design.
     screened_checks: Mutex<HashMap<Vec<usize>, StaticChecks>>,
-    /// The space's encoding, when the study's surrogate searches it (`search.proposal =
-    /// "encoding"`; see [`ClutchEncoding`]).
-    encoding: Option<ClutchEncoding>,
+    /// The space's encoding ([`ClutchEncoding`]), offered to every search: the strategy
+    /// decides whether to use it (`search.proposal = "encoding"`, the search setting
+    /// [`SurrogateSettings::proposal`](crate::search::SurrogateSettings::proposal)).
+    encoding: ClutchEncoding,
 }
 
 /// The static checks of one design: margin and detail of each enabled check.
@@ -128,8 +129,7 @@ impl ClutchProblem {
             "objectives": study.objectives,
         })
         .to_string();
-        let encoding =
-            (study.search.proposal == Proposal::Encoding).then(|| ClutchEncoding::new(study));
+        let encoding = ClutchEncoding::new(study);
         Ok(Self {
             enabled: study.constraints.enabled.clone(),
             objectives: study.objectives.clone(),
@@ -596,9 +596,7 @@ impl Problem for ClutchProblem {
     }
 
     fn encoding(&self) -> Option<&dyn crate::surrogate::Encoding<Design>> {
-        self.encoding
-            .as_ref()
-            .map(|e| e as &dyn crate::surrogate::Encoding<Design>)
+        Some(&self.encoding)
     }
 
     fn features(&self, design: &Design) -> Vec<f64> {

@@ -261,28 +261,9 @@ impl std::str::FromStr for StrategyKind {
     }
 }
 
-/// `search.proposal`: how the surrogate proposes designs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Proposal {
-    /// Scores the enumerated candidates.
-    List,
-    /// Optimises the acquisition over the space's encoding, never listing the space.
-    Encoding,
-}
-
-impl Proposal {
-    /// Every proposal, in the order the messages name them.
-    pub const ALL: [Proposal; 2] = [Proposal::List, Proposal::Encoding];
-
-    /// The spelling in a study file.
-    pub fn tag(self) -> &'static str {
-        match self {
-            Proposal::List => "list",
-            Proposal::Encoding => "encoding",
-        }
-    }
-}
+/// `search.proposal`: how the surrogate proposes designs (the search crate's setting
+/// [`SurrogateSettings::proposal`](crate::search::SurrogateSettings::proposal)).
+pub use crate::search::Proposal;
 
 /// The spelling of an acquisition function in a study file (`search.acquisition`).
 pub fn acquisition_tag(acquisition: Acquisition) -> &'static str {

@@ -1,18 +1,19 @@
-//! The executor that owns the search loop: screens every candidate, asks the strategy for
-//! batches, evaluates them through the [`Evaluator`], tells the observers, and ranks the result.
-//! Problems with an [`Encoding`](crate::surrogate::Encoding) are searched in their encoded space
-//! instead of over a list ([`encoded`]).
+//! The executor that owns the search loop: screens the listed candidates, asks the strategy
+//! for batches (candidates of the list, or points of the problem's encoding that it decodes,
+//! screens and appends), evaluates them through the [`Evaluator`], tells the observers, and
+//! ranks the result. There is one loop for every strategy.
 
-mod encoded;
+use std::collections::HashMap;
 
-use super::strategies::{ExhaustiveStrategy, SurrogateStrategy};
+use super::strategies::{EncodedSurrogateStrategy, ExhaustiveStrategy, SurrogateStrategy};
 use super::{
-    HypervolumeSummary, IterationInfo, SearchCounts, SearchError, SearchObserver, SearchOutcome,
-    SearchRecord, SearchState, SearchStrategy, Step, Strategy, Termination,
+    HypervolumeSummary, IterationInfo, Proposal, SearchCounts, SearchError, SearchObserver,
+    SearchOutcome, SearchRecord, SearchState, SearchStrategy, Step, Strategy, Termination,
 };
-use crate::evaluator::{Evaluator, Source};
+use crate::evaluator::{Evaluator, Interrupted, Source};
 use crate::pareto::{ReferencePoint, hypervolume, rank_outcomes};
 use crate::problem::{Outcome, Problem};
+use crate::surrogate::{Encoding, Point};
 
 /// Runs a strategy over a candidate list through an evaluator.
 pub struct Executor<'e, 'p, P: Problem> {
@@ -20,21 +21,121 @@ pub struct Executor<'e, 'p, P: Problem> {
     strategy: Box<dyn SearchStrategy + 'e>,
     observers: Vec<Box<dyn SearchObserver + 'e>>,
     reference: Option<ReferencePoint>,
-    /// The declared strategy, when built from one (the encoded search needs its settings).
-    declared: Option<Strategy>,
+}
+
+/// Every candidate of a search so far: the listed ones (first), then the proposed ones in the
+/// order they were recorded.
+struct Candidates<D> {
+    listed: usize,
+    features: Vec<Vec<f64>>,
+    outcomes: Vec<Option<Outcome>>,
+    screened: Vec<bool>,
+    points: Vec<Option<Point>>,
+    proposed: HashMap<Point, usize>,
+    records: Vec<Option<SearchRecord<D>>>,
+    /// Unscreened candidates evaluated.
+    evaluated: usize,
+}
+
+impl<D: Clone> Candidates<D> {
+    /// The view a strategy gets.
+    fn state<'a>(
+        &'a self,
+        iteration: usize,
+        objective_count: usize,
+        reference: Option<&'a ReferencePoint>,
+    ) -> SearchState<'a> {
+        SearchState {
+            features: &self.features,
+            outcomes: &self.outcomes,
+            screened: &self.screened,
+            points: &self.points,
+            listed: self.listed,
+            proposed: &self.proposed,
+            evaluated: self.evaluated,
+            iteration,
+            objective_count,
+            reference,
+        }
+    }
+
+    /// Whether every listed candidate has an outcome (never without a list).
+    fn list_exhausted(&self) -> bool {
+        self.listed > 0 && self.outcomes[..self.listed].iter().all(Option::is_some)
+    }
+
+    /// How a search ends whose strategy gave an empty batch.
+    fn ran_out(&self) -> Termination {
+        if self.list_exhausted() {
+            Termination::Exhausted
+        } else {
+            Termination::StrategyDone
+        }
+    }
+
+    fn record(&mut self, i: usize, iteration: Option<usize>, record: crate::evaluator::Record<D>) {
+        self.outcomes[i] = Some(record.outcome.clone());
+        self.records[i] = Some(SearchRecord {
+            candidate: i,
+            iteration,
+            record,
+        });
+    }
+
+    /// Appends a proposed point with its features and record.
+    fn push_proposed(
+        &mut self,
+        point: Point,
+        features: Vec<f64>,
+        iteration: Option<usize>,
+        record: crate::evaluator::Record<D>,
+    ) -> usize {
+        let i = self.features.len();
+        self.features.push(features);
+        self.screened.push(iteration.is_none());
+        self.outcomes.push(None);
+        self.records.push(None);
+        self.proposed.insert(point.clone(), i);
+        self.points.push(Some(point));
+        self.record(i, iteration, record);
+        i
+    }
 }
 
 impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
-    /// An executor for a declared strategy (validated here).
-    pub fn new(evaluator: &'e Evaluator<'p, P>, strategy: &Strategy) -> Result<Self, SearchError> {
-        let declared = strategy.clone();
+    /// An executor for a declared strategy (validated here). The exhaustive strategy is
+    /// refused for a problem whose encoding cannot be enumerated; the surrogate's
+    /// [`Proposal::Encoding`] needs a problem with an encoding.
+    pub fn new(evaluator: &'e Evaluator<'p, P>, strategy: &Strategy) -> Result<Self, SearchError>
+    where
+        P::Design: 'e,
+    {
+        let encoding = evaluator.problem().encoding();
         let strategy: Box<dyn SearchStrategy + 'e> = match strategy {
-            Strategy::Exhaustive => Box::new(ExhaustiveStrategy),
-            Strategy::Surrogate(s) => Box::new(SurrogateStrategy::new(s.clone())?),
+            Strategy::Exhaustive => {
+                if let Some(encoding) = encoding
+                    && !encoding.enumerable()
+                {
+                    return Err(SearchError::Settings(vec![format!(
+                        "the design space holds about {:.2e} designs and cannot be enumerated: exhaustive search is not possible, use the surrogate strategy",
+                        encoding.size()
+                    )]));
+                }
+                Box::new(ExhaustiveStrategy)
+            }
+            Strategy::Surrogate(s) => match s.proposal {
+                Proposal::List => Box::new(SurrogateStrategy::new(s.clone())?),
+                Proposal::Encoding => {
+                    let encoding = encoding.ok_or_else(|| {
+                        SearchError::Settings(vec![
+                            "proposal \"encoding\" needs a problem with an encoding".to_owned(),
+                        ])
+                    })?;
+                    Box::new(EncodedSurrogateStrategy::new(s.clone(), encoding)?)
+                }
+            },
         };
-        let mut ex = Self::with_strategy(evaluator, strategy);
-        ex.declared = Some(declared);
-        Ok(ex)
+        Ok(Self::with_strategy(evaluator, strategy))
     }
 
     /// An executor for a custom strategy.
@@ -47,7 +148,6 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
             strategy,
             observers: Vec::new(),
             reference: None,
-            declared: None,
         }
     }
 
@@ -64,7 +164,8 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         self
     }
 
-    /// Runs the search over `candidates`.
+    /// Runs the search over `candidates` (ignored by a strategy that does not
+    /// [use them](SearchStrategy::uses_candidates)).
     pub fn run(
         mut self,
         candidates: &[P::Design],
@@ -79,23 +180,27 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 r.len()
             )]));
         }
-        if let Some(encoding) = problem.encoding() {
-            match &self.declared {
-                Some(Strategy::Surrogate(settings)) => {
-                    let settings = settings.clone();
-                    return self.run_encoded(encoding, &settings, k);
-                }
-                Some(Strategy::Exhaustive) if !encoding.enumerable() => {
-                    return Err(SearchError::Settings(vec![format!(
-                        "the design space holds about {:.2e} designs and cannot be enumerated: exhaustive search is not possible, use the surrogate strategy",
-                        encoding.size()
-                    )]));
-                }
-                _ => {}
-            }
-        }
-        let n = candidates.len();
-        let features: Vec<Vec<f64>> = candidates.iter().map(|d| problem.features(d)).collect();
+        let uses_list = self.strategy.uses_candidates();
+        let listed: &[P::Design] = if uses_list { candidates } else { &[] };
+        let mut all = self.screen_listed(listed)?;
+        let n = listed.len();
+        let (termination, iteration) = if uses_list && n == 0 {
+            (Termination::NoCandidates, 0)
+        } else if uses_list && all.screened.iter().all(|s| *s) {
+            (Termination::AllScreened, 0)
+        } else {
+            self.drive(&mut all, listed, k)?
+        };
+        let total = all.features.len();
+        let records: Vec<SearchRecord<P::Design>> = all.records.into_iter().flatten().collect();
+        Ok(self.finish(records, total, termination, iteration))
+    }
+
+    /// The listed candidates' features (checked) and screening.
+    fn screen_listed(&self, listed: &[P::Design]) -> Result<Candidates<P::Design>, SearchError> {
+        let problem = self.evaluator.problem();
+        let n = listed.len();
+        let features: Vec<Vec<f64>> = listed.iter().map(|d| problem.features(d)).collect();
         if let Some(first) = features.first() {
             for (i, f) in features.iter().enumerate() {
                 if f.len() != first.len() {
@@ -112,107 +217,162 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 }
             }
         }
-
-        let mut records: Vec<Option<SearchRecord<P::Design>>> = vec![None; n];
-        let mut outcomes: Vec<Option<Outcome>> = vec![None; n];
-        let mut screened = vec![false; n];
-        for (i, r) in self.evaluator.screen(candidates).into_iter().enumerate() {
+        let mut all = Candidates {
+            listed: n,
+            features,
+            outcomes: vec![None; n],
+            screened: vec![false; n],
+            points: vec![None; n],
+            proposed: HashMap::new(),
+            records: vec![None; n],
+            evaluated: 0,
+        };
+        for (i, r) in self.evaluator.screen(listed).into_iter().enumerate() {
             if let Some(record) = r {
-                screened[i] = true;
-                outcomes[i] = Some(record.outcome.clone());
-                records[i] = Some(SearchRecord {
-                    candidate: i,
-                    iteration: None,
-                    record,
-                });
+                all.screened[i] = true;
+                all.record(i, None, record);
             }
         }
+        Ok(all)
+    }
 
+    /// The loop: batches from the strategy until it stops, the list runs out or the
+    /// evaluation is interrupted. Returns why it ended and the iterations after the initial
+    /// batch.
+    fn drive(
+        &mut self,
+        all: &mut Candidates<P::Design>,
+        listed: &[P::Design],
+        k: usize,
+    ) -> Result<(Termination, usize), SearchError> {
         let mut iteration = 0usize;
-        let mut evaluated = 0usize;
-        let termination = if n == 0 {
-            Termination::NoCandidates
-        } else if screened.iter().all(|s| *s) {
-            Termination::AllScreened
-        } else {
-            let state = SearchState {
-                features: &features,
-                outcomes: &outcomes,
-                screened: &screened,
-                evaluated,
-                iteration,
-                objective_count: k,
-                reference: self.reference.as_ref(),
+        let mut step = self
+            .strategy
+            .initial(&all.state(iteration, k, self.reference.as_ref()));
+        let mut stage = "initial".to_owned();
+        let termination = loop {
+            let done = match step {
+                Step::Stop(t) => break t,
+                Step::Evaluate(batch) => {
+                    self.evaluate_listed(all, listed, batch, iteration, &stage)
+                }
+                Step::Propose(points) => self.evaluate_points(all, points, iteration, &stage)?,
             };
-            let mut batch = self.strategy.initial(&state);
-            let mut stage = "initial".to_owned();
-            loop {
-                batch.sort_unstable();
-                batch.dedup();
-                batch.retain(|&i| i < n && outcomes[i].is_none());
-                if batch.is_empty() {
-                    break if outcomes.iter().all(Option::is_some) {
-                        Termination::Exhausted
-                    } else {
-                        Termination::StrategyDone
-                    };
-                }
-                let designs: Vec<P::Design> =
-                    batch.iter().map(|&i| candidates[i].clone()).collect();
-                let done = self.evaluator.evaluate_stage(&stage, &designs)?;
-                for (&i, record) in batch.iter().zip(done) {
-                    outcomes[i] = Some(record.outcome.clone());
-                    records[i] = Some(SearchRecord {
-                        candidate: i,
-                        iteration: Some(iteration),
-                        record,
-                    });
-                }
-                evaluated += batch.len();
-                let info = IterationInfo {
-                    iteration,
-                    batch: std::mem::take(&mut batch),
-                    evaluated,
-                    feasible: outcomes
-                        .iter()
-                        .flatten()
-                        .filter(|o| o.is_feasible())
-                        .count(),
-                    best_acquisition: self.strategy.last_acquisition(),
-                };
-                for o in &mut self.observers {
-                    o.observe_iteration(&info);
-                }
-                if outcomes.iter().all(Option::is_some) {
-                    break Termination::Exhausted;
-                }
-                let state = SearchState {
-                    features: &features,
-                    outcomes: &outcomes,
-                    screened: &screened,
-                    evaluated,
-                    iteration: iteration + 1,
-                    objective_count: k,
-                    reference: self.reference.as_ref(),
-                };
-                if let Some(t) = self.strategy.stop(&state) {
-                    break t;
-                }
-                // The strategy's GP fits run their parallel starts on the evaluator's pool, so
-                // `--jobs` bounds them as it bounds the simulations.
-                let strategy = &mut self.strategy;
-                let step = self.evaluator.pool().install(|| strategy.next(&state));
-                match step {
-                    Step::Evaluate(next) => batch = next,
-                    Step::Stop(t) => break t,
-                }
-                iteration += 1;
-                stage = format!("iteration {iteration}");
+            let Some(batch) = done? else {
+                break all.ran_out();
+            };
+            let info = IterationInfo {
+                iteration,
+                batch,
+                evaluated: all.evaluated,
+                feasible: all
+                    .outcomes
+                    .iter()
+                    .flatten()
+                    .filter(|o| o.is_feasible())
+                    .count(),
+                best_acquisition: self.strategy.last_acquisition(),
+            };
+            for o in &mut self.observers {
+                o.observe_iteration(&info);
             }
+            if all.list_exhausted() {
+                break Termination::Exhausted;
+            }
+            let state = all.state(iteration + 1, k, self.reference.as_ref());
+            if let Some(t) = self.strategy.stop(&state) {
+                break t;
+            }
+            // The strategy's GP fits run their parallel starts on the evaluator's pool, so
+            // `--jobs` bounds them as it bounds the simulations.
+            let strategy = &mut self.strategy;
+            step = self.evaluator.pool().install(|| strategy.next(&state));
+            if let Step::Stop(t) = step {
+                break t;
+            }
+            iteration += 1;
+            stage = format!("iteration {iteration}");
         };
+        Ok((termination, iteration))
+    }
 
-        let records: Vec<SearchRecord<P::Design>> = records.into_iter().flatten().collect();
-        Ok(self.finish(records, n, termination, iteration))
+    /// Evaluates the open listed candidates of `batch` (already screened); `Ok(None)` if none
+    /// is open. Returns the batch's candidates, ascending.
+    fn evaluate_listed(
+        &self,
+        all: &mut Candidates<P::Design>,
+        listed: &[P::Design],
+        mut batch: Vec<usize>,
+        iteration: usize,
+        stage: &str,
+    ) -> Result<Option<Vec<usize>>, Interrupted> {
+        batch.sort_unstable();
+        batch.dedup();
+        batch.retain(|&i| i < all.listed && all.outcomes[i].is_none());
+        if batch.is_empty() {
+            return Ok(None);
+        }
+        let designs: Vec<P::Design> = batch.iter().map(|&i| listed[i].clone()).collect();
+        let done = self.evaluator.evaluate_stage(stage, &designs)?;
+        for (&i, record) in batch.iter().zip(done) {
+            all.record(i, Some(iteration), record);
+        }
+        all.evaluated += batch.len();
+        Ok(Some(batch))
+    }
+
+    /// Decodes, screens and evaluates the points of `points` not recorded yet, appending each
+    /// (screened ones first, then the evaluated ones, each in proposal order); `Ok(None)` if
+    /// `points` is empty. Returns the new candidates.
+    fn evaluate_points(
+        &self,
+        all: &mut Candidates<P::Design>,
+        points: Vec<Point>,
+        iteration: usize,
+        stage: &str,
+    ) -> Result<Result<Option<Vec<usize>>, Interrupted>, SearchError> {
+        if points.is_empty() {
+            return Ok(Ok(None));
+        }
+        let encoding: &dyn Encoding<P::Design> =
+            self.evaluator.problem().encoding().ok_or_else(|| {
+                SearchError::Settings(vec![format!(
+                    "strategy `{}` proposes points of an encoding, and the problem has none",
+                    self.strategy.name()
+                )])
+            })?;
+        let mut fresh: Vec<Point> = Vec::with_capacity(points.len());
+        for p in points {
+            if !all.proposed.contains_key(&p) && !fresh.contains(&p) {
+                fresh.push(p);
+            }
+        }
+        let designs: Vec<P::Design> = fresh.iter().map(|p| encoding.decode(p)).collect();
+        let screened = self.evaluator.screen(&designs);
+        let mut new = Vec::with_capacity(fresh.len());
+        let mut to_run: Vec<(Point, P::Design)> = Vec::new();
+        for ((p, d), sc) in fresh.into_iter().zip(designs).zip(screened) {
+            match sc {
+                Some(record) => {
+                    let f = encoding.features(&p);
+                    new.push(all.push_proposed(p, f, None, record));
+                }
+                None => to_run.push((p, d)),
+            }
+        }
+        if !to_run.is_empty() {
+            let designs: Vec<P::Design> = to_run.iter().map(|(_, d)| d.clone()).collect();
+            let done = match self.evaluator.evaluate_stage(stage, &designs) {
+                Ok(done) => done,
+                Err(i) => return Ok(Err(i)),
+            };
+            all.evaluated += done.len();
+            for ((p, _), record) in to_run.into_iter().zip(done) {
+                let f = encoding.features(&p);
+                new.push(all.push_proposed(p, f, Some(iteration), record));
+            }
+        }
+        Ok(Ok(Some(new)))
     }
 
     /// Ranks the records (the front holds feasible simulated designs only), counts them and
@@ -376,6 +536,20 @@ mod tests {
     }
 
     #[test]
+    fn the_encoding_proposal_needs_a_problem_with_an_encoding() {
+        let toy = Toy::new(10);
+        let ev = Evaluator::new(&toy, None, 1).unwrap();
+        let strategy = Strategy::Surrogate(SurrogateSettings {
+            proposal: Proposal::Encoding,
+            ..SurrogateSettings::default()
+        });
+        assert!(matches!(
+            Executor::new(&ev, &strategy),
+            Err(SearchError::Settings(_))
+        ));
+    }
+
+    #[test]
     fn cache_hit_on_rerun() {
         let dir = temp_dir("search-cache");
         let designs = grid(20);
@@ -472,8 +646,8 @@ mod tests {
             fn name(&self) -> &str {
                 "counting"
             }
-            fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize> {
-                state.open().into_iter().take(1).collect()
+            fn initial(&mut self, state: &SearchState<'_>) -> Step {
+                Step::Evaluate(state.open().into_iter().take(1).collect())
             }
             fn next(&mut self, state: &SearchState<'_>) -> Step {
                 self.0.lock().unwrap().push(rayon::current_num_threads());

@@ -3,46 +3,59 @@
 //! The design follows argmin's: one [`Executor`] runs the loop, a strategy is a small trait
 //! ([`SearchStrategy`]) with defaulted hooks, the reason for stopping is data
 //! ([`Termination`]), and observers ([`SearchObserver`]) see every iteration. The candidates
-//! are a FINITE list given by the caller; the executor
+//! are a FINITE list given by the caller, which a strategy may extend with designs it proposes
+//! as points of the problem's encoding ([`Step::Propose`]); the executor
 //!
-//! 1. computes every candidate's features and screens every candidate (no simulation);
+//! 1. computes every listed candidate's features and screens every listed candidate (no
+//!    simulation), unless the strategy does not use the list
+//!    ([`SearchStrategy::uses_candidates`]);
 //! 2. asks the strategy for an initial batch, evaluates it through the [`Evaluator`];
-//! 3. asks the strategy for the next batch until it stops, the candidates run out or the
-//!    evaluation is interrupted;
+//!    proposed points are decoded, screened and evaluated in the same loop;
+//! 3. asks the strategy for the next batch until it stops, the listed candidates run out or
+//!    the evaluation is interrupted;
 //! 4. ranks everything evaluated: the front holds only feasible designs that were simulated
 //!    (now or in an earlier run, via the cache). Surrogate predictions are never results.
 //!
 //! Strategies ([`Strategy`], the study's declaration):
 //!
-//! * `exhaustive`: every unscreened candidate in one batch;
-//! * `surrogate` ([`SurrogateSettings`]): a seeded maximin space-filling sample of `initial`
-//!   unscreened candidates, then batches of `batch` chosen by the acquisition
-//!   ([`Acquisition`]) on GPs fitted to the simulated feasible designs, until `budget`
-//!   designs have been evaluated, or no candidate's acquisition reaches the threshold
-//!   (`min_acquisition_rel` × current hypervolume for EHVI, × the range of the scalarised
-//!   values for ParEGO), or every candidate has been evaluated. The budget counts designs whose
-//!   outcome was obtained (simulated now or read from the cache), so a re-run after an
-//!   interruption retraces the same path and ends with the same result. While fewer than two
-//!   feasible designs are known, batches are chosen space-filling instead.
+//! * `exhaustive`: every unscreened candidate in one batch (refused for a problem whose
+//!   encoding says the space cannot be enumerated);
+//! * `surrogate` ([`SurrogateSettings`]): a seeded maximin space-filling start of `initial`
+//!   designs, then batches of `batch` chosen by the acquisition ([`Acquisition`]) on GPs
+//!   fitted to the simulated feasible designs, until `budget` designs have been evaluated, or
+//!   no design's acquisition reaches the threshold (`min_acquisition_rel` × current
+//!   hypervolume for EHVI, × the range of the scalarised values for ParEGO), or every
+//!   candidate has been evaluated. The budget counts designs whose outcome was obtained
+//!   (simulated now or read from the cache), so a re-run after an interruption retraces the
+//!   same path and ends with the same result. While fewer than two feasible designs are known,
+//!   batches are chosen space-filling instead. Its [`Proposal`] says where the picks come
+//!   from: the unscreened candidates of the list ([`SurrogateStrategy`]), or the problem's
+//!   encoding, searched by a maximiser over its neighbourhoods ([`EncodedSurrogateStrategy`],
+//!   for spaces too large to list; the list is not used). Both value and stop their picks with
+//!   the same batch-selection code (`batch`).
 //!
 //! Batch selection depends only on outcomes, never on timing, so results do not depend on the
 //! number of worker threads.
 //!
-//! Files: the public types and traits are here; [`strategies`] holds the two strategies and the
-//! maximin sampler, [`executor`] the loop (with the encoded-space variant in its own file).
+//! Files: the public types and traits are here; [`strategies`] holds the strategies (the
+//! encoded one in `strategies/encoded.rs`) and the maximin sampler, `batch` what the two
+//! surrogate proposals share, [`executor`] the loop.
 
+mod batch;
 mod executor;
 mod strategies;
+
+use std::collections::HashMap;
 
 use serde::{Deserialize, Serialize};
 
 use crate::evaluator::{Interrupted, Record};
 use crate::pareto::ReferencePoint;
 use crate::problem::Outcome;
-use crate::surrogate::{Acquisition, GpSettings};
+use crate::surrogate::{Acquisition, GpSettings, Point};
 
 pub use executor::Executor;
-pub use strategies::{ExhaustiveStrategy, SurrogateStrategy, maximin};
+pub use strategies::{EncodedSurrogateStrategy, ExhaustiveStrategy, SurrogateStrategy, maximin};
 
 /// A declared search strategy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +77,32 @@ impl Strategy {
     }
 }
 
+/// How the surrogate search proposes designs ([`SurrogateSettings::proposal`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Proposal {
+    /// Scores the caller's candidate list ([`SurrogateStrategy`]).
+    #[default]
+    List,
+    /// Maximises the acquisition over the problem's encoding
+    /// ([`Problem::encoding`](crate::problem::Problem::encoding)), never listing the space
+    /// ([`EncodedSurrogateStrategy`]); the caller's candidate list is not used.
+    Encoding,
+}
+
+impl Proposal {
+    /// Every proposal, in the order the messages name them.
+    pub const ALL: [Proposal; 2] = [Proposal::List, Proposal::Encoding];
+
+    /// Its name (as serialised).
+    pub fn tag(self) -> &'static str {
+        match self {
+            Proposal::List => "list",
+            Proposal::Encoding => "encoding",
+        }
+    }
+}
+
 /// Settings of the surrogate search (documented defaults; check with
 /// [`validate`](Self::validate)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,6 +118,9 @@ pub struct SurrogateSettings {
     pub seed: u64,
     /// Acquisition. Default EHVI (ParEGO beyond two objectives).
     pub acquisition: Acquisition,
+    /// How designs are proposed: scoring the candidate list, or maximising over the
+    /// problem's encoding. Default [`Proposal::List`].
+    pub proposal: Proposal,
     /// Stop when the best acquisition falls below this fraction of the current hypervolume
     /// (EHVI) or of the scalarised range (ParEGO). Default 1e-6.
     pub min_acquisition_rel: f64,
@@ -113,6 +155,7 @@ impl Default for SurrogateSettings {
             batch: 4,
             seed: 0,
             acquisition: Acquisition::Ehvi,
+            proposal: Proposal::List,
             min_acquisition_rel: 1e-6,
             success_length_scale: 0.1,
             full_refit_every: 5,
@@ -285,7 +328,9 @@ pub enum SearchError {
     },
 }
 
-/// What a strategy sees.
+/// What a strategy sees. Candidates are the caller's list (the first `listed`, when the
+/// strategy [uses it](SearchStrategy::uses_candidates)) followed by the designs strategies
+/// proposed ([`Step::Propose`]), each recorded once it is screened or evaluated.
 #[derive(Debug)]
 pub struct SearchState<'a> {
     /// Features of every candidate.
@@ -294,6 +339,12 @@ pub struct SearchState<'a> {
     pub outcomes: &'a [Option<Outcome>],
     /// Whether each candidate was rejected by screening.
     pub screened: &'a [bool],
+    /// The encoding's point of each proposed candidate (`None` for listed ones).
+    pub points: &'a [Option<Point>],
+    /// Candidates in the caller's list.
+    pub listed: usize,
+    /// The candidate of each proposed point.
+    pub proposed: &'a HashMap<Point, usize>,
     /// Unscreened candidates evaluated so far.
     pub evaluated: usize,
     /// Iterations completed after the initial batch.
@@ -305,6 +356,11 @@ pub struct SearchState<'a> {
 }
 
 impl SearchState<'_> {
+    /// Whether a point of the encoding was proposed (and recorded) already.
+    pub fn knows(&self, point: &[u16]) -> bool {
+        self.proposed.contains_key(point)
+    }
+
     /// Unscreened candidates not yet evaluated, ascending.
     pub fn open(&self) -> Vec<usize> {
         (0..self.features.len())
@@ -323,28 +379,40 @@ impl SearchState<'_> {
 /// A strategy's answer.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
-    /// Evaluate these candidates next.
+    /// Evaluate these candidates next (indices among the open ones; the executor ignores
+    /// the others).
     Evaluate(Vec<usize>),
+    /// Evaluate these points of the problem's encoding
+    /// ([`Problem::encoding`](crate::problem::Problem::encoding)), designs not in the
+    /// candidate list: the executor decodes, screens and evaluates each point it has not
+    /// recorded yet (screened ones cost no evaluation) and appends them to the candidates.
+    Propose(Vec<Point>),
     /// Stop.
     Stop(Termination),
 }
 
-/// A search strategy over a finite candidate list. `Send`, so that the executor can run its
-/// [`next`](Self::next) on the evaluator's thread pool.
+/// A search strategy. `Send`, so that the executor can run its [`next`](Self::next) on the
+/// evaluator's thread pool.
 pub trait SearchStrategy: Send {
     /// Name for logs.
     fn name(&self) -> &str;
-    /// Candidates to evaluate first (indices among the open ones).
-    fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize>;
+    /// The first batch.
+    fn initial(&mut self, state: &SearchState<'_>) -> Step;
     /// The next batch, or stop.
     fn next(&mut self, state: &SearchState<'_>) -> Step;
-    /// Checked before each [`next`](Self::next); default: never stops.
-    fn stop(&self, _state: &SearchState<'_>) -> Option<Termination> {
+    /// Checked after each batch, before [`next`](Self::next); default: never stops.
+    fn stop(&mut self, _state: &SearchState<'_>) -> Option<Termination> {
         None
     }
     /// Best acquisition value of the last [`next`](Self::next), for observers; default `None`.
     fn last_acquisition(&self) -> Option<f64> {
         None
+    }
+    /// Whether the strategy searches the caller's candidate list; default `true`. A strategy
+    /// that only [proposes](Step::Propose) designs returns `false`: the executor then neither
+    /// screens nor counts the list, and the search ends only when the strategy stops it.
+    fn uses_candidates(&self) -> bool {
+        true
     }
 }
 
@@ -369,30 +437,6 @@ pub trait SearchObserver {
     fn observe_iteration(&mut self, _info: &IterationInfo) {}
     /// When the search stops.
     fn observe_termination(&mut self, _termination: &Termination, _counts: &SearchCounts) {}
-}
-
-/// The first `k` objectives of every point scaled to [0, 1] over the points (0 where an
-/// objective does not vary): ParEGO's normalisation before scalarising.
-fn normalise_objectives(yf: &[Vec<f64>], k: usize) -> Vec<Vec<f64>> {
-    let lo: Vec<f64> = (0..k)
-        .map(|j| yf.iter().map(|v| v[j]).fold(f64::INFINITY, f64::min))
-        .collect();
-    let hi: Vec<f64> = (0..k)
-        .map(|j| yf.iter().map(|v| v[j]).fold(f64::NEG_INFINITY, f64::max))
-        .collect();
-    yf.iter()
-        .map(|v| {
-            (0..k)
-                .map(|j| {
-                    if hi[j] > lo[j] {
-                        (v[j] - lo[j]) / (hi[j] - lo[j])
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect()
 }
 
 #[cfg(test)]

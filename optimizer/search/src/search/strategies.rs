@@ -1,16 +1,18 @@
-//! The two search strategies: exhaustive (everything in one batch) and surrogate (space-filling
-//! start, then batches chosen by an acquisition on GPs fitted to the simulated designs), and the
-//! greedy maximin sampler both the surrogate strategy and the encoded search start from.
+//! The search strategies: exhaustive (everything in one batch) and the surrogate (space-filling
+//! start, then batches chosen by an acquisition on GPs fitted to the simulated designs) with
+//! its two proposals, over the candidate list ([`SurrogateStrategy`], here) and over the
+//! problem's encoding ([`EncodedSurrogateStrategy`], in `strategies/encoded.rs`); and the greedy
+//! maximin sampler both surrogate proposals start from.
 
-use super::{
-    SearchError, SearchState, SearchStrategy, Step, SurrogateSettings, Termination,
-    normalise_objectives,
-};
-use crate::pareto::{ReferencePoint, hypervolume, pareto_front};
+mod encoded;
+
+pub use encoded::EncodedSurrogateStrategy;
+
+use super::batch::{self, EhviFrame, ParegoSlot};
+use super::{SearchError, SearchState, SearchStrategy, Step, SurrogateSettings, Termination};
 use crate::rng::SplitMix64;
 use crate::surrogate::{
-    Acquisition, Gp, Hyperparameters, Prediction, SuccessModel, augmented_tchebycheff, ehvi_2d,
-    expected_improvement, simplex_weights,
+    Acquisition, Gp, Hyperparameters, Prediction, SuccessModel, ehvi_2d, expected_improvement,
 };
 
 /// Evaluates everything in one batch.
@@ -21,8 +23,8 @@ impl SearchStrategy for ExhaustiveStrategy {
     fn name(&self) -> &str {
         "exhaustive"
     }
-    fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize> {
-        state.open()
+    fn initial(&mut self, state: &SearchState<'_>) -> Step {
+        Step::Evaluate(state.open())
     }
     fn next(&mut self, state: &SearchState<'_>) -> Step {
         let open = state.open();
@@ -63,10 +65,7 @@ impl SurrogateStrategy {
         if !full {
             gp_settings.restarts = 0;
         }
-        let mut rng = SplitMix64::derive(
-            self.settings.seed,
-            0x6770_0000 + (iteration as u64) * 64 + slot as u64,
-        );
+        let mut rng = batch::fit_rng(&self.settings, iteration, slot);
         let gp = Gp::fit(x, y, &gp_settings, &mut rng, self.warm[slot].as_ref()).ok()?;
         self.warm[slot] = Some(gp.hyperparameters().clone());
         Some(gp)
@@ -86,21 +85,12 @@ impl SurrogateStrategy {
             let y: Vec<f64> = yf.iter().map(|v| v[j]).collect();
             gps.push(self.fit(j, xf, &y, state.iteration)?);
         }
-        let reference = match state.reference {
-            Some(r) => r.clone(),
-            None => ReferencePoint::from_points(yf, ReferencePoint::DEFAULT_MARGIN).ok()?,
-        };
-        let r = [reference.values()[0], reference.values()[1]];
-        let mut front: Vec<[f64; 2]> = pareto_front(yf)
-            .into_iter()
-            .map(|i| [yf[i][0], yf[i][1]])
-            .collect();
-        let hv_now = hypervolume(
-            &front.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
-            &reference,
-        )
-        .unwrap_or(0.0);
-        let threshold = self.settings.min_acquisition_rel * hv_now.max(f64::MIN_POSITIVE);
+        let EhviFrame {
+            r,
+            mut front,
+            threshold,
+            ..
+        } = EhviFrame::new(state.reference, yf, &self.settings)?;
         let preds: Vec<[Prediction; 2]> = open
             .iter()
             .map(|&i| {
@@ -133,10 +123,7 @@ impl SurrogateStrategy {
             }
             if value < threshold || value <= 0.0 {
                 if slot == 0 {
-                    return Some(Step::Stop(Termination::NoPromisingCandidate {
-                        best_acquisition: value,
-                        threshold,
-                    }));
+                    return Some(batch::no_promising(value, threshold));
                 }
                 break;
             }
@@ -158,7 +145,7 @@ impl SurrogateStrategy {
         b: usize,
     ) -> Option<Step> {
         let k = state.objective_count;
-        let normalised = normalise_objectives(yf, k);
+        let normalised = batch::normalise_objectives(yf, k);
         let p_ok: Vec<f64> = open
             .iter()
             .map(|&i| success.probability(&state.features[i]))
@@ -167,22 +154,14 @@ impl SurrogateStrategy {
         let mut taken = vec![false; open.len()];
         let mut overall: Option<(f64, f64)> = None;
         for slot in 0..b {
-            let mut rng = SplitMix64::derive(
-                self.settings.seed,
-                0x7061_0000 + (state.iteration as u64) * 1024 + slot as u64,
-            );
-            let weights = simplex_weights(k, &mut rng);
-            let t: Vec<f64> = normalised
-                .iter()
-                .map(|v| augmented_tchebycheff(v, &weights, 0.05))
-                .collect();
+            let ParegoSlot {
+                t,
+                best: best_t,
+                threshold,
+            } = ParegoSlot::new(&self.settings, state.iteration, slot, &normalised, k);
             let Some(gp) = self.fit(0, xf, &t, state.iteration) else {
                 continue;
             };
-            let best_t = t.iter().copied().fold(f64::INFINITY, f64::min);
-            let range = t.iter().copied().fold(f64::NEG_INFINITY, f64::max) - best_t;
-            let threshold =
-                self.settings.min_acquisition_rel * if range > 0.0 { range } else { 1.0 };
             let mut best: Option<(f64, usize)> = None;
             for (pos, &i) in open.iter().enumerate() {
                 if taken[pos] {
@@ -205,10 +184,7 @@ impl SurrogateStrategy {
         self.last_acquisition = overall.map(|o| o.0);
         if picked.is_empty() {
             let (best_acquisition, threshold) = overall?;
-            return Some(Step::Stop(Termination::NoPromisingCandidate {
-                best_acquisition,
-                threshold,
-            }));
+            return Some(batch::no_promising(best_acquisition, threshold));
         }
         Some(Step::Evaluate(picked))
     }
@@ -265,19 +241,19 @@ impl SearchStrategy for SurrogateStrategy {
         "surrogate"
     }
 
-    fn initial(&mut self, state: &SearchState<'_>) -> Vec<usize> {
+    fn initial(&mut self, state: &SearchState<'_>) -> Step {
         let count = self.settings.initial.min(self.settings.budget);
         let mut rng = SplitMix64::derive(self.settings.seed, 0x696e_6974);
-        maximin(
+        Step::Evaluate(maximin(
             state.features,
             &state.open(),
             &state.done(),
             count,
             &mut rng,
-        )
+        ))
     }
 
-    fn stop(&self, state: &SearchState<'_>) -> Option<Termination> {
+    fn stop(&mut self, state: &SearchState<'_>) -> Option<Termination> {
         (state.evaluated >= self.settings.budget).then_some(Termination::BudgetReached {
             budget: self.settings.budget,
         })
@@ -325,8 +301,7 @@ impl SearchStrategy for SurrogateStrategy {
         model_step.unwrap_or_else(|| {
             // Too few feasible designs (or no usable model): keep exploring space-filling.
             self.last_acquisition = None;
-            let mut rng =
-                SplitMix64::derive(self.settings.seed, 0x6669_6c6c + state.iteration as u64);
+            let mut rng = batch::fill_rng(&self.settings, state.iteration);
             Step::Evaluate(maximin(state.features, &open, &done, b, &mut rng))
         })
     }
