@@ -174,6 +174,7 @@ fn termination_text(t: &Termination) -> String {
         Termination::StrategyDone => "strategy done".into(),
         Termination::AllScreened => "all screened".into(),
         Termination::NoCandidates => "no candidates".into(),
+        Termination::Interrupted { .. } => "interrupted".into(),
     }
 }
 

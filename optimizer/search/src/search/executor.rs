@@ -164,9 +164,28 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         self
     }
 
+    /// Runs the search over `candidates`; an interruption is the error
+    /// [`SearchError::Interrupted`] (everything completed is cached). See
+    /// [`search`](Self::search) to keep the partial results instead.
+    pub fn run(self, candidates: &[P::Design]) -> Result<SearchOutcome<P::Design>, SearchError> {
+        let outcome = self.search(candidates)?;
+        match outcome.termination {
+            Termination::Interrupted {
+                completed,
+                requested,
+            } => Err(SearchError::Interrupted(Interrupted {
+                completed,
+                requested,
+            })),
+            _ => Ok(outcome),
+        }
+    }
+
     /// Runs the search over `candidates` (ignored by a strategy that does not
-    /// [use them](SearchStrategy::uses_candidates)).
-    pub fn run(
+    /// [use them](SearchStrategy::uses_candidates)); an interruption ends it with
+    /// [`Termination::Interrupted`] and the designs screened or evaluated before the
+    /// interrupted batch.
+    pub fn search(
         mut self,
         candidates: &[P::Design],
     ) -> Result<SearchOutcome<P::Design>, SearchError> {
@@ -258,8 +277,18 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 }
                 Step::Propose(points) => self.evaluate_points(all, points, iteration, &stage)?,
             };
-            let Some(batch) = done? else {
-                break all.ran_out();
+            let batch = match done {
+                Ok(Some(batch)) => batch,
+                Ok(None) => break all.ran_out(),
+                Err(Interrupted {
+                    completed,
+                    requested,
+                }) => {
+                    break Termination::Interrupted {
+                        completed,
+                        requested,
+                    };
+                }
             };
             let info = IterationInfo {
                 iteration,
@@ -533,6 +562,81 @@ mod tests {
         assert_eq!(strip(&resumed), strip(&reference));
         assert_eq!(resumed.front, reference.front);
         assert_eq!(resumed.hypervolume, reference.hypervolume);
+    }
+
+    /// Sets the evaluator's interrupt flag once iteration `after` is observed.
+    struct InterruptAfter(usize, Arc<AtomicBool>);
+    impl SearchObserver for InterruptAfter {
+        fn observe_iteration(&mut self, info: &IterationInfo) {
+            if info.iteration == self.0 {
+                self.1.store(true, Ordering::SeqCst);
+            }
+        }
+    }
+
+    /// An interrupted search ends with `Termination::Interrupted` and keeps what it had: the
+    /// records of the batches before the interrupted one, as the uninterrupted run has them.
+    fn interrupted_search_keeps_partial_results<P: crate::problem::Problem>(
+        problem: &P,
+        strategy: &Strategy,
+        candidates: &[P::Design],
+    ) {
+        let ev = Evaluator::new(problem, None, 2).unwrap();
+        let full = Executor::new(&ev, strategy)
+            .unwrap()
+            .search(candidates)
+            .unwrap();
+        let flag = Arc::new(AtomicBool::new(false));
+        let ev = Evaluator::new(problem, None, 2)
+            .unwrap()
+            .with_interrupt(flag.clone());
+        let partial = Executor::new(&ev, strategy)
+            .unwrap()
+            .add_observer(Box::new(InterruptAfter(2, flag)))
+            .search(candidates)
+            .unwrap();
+        assert!(
+            matches!(partial.termination, Termination::Interrupted { .. }),
+            "{:?}",
+            partial.termination
+        );
+        let evaluated = partial.counts.simulated + partial.counts.from_cache;
+        assert!(
+            evaluated > 0 && evaluated < full.counts.simulated,
+            "{evaluated}"
+        );
+        let kept: Vec<_> = full
+            .records
+            .iter()
+            .filter(|r| r.iteration.is_some_and(|i| i <= 2))
+            .collect();
+        let got: Vec<_> = partial
+            .records
+            .iter()
+            .filter(|r| r.iteration.is_some())
+            .collect();
+        assert_eq!(got, kept);
+        assert!(partial.front_records().all(|r| r.record.is_simulated()));
+    }
+
+    #[test]
+    fn an_interrupted_search_keeps_its_partial_results_with_either_proposal() {
+        let toy = Toy::new(30);
+        interrupted_search_keeps_partial_results(
+            &toy,
+            &surrogate(Acquisition::Ehvi, 60),
+            &grid(30),
+        );
+        let twins = crate::testutil::TwinToy::new(30);
+        let encoded = Strategy::Surrogate(SurrogateSettings {
+            budget: 60,
+            initial: 12,
+            batch: 6,
+            seed: 3,
+            proposal: Proposal::Encoding,
+            ..SurrogateSettings::default()
+        });
+        interrupted_search_keeps_partial_results(&twins, &encoded, &[]);
     }
 
     #[test]

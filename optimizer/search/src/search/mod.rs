@@ -12,7 +12,7 @@
 //! 2. asks the strategy for an initial batch, evaluates it through the [`Evaluator`];
 //!    proposed points are decoded, screened and evaluated in the same loop;
 //! 3. asks the strategy for the next batch until it stops, the listed candidates run out or
-//!    the evaluation is interrupted;
+//!    the evaluation is interrupted ([`Termination::Interrupted`], the results so far kept);
 //! 4. ranks everything evaluated: the front holds only feasible designs that were simulated
 //!    (now or in an earlier run, via the cache). Surrogate predictions are never results.
 //!
@@ -237,6 +237,16 @@ pub enum Termination {
     },
     /// The strategy proposed nothing new.
     StrategyDone,
+    /// The evaluation was interrupted (the evaluator's flag): the outcome holds every design
+    /// screened or evaluated before the interrupted batch, and everything completed is cached,
+    /// so a re-run retraces the same path. [`Executor::run`] turns this into
+    /// [`SearchError::Interrupted`]; [`Executor::search`] returns it.
+    Interrupted {
+        /// Distinct designs of the interrupted batch with an outcome when it stopped.
+        completed: usize,
+        /// Distinct designs in the interrupted batch.
+        requested: usize,
+    },
 }
 
 /// What the search did, by category (this search only).
