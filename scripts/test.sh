@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # The test suite on any Debian-like machine, fresh or not: installs what the tests need and is
 # missing (Chromium, for the render tests of the HTML report), then runs the workspace's
-# tests in release (the physics is slow in debug). Extra arguments go to `cargo test`
-# (e.g. `bash scripts/test.sh -j 1`, or `-- --skip render`). `.ci/run` calls this script.
+# tests in release (the physics is slow in debug), then the Python package's: its wheel built
+# by maturin from the same release target directory (so only pyo3 and python/ itself are
+# compiled again), installed into a venv under the target directory (with maturin, pytest and
+# pandas from PyPI, the first time), and python/tests run with pytest against the `optimize`
+# binary just built. Extra arguments go to `cargo test` (e.g. `bash scripts/test.sh -j 1`, or
+# `-- --skip render`). `.ci/run` calls this script. SKIP_PYTHON=1 leaves the Python part out.
 #
 # Chromium is looked for as the render tests do: $CHROMIUM if set, else `chromium` or
 # `chromium-browser` on PATH; if none is found it is installed with apt-get (as root, or
@@ -31,3 +35,23 @@ if [ -z "${CHROMIUM:-}" ] \
 fi
 
 cargo test --release --workspace "$@"
+
+if [ -n "${SKIP_PYTHON:-}" ]; then
+  exit 0
+fi
+# The Python package (README "From Python").
+bash scripts/check_python_features.sh
+target="$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')"
+venv="$target/python-venv"
+if [ ! -x "$venv/bin/python" ]; then
+  python3 -m venv "$venv"
+fi
+if ! "$venv/bin/python" -c 'import maturin, pytest, pandas' >/dev/null 2>&1; then
+  echo "scripts/test.sh: installing maturin, pytest and pandas into $venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check 'maturin>=1.9.4,<2' pytest pandas
+fi
+started=$SECONDS
+# The README's install command, with the venv's maturin as the build backend (no download).
+PATH="$venv/bin:$PATH" "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation --force-reinstall --no-deps ./python
+echo "scripts/test.sh: the Python package built and installed in $((SECONDS - started)) s"
+OPTIMIZE_BIN="$target/release/optimize" "$venv/bin/python" -m pytest -q python/tests
