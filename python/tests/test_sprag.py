@@ -185,16 +185,55 @@ def test_evaluate_releases_the_interpreter(study):
 
 
 def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
+    """Ctrl-C (simulated with `_thread.interrupt_main`) once the first simulated result is in the cache:
+    the call raises KeyboardInterrupt without running the rest, and what completed stays cached.
+
+    The interrupt is tied to progress, not to a clock: the watcher sends it only after the first
+    cache entry appears and only while the call is still running, so a fast machine cannot finish
+    the work first and leave a stray KeyboardInterrupt for the next test. The list ends with ten
+    slow layouts (about a second each at one thread here) so that there is always work left to
+    stop when the interrupt lands."""
     cache = tmp_path / "cache"
-    designs = [f"{n}{t}" for n in (3, 6, 9, 12) for t in "ABCDE"]
-    threading.Timer(0.3, _thread.interrupt_main).start()
+    quick = [f"{n}{t}" for n in (3, 6, 9, 12) for t in "ABCDE"]
+    slow = [f"E@0,1,2,3,4,{k}" for k in range(5, 15)]
+    running = threading.Lock()
+    state = {"running": True, "sent": False}
+
+    def first_entry_written() -> bool:
+        # A simulated design's result entry (`<key>.json`), not a screen verdict.
+        return any(not p.name.endswith(".verdict.json") for p in cache.rglob("*.json"))
+
+    def watch():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and state["running"]:
+            if cache.is_dir() and first_entry_written():
+                with running:
+                    if state["running"]:
+                        state["sent"] = True
+                        _thread.interrupt_main()
+                return
+            time.sleep(0.002)
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
     started = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        sprag.evaluate(study, designs, cache_dir=cache, jobs=1)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            try:
+                sprag.evaluate(study, quick + slow, cache_dir=cache, jobs=1)
+            finally:
+                with running:
+                    state["running"] = False
+    finally:
+        watcher.join()
+    assert state["sent"], "the watcher never saw a cache entry while the call ran"
     assert time.monotonic() - started < 30
-    # What completed is in the cache: the same call now reads some designs from it.
-    answers = sprag.evaluate(study, designs, cache_dir=cache, jobs=2)
-    assert len(answers) == len(designs)
+    # Stopped early: the last design (one thread runs the list in order) was never run.
+    (last,) = sprag.evaluate(study, slow[-1:], cache_dir=cache, jobs=1)
+    assert last["source"] == "simulated", "the interrupted call ran every design"
+    # What completed is in the cache: the quick designs are now read from it (some at least).
+    answers = sprag.evaluate(study, quick, cache_dir=cache, jobs=2)
+    assert len(answers) == len(quick)
     assert any(a["source"] == "cache" for a in answers)
 
 
