@@ -94,16 +94,52 @@ pub fn write_study(dir: &Path, file: &str, text: &str) -> PathBuf {
 /// for the tests of the job's mechanics (cache, output files, signals) rather than of the
 /// analyses, at a small part of a full run's time.
 pub fn search_only_text() -> String {
-    let text = replace_key(
-        &study_text(),
-        "robustness_samples",
-        "robustness_samples = 0",
-    );
+    search_only(&study_text())
+}
+
+/// A study's `text` with its analyses off (see [`search_only_text`]); `[uncertainty]` must be
+/// its last table, as in the bundled studies.
+pub fn search_only(text: &str) -> String {
+    let text = replace_key(text, "robustness_samples", "robustness_samples = 0");
     let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
     match text.find("\n[uncertainty]") {
         Some(cut) => format!("{}\n", &text[..cut]),
         None => text,
     }
+}
+
+/// A study's `text` with its analyses cut down: no robustness samples, no calibrated unknowns
+/// in the sensitivity, only the first `assumptions` `[[uncertainty.assumption]]` tables and
+/// `scatter_builds` builds per scatter analysis. For tests that need every analysis to run on
+/// a study but not at its full cost.
+pub fn analyses_cut_to(text: &str, assumptions: usize, scatter_builds: usize) -> String {
+    let text = replace_key(text, "robustness_samples", "robustness_samples = 0");
+    let text = replace_key(&text, "robustness_spread", "robustness_spread = 0.0");
+    let text = replace_key(
+        &text,
+        "scatter_builds",
+        &format!("scatter_builds = {scatter_builds}"),
+    );
+    let mut out = String::new();
+    let (mut seen, mut keep) = (0, true);
+    for line in text.lines() {
+        let header = line.trim_start();
+        if header.starts_with("[[uncertainty.assumption]]") {
+            seen += 1;
+            keep = seen <= assumptions;
+        } else if header.starts_with('[') {
+            keep = true;
+        }
+        if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    assert!(
+        seen >= assumptions,
+        "the study has {seen} assumptions, fewer than the {assumptions} kept"
+    );
+    out
 }
 
 /// `text` with the line that starts with `key =` (after indentation) replaced by `line`.

@@ -65,7 +65,8 @@ fn study_without_e(text: &str) -> String {
 #[test]
 fn without_type_e_another_feasible_design_is_recommended() {
     let dir = work_dir("rule_is_real");
-    let text = study_without_e(&study_text());
+    // Analyses off: the question is what the search and the rule recommend without E.
+    let text = search_only(&study_without_e(&study_text()));
     let path = write_study(&dir, "no_e.toml", &text);
     let (run, out) = main_job(&dir, &path, "out", &dir.join("cache"), &["--quiet"]);
     run.expect_code(0);

@@ -11,9 +11,17 @@ use std::collections::BTreeSet;
 
 use crate::common::*;
 
-/// The study with a smaller budget (the real one is measured by bench/, not here).
+/// The study with a smaller budget (the real one is measured by bench/, not here) and its
+/// analyses cut to one assumption and four scatter builds: each sensitivity end is another whole
+/// search, and at the study's seven assumptions they were most of the test's time, while what is
+/// under test here is the search of a space that cannot be listed (the analyses' code over such
+/// a space still runs, once).
 fn small(dir: &std::path::Path, file: &str, budget: usize) -> std::path::PathBuf {
     let text = std::fs::read_to_string(repo().join("studies").join(file)).unwrap();
+    let text = match text.contains("[[uncertainty.assumption]]") {
+        true => analyses_cut_to(&text, 1, 4),
+        false => search_only(&text),
+    };
     let text = replace_key(&text, "budget", &format!("budget = {budget}"));
     let text = replace_key(&text, "initial", "initial = 12");
     write_study(dir, file, &text)

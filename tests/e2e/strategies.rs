@@ -31,8 +31,11 @@ fn surrogate_study_against_exhaustive() {
         Some("exhaustive"),
         "the bundled study's own strategy (the surrogate copy below changes exactly this)"
     );
+    // The analyses are off in all three runs (they re-run the search dozens of times and are
+    // tested on their own); what is compared here is the search.
+    let exhaustive_study = write_study(&dir, "exhaustive.toml", &search_only_text());
     let surrogate_text =
-        study_text().replacen("strategy = \"exhaustive\"", "strategy = \"surrogate\"", 1);
+        search_only_text().replacen("strategy = \"exhaustive\"", "strategy = \"surrogate\"", 1);
     let surrogate_declared: toml::Table = surrogate_text.parse().unwrap();
     assert_eq!(
         surrogate_declared["search"]["strategy"].as_str(),
@@ -53,7 +56,7 @@ fn surrogate_study_against_exhaustive() {
     // The bundled study, exhaustive (its own strategy, stated explicitly).
     let (b, out_b) = main_job(
         &dir,
-        &study(),
+        &exhaustive_study,
         "exhaustive",
         &dir.join("cache-exhaustive"),
         &["--quiet", "--strategy", "exhaustive"],
@@ -62,7 +65,7 @@ fn surrogate_study_against_exhaustive() {
     // The bundled study with the surrogate by override.
     let (c, out_c) = main_job(
         &dir,
-        &study(),
+        &exhaustive_study,
         "surrogate",
         &dir.join("cache-surrogate"),
         &["--quiet", "--strategy", "surrogate", "--seed", "1"],
