@@ -6,7 +6,7 @@
 # compiled again), installed into a venv under the target directory (with maturin, pytest and
 # pandas from PyPI, the first time), and python/tests run with pytest against the `optimize`
 # binary just built. Extra arguments go to `cargo test` (e.g. `bash scripts/test.sh -j 1`, or
-# `-- --skip render`). `.ci/run` calls this script. The Python part runs only with PYTHON_TESTS=1 (see below).
+# `-- --skip render`). `.ci/run` calls this script. PYTHON_TESTS=0 skips the Python part (said loudly).
 #
 # Chromium is looked for as the render tests do: $CHROMIUM if set, else `chromium` or
 # `chromium-browser` on PATH; if none is found it is installed with apt-get (as root, or
@@ -36,11 +36,11 @@ fi
 
 cargo test --release --workspace "$@"
 
-# The Python part is opt-in for now (PYTHON_TESTS=1): maturin's build of python/ does not yet
-# reuse the workspace test build's artifacts (it compiles polars and the workspace crates a
-# second time, several minutes on two cores), which would take CI past its time budget.
-if [ -z "${PYTHON_TESTS:-}" ]; then
-  echo "scripts/test.sh: SKIPPED the Python package's tests (python/tests): set PYTHON_TESTS=1 to build the wheel and run them" >&2
+# The Python part runs by default (CI included); PYTHON_TESTS=0 skips it, loudly. The wheel's
+# build reuses the test build's artifacts (scripts/check_python_features.sh keeps the features
+# equal), so only pyo3 and python/ are compiled again: under a minute on two cores.
+if [ "${PYTHON_TESTS:-1}" = "0" ]; then
+  echo "scripts/test.sh: SKIPPED the Python package's tests (python/tests) because PYTHON_TESTS=0: they did not run" >&2
   exit 0
 fi
 # The Python package (README "From Python").
