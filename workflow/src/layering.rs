@@ -1,5 +1,5 @@
 //! The workflow crate's import order, as a test: ARCHITECTURE.md documents `job` → `decision`
-//! → `selection` → `single` → `shared` (each module may use the ones after it, never one before it; the
+//! → `selection` → `single` → `calibrate` → `shared` (each module may use the ones after it, never one before it; the
 //! crate root's `Error` and `Result` are for all), and within a folder of modules (`job/`) no two sibling files may import each other in a
 //! circle. The test reads the `crate::…` and `super::…` paths of `src/**/*.rs` (comments
 //! skipped), so a new import against the order fails here rather than in review.
@@ -8,7 +8,14 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The documented order, from the top (may import everything below) to the bottom.
-const LAYERS: [&str; 5] = ["job", "decision", "selection", "single", "shared"];
+const LAYERS: [&str; 6] = [
+    "job",
+    "decision",
+    "selection",
+    "single",
+    "calibrate",
+    "shared",
+];
 
 /// Items of the crate root that every module may use.
 const ROOT_ITEMS: [&str; 2] = ["Error", "Result"];

@@ -8,14 +8,17 @@
 //! - [`selection`]: the study's strategy and rule, the near-front pool, the rule's pick;
 //! - [`decision`]: the analyses behind a recommendation (robustness, sensitivity, scatter),
 //!   each a whole search through the cache on a perturbed copy of the study;
+//! - [`calibrate`]: `optimize calibrate` (the engine's unknowns fitted to the reference data,
+//!   the parameter file and its sidecar written) with the typed [`calibrate::CalibrateReport`];
 //! - [`job`]: the main job as named steps (search → select → analyse → runs → report), with
 //!   the plain [`job::Options`] as its input and [`job::JobReport`] as its answer.
 //!
-//! Imports go one way: `job` → `decision` → `selection` → `single` → `shared` (the `layering` test fails
+//! Imports go one way: `job` → `decision` → `selection` → `single` → `calibrate` → `shared` (the `layering` test fails
 //! otherwise). Nothing here parses a command line, installs a signal handler or decides an
 //! exit code: the caller passes an interrupt flag ([`job::Options::interrupt`]) and reads the
 //! typed [`Error`].
 
+pub mod calibrate;
 pub mod decision;
 pub mod job;
 #[cfg(test)]
