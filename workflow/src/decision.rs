@@ -18,6 +18,14 @@
 //!
 //! Each analysis shows a bar with ETA on a terminal and one plain line per step elsewhere
 //! ([`Steps`]).
+//!
+//! Every search of an analysis (a robustness draw, a sensitivity end, a bisection step) and
+//! every scatter build is an independent [`tasks::AnalysisTask`], a pure function of the study,
+//! its draw and the calibration. The analyses hand them out in waves ([`Searcher::wave`]) to
+//! the local pool or to a [`tasks::TaskRunner`] (a Dask cluster, through the Python package)
+//! and read the results in task order, so the answer does not depend on who ran them: the
+//! waves are cut so that exactly the tasks of the sequential analysis run (robustness draws
+//! no more than it still needs, a bisection advances one midpoint per wave).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -40,8 +48,12 @@ use rayon::prelude::*;
 use crate::selection::pick;
 use crate::{Error, Result};
 
+pub mod tasks;
+
+use tasks::{AnalysisTask, Remote, TaskOutput, TaskResult};
+
 /// What the rule recommends under one set of inputs.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Answer {
     /// This design.
     Design(Design),
@@ -87,11 +99,32 @@ pub struct Searcher<'a> {
     pub counts: Mutex<(usize, usize, usize)>,
     /// Evaluator warnings (corrupt cache entries, failed writes).
     pub warnings: Mutex<Vec<String>>,
+    /// Where the analyses' tasks run: `None` on this searcher's pool, else on the remote
+    /// runner (e.g. a Dask cluster) with the context its workers rebuild the searcher from.
+    pub remote: Option<Remote>,
+}
+
+/// What one task ran: searches, designs simulated and read from the cache, warnings.
+#[derive(Default)]
+struct Tally {
+    searches: usize,
+    simulated: usize,
+    from_cache: usize,
+    warnings: Vec<String>,
 }
 
 impl Searcher<'_> {
-    /// The whole search on `problem`, and the rule's pick.
+    /// The whole search on `problem`, and the rule's pick (its counts and warnings join the
+    /// searcher's).
     pub fn answer(&self, problem: &ClutchProblem) -> Result<Answered> {
+        let mut tally = Tally::default();
+        let a = self.answer_in(problem, &mut tally);
+        self.add(&tally);
+        a
+    }
+
+    /// [`Searcher::answer`], counting into `tally`.
+    fn answer_in(&self, problem: &ClutchProblem, tally: &mut Tally) -> Result<Answered> {
         let ev = Evaluator::with_pool(problem, self.cache.clone(), self.pool.clone())
             .with_interrupt(self.flag.clone());
         let mut ex = Executor::new(&ev, self.strategy).map_err(|e| Error::Search(e.to_string()))?;
@@ -108,16 +141,10 @@ impl Searcher<'_> {
             }
             Err(e) => return Err(Error::Search(e.to_string())),
         };
-        {
-            let mut c = self.counts.lock().unwrap_or_else(|e| e.into_inner());
-            c.0 += 1;
-            c.1 += outcome.counts.simulated;
-            c.2 += outcome.counts.from_cache;
-        }
-        self.warnings
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(ev.warnings());
+        tally.searches += 1;
+        tally.simulated += outcome.counts.simulated;
+        tally.from_cache += outcome.counts.from_cache;
+        tally.warnings.extend(ev.warnings());
         let names = problem.objective_names();
         let answer = match pick(&outcome, self.rule, &names, self.eps)? {
             Some((sel, _)) => Answer::Design(outcome.records[sel.chosen].record.design.clone()),
@@ -136,12 +163,21 @@ impl Searcher<'_> {
         })
     }
 
-    /// The answer with the keys set (dotted study keys, file units).
+    /// The answer with the keys set (dotted study keys, file units); its counts and warnings
+    /// join the searcher's.
     ///
     /// `Answer::Invalid` when the values describe no clutch: the study checks, the setup or the
     /// problem reject them, or the engine rejects the baseline clutch (evaluated first, through
     /// the cache; the search then reads it from there).
     pub fn answer_with(&self, overrides: &[(String, f64)]) -> Result<Answered> {
+        let mut tally = Tally::default();
+        let a = self.answer_with_in(overrides, &mut tally);
+        self.add(&tally);
+        a
+    }
+
+    /// [`Searcher::answer_with`], counting into `tally`.
+    fn answer_with_in(&self, overrides: &[(String, f64)], tally: &mut Tally) -> Result<Answered> {
         let invalid = |reason: String| Answered {
             answer: Answer::Invalid(reason),
             nominal_objectives: None,
@@ -158,17 +194,149 @@ impl Searcher<'_> {
                 "interrupted ({e}); everything completed is in the cache — run the same command again to resume"
             ))
         })?;
-        self.warnings
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(ev.warnings());
+        tally.warnings.extend(ev.warnings());
         if let Some(reason) = records
             .first()
             .and_then(|r| ClutchProblem::rejected_inputs(&r.outcome))
         {
             return Ok(invalid(reason.to_string()));
         }
-        self.answer(&p)
+        self.answer_in(&p, tally)
+    }
+
+    /// Adds a tally to the searcher's counts and warnings.
+    fn add(&self, tally: &Tally) {
+        let mut c = self.counts.lock().unwrap_or_else(|e| e.into_inner());
+        c.0 += tally.searches;
+        c.1 += tally.simulated;
+        c.2 += tally.from_cache;
+        self.warnings
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .extend(tally.warnings.iter().cloned());
+    }
+
+    /// One task on this searcher's pool: its output with its own counts and warnings (the
+    /// searcher's are left alone; [`Searcher::wave`] adds them). A scatter build counts no
+    /// search (the summary counts the builds apart).
+    pub fn run_task(&self, task: &AnalysisTask) -> Result<TaskResult> {
+        let mut tally = Tally::default();
+        let output = match task {
+            AnalysisTask::Answer { overrides } => {
+                let a = self.answer_with_in(overrides, &mut tally)?;
+                TaskOutput::Answer {
+                    answer: a.answer,
+                    nominal_objectives: a.nominal_objectives,
+                }
+            }
+            AnalysisTask::ScatterBuild { design, deltas } => {
+                let build =
+                    match uncertainty::scattered_problem(&self.problem.setup, design, deltas) {
+                        Ok((p, d)) => Ok(build_outcome(self, &p, d, &mut tally)?),
+                        Err(e) => Err(e),
+                    };
+                TaskOutput::Build { build }
+            }
+        };
+        Ok(TaskResult {
+            output,
+            searches: tally.searches,
+            simulated: tally.simulated,
+            from_cache: tally.from_cache,
+            warnings: tally.warnings,
+        })
+    }
+
+    /// Runs a wave of independent tasks, on the remote runner if there is one, else here
+    /// (scatter builds in parallel on the pool, searches one after the other, each parallel
+    /// inside, as the sequential analyses did), and returns their results in task order; every
+    /// result's counts and warnings join the searcher's. `tick` is called as tasks finish here.
+    pub fn wave(
+        &self,
+        tasks: Vec<AnalysisTask>,
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<Vec<TaskResult>> {
+        if tasks.is_empty() {
+            return Ok(Vec::new());
+        }
+        let results = match &self.remote {
+            Some(remote) => {
+                let results = remote.runner.run(&remote.context, &tasks)?;
+                if results.len() != tasks.len() {
+                    return Err(Error::failed(
+                        "analysis tasks",
+                        format!(
+                            "the task runner returned {} results for {} tasks",
+                            results.len(),
+                            tasks.len()
+                        ),
+                    ));
+                }
+                results
+            }
+            None if tasks
+                .iter()
+                .all(|t| matches!(t, AnalysisTask::ScatterBuild { .. })) =>
+            {
+                self.pool.install(|| {
+                    tasks
+                        .par_iter()
+                        .map(|t| {
+                            let r = self.run_task(t);
+                            tick();
+                            r
+                        })
+                        .collect::<Result<Vec<_>>>()
+                })?
+            }
+            None => {
+                let mut out = Vec::with_capacity(tasks.len());
+                for t in &tasks {
+                    out.push(self.run_task(t)?);
+                    tick();
+                }
+                out
+            }
+        };
+        for (task, r) in tasks.iter().zip(&results) {
+            let kind_matches = matches!(
+                (task, &r.output),
+                (AnalysisTask::Answer { .. }, TaskOutput::Answer { .. })
+                    | (AnalysisTask::ScatterBuild { .. }, TaskOutput::Build { .. })
+            );
+            if !kind_matches {
+                return Err(Error::failed(
+                    "analysis tasks",
+                    "the task runner returned a result of another kind than its task",
+                ));
+            }
+        }
+        for r in &results {
+            self.add(&Tally {
+                searches: r.searches,
+                simulated: r.simulated,
+                from_cache: r.from_cache,
+                warnings: r.warnings.clone(),
+            });
+        }
+        Ok(results)
+    }
+}
+
+/// The answer of a search task's result (see [`Searcher::wave`], which checked the kind).
+fn answered(r: TaskResult) -> Answered {
+    match r.output {
+        TaskOutput::Answer {
+            answer,
+            nominal_objectives,
+        } => Answered {
+            answer,
+            nominal_objectives,
+        },
+        TaskOutput::Build { .. } => Answered {
+            answer: Answer::Invalid("internal: a scatter build's result for a search".into()),
+            nominal_objectives: None,
+        },
     }
 }
 
@@ -364,28 +532,37 @@ pub fn robustness(
     let max_resample = 10 * samples + 10;
     let steps = Steps::start("robustness", samples);
     while valid < samples && resampled <= max_resample {
-        let overrides: Vec<(String, f64)> = inputs
-            .iter()
-            .map(|i| (i.key.clone(), rng.uniform(i.low, i.high)))
+        // A wave of as many draws as the sequential loop would still make at least: each one
+        // ends as a valid sample or a resampled draw, so no wave overshoots either limit and
+        // the draws, their order and the searches run are the sequential analysis's.
+        let wave = (samples - valid).min(max_resample + 1 - resampled);
+        let draws: Vec<AnalysisTask> = (0..wave)
+            .map(|_| AnalysisTask::Answer {
+                overrides: inputs
+                    .iter()
+                    .map(|i| (i.key.clone(), rng.uniform(i.low, i.high)))
+                    .collect(),
+            })
             .collect();
-        let a = searcher.answer_with(&overrides)?;
-        match a.answer {
-            Answer::Invalid(r) => {
-                resampled += 1;
-                *reasons.entry(reason_head(&r)).or_default() += 1;
-                continue;
+        for r in searcher.wave(draws, &|| {})? {
+            match answered(r).answer {
+                Answer::Invalid(r) => {
+                    resampled += 1;
+                    *reasons.entry(reason_head(&r)).or_default() += 1;
+                    continue;
+                }
+                Answer::Design(d) if Some(&d) == nominal.as_ref() => same += 1,
+                Answer::Design(d) => *other.entry(Some(d)).or_default() += 1,
+                Answer::NoFeasible => *other.entry(None).or_default() += 1,
             }
-            Answer::Design(d) if Some(&d) == nominal.as_ref() => same += 1,
-            Answer::Design(d) => *other.entry(Some(d)).or_default() += 1,
-            Answer::NoFeasible => *other.entry(None).or_default() += 1,
+            valid += 1;
+            steps.step(
+                &format!(
+                    "robustness: sample {valid}/{samples} done ({same} keep the recommendation, {resampled} draws resampled)"
+                ),
+                log,
+            );
         }
-        valid += 1;
-        steps.step(
-            &format!(
-                "robustness: sample {valid}/{samples} done ({same} keep the recommendation, {resampled} draws resampled)"
-            ),
-            log,
-        );
     }
     steps.finish(log);
     let mut alternatives: Vec<(Option<Design>, usize)> = other.into_iter().collect();
@@ -433,31 +610,18 @@ impl SensitivityRow {
     }
 }
 
-/// Bisection between `inside` (nominal answer) and `outside` (a different, valid answer):
-/// the value of the flip (midpoint of the last bracket) and the answer beyond it.
-fn bisect(
-    searcher: &Searcher<'_>,
-    key: &str,
-    mut inside: f64,
-    mut outside: f64,
-    mut beyond: Answer,
-    steps: usize,
-) -> Result<(f64, Answer)> {
-    let nominal = searcher.nominal.clone().map(Answer::Design);
-    for _ in 0..steps {
-        let mid = 0.5 * (inside + outside);
-        let a = searcher.answer_with(&[(key.to_string(), mid)])?;
-        if Some(&a.answer) == nominal.as_ref() {
-            inside = mid;
-        } else {
-            outside = mid;
-            beyond = a.answer;
-        }
-    }
-    Ok((0.5 * (inside + outside), beyond))
+/// One bisection between `inside` (nominal answer) and `outside` (a different, valid answer);
+/// the flip is the midpoint of the last bracket, `beyond` the answer past it.
+struct Bisection {
+    /// The input's index.
+    input: usize,
+    inside: f64,
+    outside: f64,
+    beyond: Answer,
 }
 
-/// One-at-a-time sensitivity (see the module docs).
+/// One-at-a-time sensitivity (see the module docs): one wave of every input's two ends, then
+/// one wave per bisection step with the next midpoint of every bisection still open.
 pub fn sensitivity(
     searcher: &Searcher<'_>,
     inputs: &[Input],
@@ -465,28 +629,76 @@ pub fn sensitivity(
     log: &dyn Fn(&str),
 ) -> Result<Vec<SensitivityRow>> {
     let nominal = searcher.nominal.clone().map(Answer::Design);
-    let mut rows = Vec::new();
     let progress = Steps::start("sensitivity", inputs.len());
-    for (k, input) in inputs.iter().enumerate() {
-        let at_low = searcher.answer_with(&[(input.key.clone(), input.low)])?;
-        let at_high = searcher.answer_with(&[(input.key.clone(), input.high)])?;
-        let flips = |end: &Answered, value: f64| -> Result<Option<(f64, Answer)>> {
+    let ends: Vec<AnalysisTask> = inputs
+        .iter()
+        .flat_map(|i| {
+            [i.low, i.high].map(|v| AnalysisTask::Answer {
+                overrides: vec![(i.key.clone(), v)],
+            })
+        })
+        .collect();
+    let ends: Vec<Answered> = searcher
+        .wave(ends, &|| {})?
+        .into_iter()
+        .map(answered)
+        .collect();
+    // Index 2k: input k's low side, 2k + 1 its high side.
+    let mut bisections: Vec<Option<Bisection>> = ends
+        .iter()
+        .enumerate()
+        .map(|(e, end)| {
+            let input = &inputs[e / 2];
             let differs = Some(&end.answer) != nominal.as_ref();
             if !differs || matches!(end.answer, Answer::Invalid(_)) || nominal.is_none() {
-                return Ok(None);
+                return None;
             }
-            bisect(
-                searcher,
-                &input.key,
-                input.nominal,
-                value,
-                end.answer.clone(),
-                steps,
-            )
-            .map(Some)
+            Some(Bisection {
+                input: e / 2,
+                inside: input.nominal,
+                outside: if e % 2 == 0 { input.low } else { input.high },
+                beyond: end.answer.clone(),
+            })
+        })
+        .collect();
+    for _ in 0..steps {
+        let open: Vec<&mut Bisection> = bisections.iter_mut().flatten().collect();
+        if open.is_empty() {
+            break;
+        }
+        let mids: Vec<f64> = open.iter().map(|b| 0.5 * (b.inside + b.outside)).collect();
+        let tasks = open
+            .iter()
+            .zip(&mids)
+            .map(|(b, &mid)| AnalysisTask::Answer {
+                overrides: vec![(inputs[b.input].key.clone(), mid)],
+            })
+            .collect();
+        let results = searcher.wave(tasks, &|| {})?;
+        for ((b, mid), r) in open.into_iter().zip(mids).zip(results) {
+            let a = answered(r);
+            if Some(&a.answer) == nominal.as_ref() {
+                b.inside = mid;
+            } else {
+                b.outside = mid;
+                b.beyond = a.answer;
+            }
+        }
+    }
+    let mut flips = bisections
+        .into_iter()
+        .map(|b| b.map(|b| (0.5 * (b.inside + b.outside), b.beyond)));
+    let mut ends = ends.into_iter();
+    let mut rows = Vec::new();
+    for (k, input) in inputs.iter().enumerate() {
+        let (Some(at_low), Some(at_high), Some(flip_low), Some(flip_high)) =
+            (ends.next(), ends.next(), flips.next(), flips.next())
+        else {
+            return Err(Error::failed(
+                "sensitivity",
+                "internal: fewer results than inputs",
+            ));
         };
-        let flip_low = flips(&at_low, input.low)?;
-        let flip_high = flips(&at_high, input.high)?;
         progress.step(
             &format!("sensitivity: {}/{} {} done", k + 1, inputs.len(), input.key),
             log,
@@ -531,12 +743,8 @@ pub struct ScatterResult {
     pub unbuildable: (usize, Option<String>),
 }
 
-/// Monte Carlo of `design` with every long sprag's Δ uniform within `± tolerance_m`.
-///
-/// Each build is evaluated in full ([`Unscreened`]: a build that fails a static check still
-/// reports its run) through an evaluator of its own scattered problem that shares the
-/// searcher's cache, pool and interruption flag, so a warm run simulates no build and a
-/// panicking build is a failed evaluation. `Err(Interrupted)` when the flag stops it.
+/// Monte Carlo of `design` with every long sprag's Δ uniform within `± tolerance_m`: the
+/// builds of [`scatters`] for one design.
 pub fn scatter(
     searcher: &Searcher<'_>,
     design: &Design,
@@ -545,92 +753,120 @@ pub fn scatter(
     seed: u64,
     stream: u64,
 ) -> Result<ScatterResult> {
+    scatters(
+        searcher,
+        &[(design.clone(), stream)],
+        builds,
+        tolerance_m,
+        seed,
+    )?
+    .pop()
+    .ok_or_else(|| Error::failed("scatter", "internal: no result"))
+}
+
+/// Monte Carlo of each `(design, stream)`: `builds` builds with every long sprag's Δ uniform
+/// within `± tolerance_m` (drawn from the seed's stream of that number), all as one wave of
+/// [`AnalysisTask::ScatterBuild`] tasks.
+///
+/// Each build is evaluated in full ([`Unscreened`]: a build that fails a static check still
+/// reports its run) through an evaluator of its own scattered problem that shares the
+/// searcher's cache, pool and interruption flag, so a warm run simulates no build and a
+/// panicking build is a failed evaluation. `Err(Interrupted)` when the flag stops it.
+pub fn scatters(
+    searcher: &Searcher<'_>,
+    designs: &[(Design, u64)],
+    builds: usize,
+    tolerance_m: f64,
+    seed: u64,
+) -> Result<Vec<ScatterResult>> {
     let problem = searcher.problem;
     let setup = &problem.setup;
-    let nominal: Vec<f64> = design
-        .long_slots()
-        .iter()
-        .map(|&s| {
-            setup
-                .sprag(&design.slot_types[s])
-                .map(|g| g.difference_m)
-                .unwrap_or(0.0)
-        })
-        .collect();
-    let mut rng = SplitMix64::derive(seed, 0x7363_6174 ^ stream);
-    let draws: Vec<Vec<f64>> = (0..builds)
-        .map(|_| {
-            nominal
-                .iter()
-                .map(|d| d + rng.uniform(-tolerance_m, tolerance_m))
-                .collect()
-        })
-        .collect();
-    // The caller logs one line per scatter analysis; the bar (on a terminal) shows its builds.
-    let progress = Steps::start("scatter", builds);
-    let evaluated: Vec<Result<Result<Outcome, String>>> = searcher.pool.install(|| {
-        draws
-            .par_iter()
-            .map(|deltas| {
-                let o = match uncertainty::scattered_problem(setup, design, deltas) {
-                    Ok((p, d)) => build_outcome(searcher, &p, d).map(Ok),
-                    Err(e) => Ok(Err(e)),
-                };
-                progress.step("", &|_| {});
-                o
+    let mut tasks = Vec::new();
+    for (design, stream) in designs {
+        let nominal: Vec<f64> = design
+            .long_slots()
+            .iter()
+            .map(|&s| {
+                setup
+                    .sprag(&design.slot_types[s])
+                    .map(|g| g.difference_m)
+                    .unwrap_or(0.0)
             })
-            .collect()
-    });
+            .collect();
+        let mut rng = SplitMix64::derive(seed, 0x7363_6174 ^ stream);
+        for _ in 0..builds {
+            tasks.push(AnalysisTask::ScatterBuild {
+                design: design.clone(),
+                deltas: nominal
+                    .iter()
+                    .map(|d| d + rng.uniform(-tolerance_m, tolerance_m))
+                    .collect(),
+            });
+        }
+    }
+    // The caller logs one line per scatter analysis; the bar (on a terminal) shows its builds.
+    let progress = Steps::start("scatter", tasks.len());
+    let results = searcher.wave(tasks, &|| progress.step("", &|_| {}))?;
     progress.finish(&|_| {});
-    let outcomes: Vec<Result<Outcome, String>> = evaluated.into_iter().collect::<Result<_>>()?;
+    let mut results = results.into_iter();
     let names = problem.objective_names();
-    let mut res = ScatterResult {
-        design: design.clone(),
-        builds,
-        passed: 0,
-        objectives: names.iter().map(|n| (n.clone(), Vec::new())).collect(),
-        failures: BTreeMap::new(),
-        unbuildable: (0, None),
-    };
-    for o in outcomes {
-        match o {
-            Err(e) => {
-                res.unbuildable.0 += 1;
-                res.unbuildable.1.get_or_insert(e);
-                *res.failures.entry("buildable".into()).or_default() += 1;
-            }
-            Ok(o) => {
-                if o.is_feasible() {
-                    res.passed += 1;
+    let mut out = Vec::new();
+    for (design, _) in designs {
+        let mut res = ScatterResult {
+            design: design.clone(),
+            builds,
+            passed: 0,
+            objectives: names.iter().map(|n| (n.clone(), Vec::new())).collect(),
+            failures: BTreeMap::new(),
+            unbuildable: (0, None),
+        };
+        for r in results.by_ref().take(builds) {
+            let TaskOutput::Build { build } = r.output else {
+                return Err(Error::failed(
+                    "scatter",
+                    "internal: a search's result for a build",
+                ));
+            };
+            match build {
+                Err(e) => {
+                    res.unbuildable.0 += 1;
+                    res.unbuildable.1.get_or_insert(e);
+                    *res.failures.entry("buildable".into()).or_default() += 1;
                 }
-                if let Some(v) = &o.objectives {
-                    for (n, x) in names.iter().zip(v) {
-                        if let Some(list) = res.objectives.get_mut(n) {
-                            list.push(*x);
+                Ok(o) => {
+                    if o.is_feasible() {
+                        res.passed += 1;
+                    }
+                    if let Some(v) = &o.objectives {
+                        for (n, x) in names.iter().zip(v) {
+                            if let Some(list) = res.objectives.get_mut(n) {
+                                list.push(*x);
+                            }
                         }
                     }
-                }
-                if o.is_failed() {
-                    *res.failures.entry("run failed".into()).or_default() += 1;
-                }
-                for c in o.constraints.iter().filter(|c| !c.ok) {
-                    *res.failures.entry(c.name.clone()).or_default() += 1;
+                    if o.is_failed() {
+                        *res.failures.entry("run failed".into()).or_default() += 1;
+                    }
+                    for c in o.constraints.iter().filter(|c| !c.ok) {
+                        *res.failures.entry(c.name.clone()).or_default() += 1;
+                    }
                 }
             }
         }
+        for v in res.objectives.values_mut() {
+            v.sort_by(f64::total_cmp);
+        }
+        out.push(res);
     }
-    for v in res.objectives.values_mut() {
-        v.sort_by(f64::total_cmp);
-    }
-    Ok(res)
+    Ok(out)
 }
 
-/// One scatter build through the evaluator (see [`scatter`]); its warnings join the
-/// searcher's.
+/// One scatter build through the evaluator (see [`scatters`]); its warnings go to `tally`.
 fn build_outcome(
     searcher: &Searcher<'_>,
     problem: &ClutchProblem,
     build: Design,
+    tally: &mut Tally,
 ) -> Result<Outcome> {
     let full = Unscreened::new(problem);
     let ev = Evaluator::with_pool(&full, searcher.cache.clone(), searcher.pool.clone())
@@ -640,11 +876,7 @@ fn build_outcome(
             "interrupted during the manufacturing scatter ({e}); everything completed is in the cache — run the same command again to resume"
         ))
     })?;
-    searcher
-        .warnings
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .extend(ev.warnings());
+    tally.warnings.extend(ev.warnings());
     records
         .into_iter()
         .next()

@@ -57,6 +57,13 @@ pub struct Options {
     /// evaluator starts no new work, what completed is in the cache, and the job ends with
     /// [`Error::Interrupted`]. `None`: the job cannot be interrupted.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Where the analyses' tasks run (robustness draws, sensitivity ends and bisection steps,
+    /// scatter builds; see [`crate::decision::tasks`]): `None` on the job's own pool, else on
+    /// this runner (the Python package's Dask runner). A runner needs the cache (a directory
+    /// its workers see): the job fails with `no_cache`.
+    pub runner: Option<Arc<dyn crate::decision::tasks::TaskRunner>>,
+    /// Threads of one task on a remote runner's worker (`0`: one per core of the worker).
+    pub worker_jobs: usize,
 }
 
 /// The main job: the results set written into the output folder and what it recommends. An
@@ -75,6 +82,12 @@ pub fn run(path: &Path, args: &Options) -> Result<JobReport> {
         context: "results folder (--out)".into(),
         cause,
     })?;
+    if args.runner.is_some() && args.no_cache {
+        return Err(Error::failed(
+            "analyses on a cluster (no_cache)",
+            "the workers share their results through the evaluation cache: run with a cache directory that every worker sees, not without a cache",
+        ));
+    }
     let cache = if args.no_cache {
         None
     } else {
@@ -106,6 +119,10 @@ pub fn run(path: &Path, args: &Options) -> Result<JobReport> {
         strategy: &strategy,
         candidates: &candidates,
         seed,
+        remote: match &args.runner {
+            Some(runner) => Some(remote(path, args, runner, &evaluator, &outcome, &choice)?),
+            None => None,
+        },
     };
     let analyses = analyse(
         &job,
@@ -137,6 +154,8 @@ struct Job<'a> {
     strategy: &'a Strategy,
     candidates: &'a [Design],
     seed: u64,
+    /// Where the analyses' tasks run (`None`: the job's own pool).
+    remote: Option<crate::decision::tasks::Remote>,
 }
 
 /// The rule's choice from the search (indices into the outcome's records).
@@ -299,6 +318,39 @@ fn calibration_sidecar(study: &Study) -> CalibrationSidecar {
     })
 }
 
+/// The remote runner of the analyses with the context its workers need: the study and the
+/// cache as absolute paths (a worker's working directory is its own), the job's overrides and
+/// the nominal recommendation.
+fn remote(
+    path: &Path,
+    args: &Options,
+    runner: &Arc<dyn crate::decision::tasks::TaskRunner>,
+    evaluator: &Evaluator<'_, ClutchProblem>,
+    outcome: &SearchOutcome<Design>,
+    choice: &Choice,
+) -> Result<crate::decision::tasks::Remote> {
+    let absolute = |p: &Path, what: &str| -> Result<PathBuf> {
+        std::path::absolute(p).map_err(|e| Error::failed(format!("{what} {}", p.display()), e))
+    };
+    let cache_dir = match evaluator.cache() {
+        Some(c) => Some(absolute(c.dir(), "the cache directory")?),
+        None => None,
+    };
+    Ok(crate::decision::tasks::Remote {
+        runner: runner.clone(),
+        context: crate::decision::tasks::TaskContext {
+            study: absolute(path, "the study file")?,
+            strategy: args.strategy,
+            seed: args.seed,
+            nominal: choice
+                .chosen_idx
+                .map(|ci| outcome.records[ci].record.design.clone()),
+            cache_dir,
+            jobs: args.worker_jobs,
+        },
+    })
+}
+
 /// Step 3: robustness, sensitivity and manufacturing scatter, the whole search re-run under
 /// changed inputs (through the cache), see [`crate::decision`].
 fn analyse(
@@ -317,6 +369,7 @@ fn analyse(
         strategy,
         candidates,
         seed,
+        ..
     } = *job;
     let (eps, chosen_idx, runner_idx) = (choice.eps, choice.chosen_idx, choice.runner_idx);
     let fitted: &[model::calibration::FittedParam] = calibration
@@ -345,6 +398,7 @@ fn analyse(
         nominal: nominal_design.clone(),
         counts: Default::default(),
         warnings: Default::default(),
+        remote: job.remote.clone(),
     };
     let robustness = match (&nominal_design, study.search.robustness_samples) {
         (Some(_), n) if n > 0 && !inputs.is_empty() => {
@@ -374,25 +428,31 @@ fn analyse(
         _ => Vec::new(),
     };
     let builds = study.uncertainty.scatter_builds;
-    let mut scatter = Vec::new();
-    if builds > 0 {
-        for (k, idx) in [chosen_idx, runner_idx].into_iter().flatten().enumerate() {
-            let d = &outcome.records[idx].record.design;
+    let scatter = if builds > 0 {
+        // Both designs' builds as one wave (each design draws from its own stream).
+        let designs: Vec<(Design, u64)> = [chosen_idx, runner_idx]
+            .into_iter()
+            .flatten()
+            .enumerate()
+            .map(|(k, idx)| (outcome.records[idx].record.design.clone(), k as u64))
+            .collect();
+        for (d, _) in &designs {
             log(&format!(
                 "manufacturing scatter: {builds} builds of {} (each long sprag's Δ uniform within ±{:.4} mm, seed {seed})",
                 problem.short_spec(d),
                 study.uncertainty.scatter_tolerance_m * 1e3
             ));
-            scatter.push(crate::decision::scatter(
-                &searcher,
-                d,
-                builds,
-                study.uncertainty.scatter_tolerance_m,
-                seed,
-                k as u64,
-            )?);
         }
-    }
+        crate::decision::scatters(
+            &searcher,
+            &designs,
+            builds,
+            study.uncertainty.scatter_tolerance_m,
+            seed,
+        )?
+    } else {
+        Vec::new()
+    };
     let analysis_counts = *searcher.counts.lock().unwrap_or_else(|e| e.into_inner());
     evaluator.extend_warnings(
         searcher
