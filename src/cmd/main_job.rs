@@ -34,6 +34,15 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Run the analyses (robustness, sensitivity, scatter builds) on the Dask cluster of this
+    /// scheduler (e.g. tcp://host:8786), through the Python package: runs
+    /// `$OPTIMIZE_PYTHON -m sprag` (default python3) with these options. The cache directory
+    /// must be one that every worker sees.
+    #[arg(long, value_name = "ADDRESS")]
+    pub scheduler: Option<String>,
+    /// Threads of one analysis task on a Dask worker (with --scheduler).
+    #[arg(long, default_value_t = 1, requires = "scheduler")]
+    pub worker_jobs: usize,
 }
 
 /// `--strategy`: the study's spellings ([`StrategyKind::tag`]), listed as clap's possible values.
@@ -62,14 +71,20 @@ impl RunArgs {
             seed: self.seed,
             quiet: self.quiet,
             interrupt: Some(interrupt),
+            runner: None,
+            worker_jobs: 0,
         }
     }
 }
 
 /// The main job ([`workflow::job::run`]) with SIGINT, SIGTERM and SIGHUP stopping it; prints
 /// the recommendation (or the binding constraints) and returns the exit code (0 done, 1 no
-/// feasible design). An interruption is the error [`workflow::Error::Interrupted`].
+/// feasible design). An interruption is the error [`workflow::Error::Interrupted`]. With
+/// `--scheduler` the job runs through the Python package ([`super::cluster`]).
 pub fn run(path: &Path, args: &RunArgs) -> Result<u8> {
+    if let Some(scheduler) = &args.scheduler {
+        return super::cluster::run(path, args, scheduler);
+    }
     let report = workflow::job::run(path, &args.options(interrupt_flag()))?;
     let html = report.out_dir.join("report.html");
     match &report.summary.recommended {

@@ -3,6 +3,7 @@
 
 pub mod calibrate;
 pub mod check;
+pub mod cluster;
 pub mod evaluate;
 pub mod main_job;
 pub mod simulate;

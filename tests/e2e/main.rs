@@ -11,6 +11,7 @@
 //! | `determinism` | outputs identical across `--jobs` |
 //! | `interrupt` | SIGINT and SIGKILL mid-run, then resume |
 //! | `cache` | cache corruption and sharing |
+//! | `cluster_cli` | `--scheduler` without Python, the package or dask: the error names what is missing |
 //! | `infeasible` | studies without a feasible design |
 //! | `decision` | robustness, sensitivity and scatter in summary.json |
 //! | `golden` | the main job on a small study writes exactly the reviewed `tests/golden/summary.json` |
@@ -24,6 +25,7 @@
 mod common;
 
 mod cache;
+mod cluster_cli;
 mod decision;
 mod determinism;
 mod evaluate_stream;
