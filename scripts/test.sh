@@ -50,9 +50,9 @@ venv="$target/python-venv"
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c 'import maturin, pytest, pandas' >/dev/null 2>&1; then
-  echo "scripts/test.sh: installing maturin, pytest and pandas into $venv"
-  "$venv/bin/pip" install -q --disable-pip-version-check 'maturin>=1.9.4,<2' pytest pandas
+if ! "$venv/bin/python" -c 'import maturin, pytest, pandas, distributed' >/dev/null 2>&1; then
+  echo "scripts/test.sh: installing maturin, pytest, pandas and dask[distributed] into $venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check 'maturin>=1.9.4,<2' pytest pandas 'dask[distributed]'
 fi
 started=$SECONDS
 # The README's install command, with the venv's maturin as the build backend (no download).

@@ -168,6 +168,9 @@ def run(
     quiet: bool = True,
     strategy: str | None = None,
     seed: int | None = None,
+    client: Any = None,
+    worker_jobs: int = 1,
+    retries: int = 3,
 ) -> dict[str, Any]:
     """The main job, ``optimize STUDY``: the study's search, the rule's pick, the analyses and
     the report, written whole into ``out`` (default ``results/<study name>/``), with the same
@@ -180,8 +183,24 @@ def run(
     chose it, margins, robustness, …; ``summary["recommended"]`` is None when nothing is
     feasible) and ``binding_constraints`` (without a feasible design: each constraint that
     binds the evaluated designs, with ``designs`` and ``worst_margin``).
+
+    With ``client`` (a ``dask.distributed.Client``) the analyses' searches and scatter builds
+    run as tasks on its workers (:mod:`sprag.cluster`; ``worker_jobs`` threads per task,
+    ``retries`` reruns of a task that raises), with the same summary as a local run. Every
+    worker must see the study and the cache directory at the same absolute paths (one machine
+    or a shared file system), and the cache cannot be disabled.
     """
     path = study.path if isinstance(study, Study) else study
+    dispatch = None
+    if client is not None:
+        if no_cache:
+            raise ValueError(
+                "client: the workers share their results through the evaluation cache; "
+                "give a cache_dir that every worker sees instead of no_cache=True"
+            )
+        from .cluster import dispatcher
+
+        dispatch = dispatcher(client, retries=int(retries))
     return _native.run(
         os.fspath(path),
         None if out is None else os.fspath(out),
@@ -191,6 +210,8 @@ def run(
         bool(quiet),
         strategy,
         seed,
+        dispatch,
+        int(worker_jobs),
     )
 
 

@@ -1,6 +1,6 @@
 # Types of the extension module built from python/src/lib.rs (the package `sprag` wraps it).
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 ENGINE_VERSION: str
 
@@ -45,4 +45,10 @@ def run(
     quiet: bool = True,
     strategy: str | None = None,
     seed: int | None = None,
+    dispatch: Callable[[list[str], StopFlag], list[str]] | None = None,
+    worker_jobs: int = 1,
 ) -> dict[str, Any]: ...
+def run_task(request: str) -> str: ...
+
+class StopFlag:
+    def is_set(self) -> bool: ...

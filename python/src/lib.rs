@@ -10,6 +10,11 @@
 //! on a worker thread while the calling thread checks for Python signals every 100 ms, so
 //! Ctrl-C (KeyboardInterrupt) sets the job's interrupt flag: in-flight evaluations finish,
 //! their results are in the cache, and the call raises `KeyboardInterrupt`.
+//!
+//! With a Dask client, [`run`] hands the analyses' tasks to a Python callable ([`PyRunner`],
+//! see `sprag/cluster.py`): the job's thread attaches to the interpreter only to call it, the
+//! tasks and results cross as JSON strings ([`workflow::decision::tasks`]), and a worker runs
+//! each task through [`run_task`].
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -27,6 +32,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList};
 use serde_json::Value;
 use workflow::Error;
+use workflow::decision::tasks::{self, AnalysisTask, TaskContext, TaskResult, TaskRunner};
 
 pyo3::create_exception!(
     sprag,
@@ -346,10 +352,95 @@ fn evaluate<'py>(
     Ok((list, warnings))
 }
 
+/// The job's interrupt flag as seen by a Python task dispatcher: `is_set()` turns true when
+/// the job is being stopped (Ctrl-C), so that the dispatcher stops waiting and cancels.
+#[pyclass(frozen, module = "sprag")]
+pub struct StopFlag {
+    flag: Arc<AtomicBool>,
+}
+
+#[pymethods]
+impl StopFlag {
+    /// Whether the job is being stopped.
+    fn is_set(&self) -> bool {
+        self.flag.load(Ordering::SeqCst)
+    }
+}
+
+/// The analyses' task runner that calls a Python callable `dispatch(requests, stop)`:
+/// `requests` the tasks as JSON strings ([`workflow::decision::tasks::TaskRequest`]), `stop`
+/// a [`StopFlag`]; it returns the results as JSON strings, in the order of `requests`.
+/// The job's thread is attached to the interpreter only while it calls `dispatch`.
+struct PyRunner {
+    dispatch: Py<PyAny>,
+    flag: Arc<AtomicBool>,
+}
+
+impl std::fmt::Debug for PyRunner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PyRunner (a Python task dispatcher)")
+    }
+}
+
+impl TaskRunner for PyRunner {
+    fn run(
+        &self,
+        context: &TaskContext,
+        tasks: &[AnalysisTask],
+    ) -> workflow::Result<Vec<TaskResult>> {
+        let requests = tasks
+            .iter()
+            .map(|t| tasks::request_json(context, t))
+            .collect::<workflow::Result<Vec<String>>>()?;
+        let answers = Python::attach(|py| -> PyResult<Vec<String>> {
+            let stop = Bound::new(
+                py,
+                StopFlag {
+                    flag: self.flag.clone(),
+                },
+            )?;
+            self.dispatch
+                .bind(py)
+                .call1((requests, stop))?
+                .extract::<Vec<String>>()
+                .map_err(PyErr::from)
+        });
+        let answers = match answers {
+            Ok(a) => a,
+            Err(_) if self.flag.load(Ordering::SeqCst) => {
+                return Err(Error::Interrupted(
+                    "interrupted during the analyses on the cluster; everything completed is in the cache — run the same command again to resume".into(),
+                ));
+            }
+            Err(e) => {
+                let text = Python::attach(|py| {
+                    let is_interrupt = e.is_instance_of::<PyKeyboardInterrupt>(py);
+                    (is_interrupt, e.to_string())
+                });
+                return Err(match text {
+                    (true, m) => Error::Interrupted(m),
+                    (false, m) => Error::failed("analysis tasks on the cluster", m),
+                });
+            }
+        };
+        answers.iter().map(|a| tasks::result_from_json(a)).collect()
+    }
+}
+
+/// One analysis task (a `TaskRequest` as JSON) run here, as a cluster's worker runs it: the
+/// `TaskResult` as JSON. The work runs with the interpreter detached.
+#[pyfunction]
+fn run_task(py: Python<'_>, request: String) -> PyResult<String> {
+    py.detach(|| tasks::run_task_json(&request, None))
+        .map_err(|e| py_err(py, e))
+}
+
 /// The main job on the study file at `path` (`optimize STUDY`): writes the results set and
 /// returns {"out_dir", "files", "summary" (what summary.json holds), "binding_constraints"}.
+/// With `dispatch` (a Python callable, see [`PyRunner`]) the analyses' tasks run through it,
+/// each with `worker_jobs` threads on its worker.
 #[pyfunction]
-#[pyo3(signature = (path, out=None, cache_dir=None, no_cache=false, jobs=0, quiet=true, strategy=None, seed=None))]
+#[pyo3(signature = (path, out=None, cache_dir=None, no_cache=false, jobs=0, quiet=true, strategy=None, seed=None, dispatch=None, worker_jobs=1))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -361,12 +452,20 @@ fn run<'py>(
     quiet: bool,
     strategy: Option<String>,
     seed: Option<u64>,
+    dispatch: Option<Py<PyAny>>,
+    worker_jobs: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let strategy = strategy
         .map(|s| s.parse::<optimizer::study::StrategyKind>())
         .transpose()
         .map_err(PyValueError::new_err)?;
     let report = interruptible(py, |flag| {
+        let runner = dispatch.map(|dispatch| {
+            Arc::new(PyRunner {
+                dispatch,
+                flag: flag.clone(),
+            }) as Arc<dyn TaskRunner>
+        });
         let options = workflow::job::Options {
             out,
             jobs,
@@ -376,6 +475,8 @@ fn run<'py>(
             seed,
             quiet,
             interrupt: Some(flag),
+            runner,
+            worker_jobs,
         };
         workflow::job::run(&path, &options)
     })?;
@@ -417,6 +518,8 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(liftoff, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_task, m)?)?;
+    m.add_class::<StopFlag>()?;
     // The engine version every answer names (part of the cache key).
     m.add("ENGINE_VERSION", model::engine::ENGINE_VERSION)?;
     Ok(())
