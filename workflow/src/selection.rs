@@ -9,13 +9,21 @@ use optimizer::search::{SearchOutcome, Strategy};
 
 use crate::{Error, Result};
 
-/// The search strategy the study declares, with the command line's overrides.
+/// The search strategy the study declares, with the command line's overrides; invalid
+/// settings are study problems at their `[search]` key and line.
 pub fn strategy(
     problem: &ClutchProblem,
     kind: Option<optimizer::study::StrategyKind>,
     seed: Option<u64>,
-) -> Strategy {
-    optimizer::clutch::plan::strategy(&problem.setup.study, kind, seed)
+) -> Result<Strategy> {
+    let study = &problem.setup.study;
+    let strategy = optimizer::clutch::plan::strategy(study, kind, seed);
+    let problems = optimizer::clutch::plan::strategy_problems(study, &strategy);
+    if problems.is_empty() {
+        Ok(strategy)
+    } else {
+        Err(Error::Study(optimizer::study::StudyError { problems }))
+    }
 }
 
 /// The study's declared rule, checked against the problem's objectives.

@@ -17,7 +17,8 @@
 //! * [`search`]: strategies (exhaustive, surrogate over a list or an encoding) and the executor
 //!   that owns the one loop;
 //! * [`sampling`]: Latin-hypercube sampling;
-//! * [`rng`]: the small seeded generator all of the above use.
+//! * [`rng`]: the small seeded generator all of the above use;
+//! * [`settings`]: an invalid setting with its key ([`settings::SettingProblem`]).
 
 pub mod cache;
 pub mod evaluator;
@@ -28,6 +29,7 @@ pub mod rng;
 pub mod rule;
 pub mod sampling;
 pub mod search;
+pub mod settings;
 pub mod surrogate;
 
 #[cfg(test)]

@@ -65,7 +65,7 @@ pub fn run(path: &Path, args: &Options) -> Result<JobReport> {
     let problem = crate::shared::problem(path)?;
     let study = &problem.setup.study;
     let rule = rule(&problem)?;
-    let strategy = strategy(&problem, args.strategy, args.seed);
+    let strategy = strategy(&problem, args.strategy, args.seed)?;
     let out_dir = args
         .out
         .clone()

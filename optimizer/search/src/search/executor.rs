@@ -8,7 +8,8 @@ use std::collections::HashMap;
 use super::strategies::{EncodedSurrogateStrategy, ExhaustiveStrategy, SurrogateStrategy};
 use super::{
     HypervolumeSummary, IterationInfo, Proposal, SearchCounts, SearchError, SearchObserver,
-    SearchOutcome, SearchRecord, SearchState, SearchStrategy, Step, Strategy, Termination,
+    SearchOutcome, SearchRecord, SearchState, SearchStrategy, SettingProblem, Step, Strategy,
+    Termination,
 };
 use crate::evaluator::{Evaluator, Interrupted, Source};
 use crate::pareto::{ReferencePoint, hypervolume, rank_outcomes};
@@ -116,9 +117,12 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 if let Some(encoding) = encoding
                     && !encoding.enumerable()
                 {
-                    return Err(SearchError::Settings(vec![format!(
-                        "the design space holds about {:.2e} designs and cannot be enumerated: exhaustive search is not possible, use the surrogate strategy",
-                        encoding.size()
+                    return Err(SearchError::Settings(vec![SettingProblem::new(
+                        "strategy",
+                        format!(
+                            "the design space holds about {:.2e} designs and cannot be enumerated: exhaustive search is not possible, use the surrogate strategy",
+                            encoding.size()
+                        ),
                     )]));
                 }
                 Box::new(ExhaustiveStrategy)
@@ -127,9 +131,10 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
                 Proposal::List => Box::new(SurrogateStrategy::new(s.clone())?),
                 Proposal::Encoding => {
                     let encoding = encoding.ok_or_else(|| {
-                        SearchError::Settings(vec![
-                            "proposal \"encoding\" needs a problem with an encoding".to_owned(),
-                        ])
+                        SearchError::Settings(vec![SettingProblem::new(
+                            "proposal",
+                            "proposal \"encoding\" needs a problem with an encoding",
+                        )])
                     })?;
                     Box::new(EncodedSurrogateStrategy::new(s.clone(), encoding)?)
                 }
@@ -194,9 +199,12 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         if let Some(r) = &self.reference
             && r.len() != k
         {
-            return Err(SearchError::Settings(vec![format!(
-                "reference point has {} values, the problem has {k} objectives",
-                r.len()
+            return Err(SearchError::Settings(vec![SettingProblem::new(
+                "reference_point",
+                format!(
+                    "reference point has {} values, the problem has {k} objectives",
+                    r.len()
+                ),
             )]));
         }
         let uses_list = self.strategy.uses_candidates();
@@ -365,9 +373,12 @@ impl<'e, 'p, P: Problem> Executor<'e, 'p, P> {
         }
         let encoding: &dyn Encoding<P::Design> =
             self.evaluator.problem().encoding().ok_or_else(|| {
-                SearchError::Settings(vec![format!(
-                    "strategy `{}` proposes points of an encoding, and the problem has none",
-                    self.strategy.name()
+                SearchError::Settings(vec![SettingProblem::new(
+                    "proposal",
+                    format!(
+                        "strategy `{}` proposes points of an encoding, and the problem has none",
+                        self.strategy.name()
+                    ),
                 )])
             })?;
         let mut fresh: Vec<Point> = Vec::with_capacity(points.len());
@@ -728,7 +739,10 @@ mod tests {
             ..SurrogateSettings::default()
         });
         match Executor::new(&ev, &bad) {
-            Err(SearchError::Settings(p)) => assert_eq!(p.len(), 2),
+            Err(SearchError::Settings(p)) => {
+                let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
+                assert_eq!(keys, ["budget", "batch"]);
+            }
             _ => panic!("expected settings error"),
         }
         // A reference point of the wrong size.

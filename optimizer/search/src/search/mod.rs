@@ -52,6 +52,8 @@ use serde::{Deserialize, Serialize};
 use crate::evaluator::{Interrupted, Record};
 use crate::pareto::ReferencePoint;
 use crate::problem::Outcome;
+pub use crate::settings::SettingProblem;
+use crate::settings::joined;
 use crate::surrogate::{Acquisition, GpSettings, Point};
 
 pub use executor::Executor;
@@ -69,7 +71,7 @@ pub enum Strategy {
 
 impl Strategy {
     /// Lists every invalid setting.
-    pub fn validate(&self) -> Result<(), Vec<String>> {
+    pub fn validate(&self) -> Result<(), Vec<SettingProblem>> {
         match self {
             Strategy::Exhaustive => Ok(()),
             Strategy::Surrogate(s) => s.validate(),
@@ -167,43 +169,58 @@ impl Default for SurrogateSettings {
 }
 
 impl SurrogateSettings {
-    /// Lists every invalid setting.
-    pub fn validate(&self) -> Result<(), Vec<String>> {
+    /// Lists every invalid setting, each with its key.
+    pub fn validate(&self) -> Result<(), Vec<SettingProblem>> {
         let mut p = Vec::new();
         if self.budget == 0 {
-            p.push("budget must be at least 1".to_owned());
+            p.push(SettingProblem::new("budget", "budget must be at least 1"));
         }
         if self.initial == 0 {
-            p.push("initial must be at least 1".to_owned());
+            p.push(SettingProblem::new("initial", "initial must be at least 1"));
         }
         if self.batch == 0 {
-            p.push("batch must be at least 1".to_owned());
+            p.push(SettingProblem::new("batch", "batch must be at least 1"));
         }
         if self.full_refit_every == 0 {
-            p.push("full_refit_every must be at least 1".to_owned());
+            p.push(SettingProblem::new(
+                "full_refit_every",
+                "full_refit_every must be at least 1",
+            ));
         }
         if !(self.min_acquisition_rel.is_finite() && self.min_acquisition_rel >= 0.0) {
-            p.push(format!(
-                "min_acquisition_rel must be finite and >= 0, got {}",
-                self.min_acquisition_rel
+            p.push(SettingProblem::new(
+                "min_acquisition_rel",
+                format!(
+                    "min_acquisition_rel must be finite and >= 0, got {}",
+                    self.min_acquisition_rel
+                ),
             ));
         }
         if !(self.success_length_scale.is_finite() && self.success_length_scale > 0.0) {
-            p.push(format!(
-                "success_length_scale must be finite and > 0, got {}",
-                self.success_length_scale
+            p.push(SettingProblem::new(
+                "success_length_scale",
+                format!(
+                    "success_length_scale must be finite and > 0, got {}",
+                    self.success_length_scale
+                ),
             ));
         }
         if self.end_slots > 2 {
-            p.push(format!(
-                "end_slots must be at most 2 (one per objective), got {}",
-                self.end_slots
+            p.push(SettingProblem::new(
+                "end_slots",
+                format!(
+                    "end_slots must be at most 2 (one per objective), got {}",
+                    self.end_slots
+                ),
             ));
         }
         if self.end_slots > 0 && self.end_neighbours < 2 {
-            p.push(format!(
-                "end_neighbours must be at least 2 when end_slots is set, got {}",
-                self.end_neighbours
+            p.push(SettingProblem::new(
+                "end_neighbours",
+                format!(
+                    "end_neighbours must be at least 2 when end_slots is set, got {}",
+                    self.end_neighbours
+                ),
             ));
         }
         if let Err(mut g) = self.gp.validate() {
@@ -326,8 +343,8 @@ pub enum SearchError {
     #[error(transparent)]
     Interrupted(#[from] Interrupted),
     /// Invalid settings (every problem listed).
-    #[error("invalid search settings: {}", .0.join("; "))]
-    Settings(Vec<String>),
+    #[error("invalid search settings: {}", joined(.0))]
+    Settings(Vec<SettingProblem>),
     /// A candidate's features are unusable.
     #[error("candidate {candidate}: {message}")]
     Features {

@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SurrogateError;
 use crate::rng::SplitMix64;
+use crate::settings::SettingProblem;
 
 /// Covariance function.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -97,16 +98,19 @@ impl Default for GpSettings {
 
 impl GpSettings {
     /// Lists every invalid setting.
-    pub fn validate(&self) -> Result<(), Vec<String>> {
+    pub fn validate(&self) -> Result<(), Vec<SettingProblem>> {
         let mut problems = Vec::new();
         if !(self.nugget.is_finite() && self.nugget >= 0.0) {
-            problems.push(format!(
-                "gp.nugget must be finite and >= 0, got {}",
-                self.nugget
+            problems.push(SettingProblem::new(
+                "gp.nugget",
+                format!("gp.nugget must be finite and >= 0, got {}", self.nugget),
             ));
         }
         if self.max_iters == 0 {
-            problems.push("gp.max_iters must be at least 1".to_owned());
+            problems.push(SettingProblem::new(
+                "gp.max_iters",
+                "gp.max_iters must be at least 1",
+            ));
         }
         for (name, [lo, hi]) in [
             ("gp.length_scale_bounds", self.length_scale_bounds),
@@ -114,8 +118,9 @@ impl GpSettings {
             ("gp.noise_variance_bounds", self.noise_variance_bounds),
         ] {
             if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
-                problems.push(format!(
-                    "{name} must be finite with 0 < lo <= hi, got [{lo}, {hi}]"
+                problems.push(SettingProblem::new(
+                    name,
+                    format!("{name} must be finite with 0 < lo <= hi, got [{lo}, {hi}]"),
                 ));
             }
         }

@@ -49,8 +49,8 @@ pub use gp::{Gp, GpFactor, GpSettings, Hyperparameters, Kernel, KernelRow, Predi
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SurrogateError {
     /// Invalid settings (every problem listed).
-    #[error("invalid surrogate settings: {}", .0.join("; "))]
-    Settings(Vec<String>),
+    #[error("invalid surrogate settings: {}", crate::settings::joined(.0))]
+    Settings(Vec<crate::settings::SettingProblem>),
     /// Not enough data to fit.
     #[error("need at least {need} points to fit, got {got}")]
     TooFewPoints {
