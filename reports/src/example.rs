@@ -6,7 +6,7 @@
 //! baseline and recommended traces with per-sprag forces (long sprags loading first). They
 //! exercise every part of the report; they are not results.
 
-use optimizer::summary as s;
+use crate::schema as s;
 
 use crate::input::*;
 
@@ -192,12 +192,11 @@ impl ReportInput {
             trace("6E", &rec_slots, "E", true),
         ];
         let traces_for_strength = traces[1].clone();
-        let counts = counts(&evaluations);
         let rule = "among feasible designs on the front, minimise peak_accel_rad_s2; \
                     ties within 2 % broken by engagement_time_s"
             .to_owned();
         let rec_obj = rec_row.objectives.expect("6E is simulated");
-        let summary = summary(&rec_row, &pareto, &evaluations, &unit_reading, &rule);
+        let summary = summary(&rec_row, &pareto, &evaluations, &unit_reading);
         ReportInput {
             liftoff_tests: Vec::new(),
             study_designs: Vec::new(),
@@ -212,11 +211,6 @@ impl ReportInput {
             recommendation: recommendation(&rec_row, &rec_obj),
             traces,
             reference: reference(),
-            hypervolume: Some(Hypervolume {
-                value: 1.234e-3,
-                reference_point: vec![8000.0, 0.045, 0.025],
-            }),
-            evaluation_counts: counts,
             sensitivity: sensitivity(),
             sensitivity_objective: "peak outer-ring acceleration".into(),
             scatter: scatter(),
@@ -434,25 +428,6 @@ fn mark_front(evaluations: &mut [EvaluationRow]) -> Vec<usize> {
     pareto
 }
 
-/// The evaluation counts of the example's designs.
-fn counts(evaluations: &[EvaluationRow]) -> EvaluationCounts {
-    EvaluationCounts {
-        simulated: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Simulated)
-            .count() as u64,
-        from_cache: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Cache)
-            .count() as u64,
-        screened_by_surrogate: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Screened)
-            .count() as u64,
-        infeasible: evaluations.iter().filter(|r| !r.feasible).count() as u64,
-    }
-}
-
 /// The study block.
 fn study_info(unit_reading: String, rule: String) -> StudyInfo {
     StudyInfo {
@@ -556,25 +531,6 @@ fn recommendation(rec_row: &EvaluationRow, rec_obj: &Objectives) -> Option<Recom
             "6 long sprags, above the computed minimum of 5 for type E".into(),
         ],
         margins: rec_row.margins.clone(),
-        robustness: Some(Robustness {
-            samples: 200,
-            same_share: 0.87,
-            alternatives: vec![
-                Alternative {
-                    design: "9E".into(),
-                    count: 21,
-                },
-                Alternative {
-                    design: "6D".into(),
-                    count: 5,
-                },
-            ],
-            resampled: 3,
-            inputs: vec![
-                "constraints.friction_coefficient".into(),
-                "constraints.hertz_limit_mpa".into(),
-            ],
-        }),
     })
 }
 
@@ -727,25 +683,39 @@ fn summary(
     pareto: &[usize],
     evaluations: &[EvaluationRow],
     unit_reading: &str,
-    rule: &str,
 ) -> s::Summary {
-    let objectives = |o: Option<Objectives>| s::Objectives {
-        peak_accel_rad_s2: o.map(|o| o.peak_accel_rad_s2),
-        engagement_time_s: o.map(|o| o.engagement_time_s),
-        response_time_s: o.map(|o| o.response_time_s),
+    let objectives = |o: Option<Objectives>| {
+        s::Objectives(
+            [
+                ("peak_accel_rad_s2", o.map(|o| o.peak_accel_rad_s2)),
+                ("engagement_time_s", o.map(|o| o.engagement_time_s)),
+                ("response_time_s", o.map(|o| o.response_time_s)),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), v))
+            .collect(),
+        )
     };
     let slots =
         |text: &str| -> Vec<usize> { text.split(',').filter_map(|s| s.parse().ok()).collect() };
     let count =
         |source: EvaluationSource| evaluations.iter().filter(|r| r.source == source).count();
-    let mut rule_table = toml::Table::new();
-    rule_table.insert("text".into(), toml::Value::String(rule.to_owned()));
+    // The rule the example's text describes.
+    let rule: optimizer::rule::SelectionRule = serde_json::from_str(
+        r#"{"kind": "lexicographic", "order": ["peak_accel_rad_s2", "engagement_time_s"], "tolerance_rel": 0.02}"#,
+    )
+    .expect("a valid rule");
     s::Summary {
         study: "slow_connect (example)".into(),
         study_file: "studies/slow_connect.toml".into(),
         units: unit_reading.to_owned(),
-        unit_reading: "rad".into(),
+        unit_reading: optimizer::study::UnitReading::Rad,
         engine_version: "example".into(),
+        objectives: vec![
+            "peak_accel_rad_s2".into(),
+            "engagement_time_s".into(),
+            "response_time_s".into(),
+        ],
         strategy: s::StrategySummary::Exhaustive,
         recommended: Some(s::Recommended {
             design: rec_row.design.clone(),
@@ -786,7 +756,11 @@ fn summary(
                 }
             })
             .collect(),
-        hypervolume: None,
+        hypervolume: Some(s::Hypervolume {
+            value: 1.234e-3,
+            reference_point: vec![8000.0, 0.045, 0.025],
+            declared: false,
+        }),
         evaluations: s::EvaluationCounts {
             candidates: evaluations.len(),
             simulated: count(EvaluationSource::Simulated),
@@ -796,9 +770,9 @@ fn summary(
             infeasible: evaluations.iter().filter(|r| !r.feasible).count(),
             failed: evaluations.iter().filter(|r| r.failed).count(),
         },
-        termination: "Exhausted".into(),
-        rule: rule_table,
-        robustness: None,
+        termination: optimizer::search::Termination::Exhausted,
+        rule,
+        robustness: Some(robustness()),
         sensitivity: Vec::new(),
         scatter: None,
         analysis_searches: s::AnalysisSearches {
@@ -807,5 +781,29 @@ fn summary(
             from_cache: 0,
             scatter_builds_simulated: 0,
         },
+    }
+}
+
+/// The example's robustness of 6E: 200 samples, two other answers.
+fn robustness() -> s::Robustness {
+    let alternative = |design: &str, count: usize| s::RobustnessAlternative {
+        design: Some(design.into()),
+        share: Some(count as f64 / 200.0),
+        count,
+        same_types_and_count: Some(false),
+    };
+    s::Robustness {
+        nominal: Some("6E".into()),
+        samples: 200,
+        requested: 200,
+        resampled: 3,
+        resample_reasons: [("no valid clutch".to_string(), 3)].into(),
+        same_share: Some(0.87),
+        inputs: vec![
+            "constraints.friction_coefficient".into(),
+            "constraints.hertz_limit_mpa".into(),
+        ],
+        alternatives: vec![alternative("9E", 21), alternative("6D", 5)],
+        method: "example".into(),
     }
 }

@@ -1,4 +1,6 @@
-//! The report's input: plain serde data that the optimiser (or anything else) fills in.
+//! The report's input: plain serde data that the optimiser (or anything else) fills in. What
+//! the report shares with `summary.json` is not repeated here: [`ReportInput::summary`]
+//! carries it ([`crate::schema`]), and the report reads it from there.
 //!
 //! Nothing here knows how the numbers were produced; the types only carry them, each with
 //! its unit in the field name (`_mm`, `_deg`, `_n` for newtons, `_mpa`, `_rad_s` for rad/s,
@@ -42,10 +44,6 @@ pub struct ReportInput {
     pub traces: Vec<Trace>,
     /// The source study's published baseline figures against the model's.
     pub reference: Vec<ReferenceComparison>,
-    /// Hypervolume of the Pareto front, if computed.
-    pub hypervolume: Option<Hypervolume>,
-    /// How the evaluations were obtained.
-    pub evaluation_counts: EvaluationCounts,
     /// One-at-a-time sensitivity of the recommendation to each assumption (empty: not run).
     #[serde(default)]
     pub sensitivity: Vec<SensitivityRow>,
@@ -69,9 +67,11 @@ pub struct ReportInput {
     /// The contact-strength check of the recommended design, per sprag (`None`: not run).
     #[serde(default)]
     pub strength: Option<StrengthCheck>,
-    /// The run's machine-readable result, written (pretty-printed, keys sorted) as
-    /// `summary.json`.
-    pub summary: optimizer::summary::Summary,
+    /// The run's machine-readable result ([`crate::schema`]), written (pretty-printed, keys
+    /// sorted) as `summary.json`. The report reads the parts it shares with it from here (the
+    /// evaluation counts, the hypervolume, the robustness of the recommendation), so that the
+    /// two cannot disagree.
+    pub summary: crate::schema::Summary,
 }
 
 /// What decided the rule's choice, and the model's resolution the report compares
@@ -489,34 +489,6 @@ pub struct Recommendation {
     pub why: Vec<String>,
     /// The design's constraint margins.
     pub margins: Vec<Margin>,
-    /// How stable the choice is under perturbation of the model parameters.
-    pub robustness: Option<Robustness>,
-}
-
-/// Stability of the recommendation under resampled model parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Robustness {
-    /// Number of perturbed re-runs of the rule.
-    pub samples: u32,
-    /// Share of samples (0–1) in which the rule picked the same design.
-    pub same_share: f64,
-    /// Other designs picked, with how often.
-    pub alternatives: Vec<Alternative>,
-    /// Draws that described no valid clutch and were drawn again.
-    #[serde(default)]
-    pub resampled: u32,
-    /// The inputs drawn in each sample.
-    #[serde(default)]
-    pub inputs: Vec<String>,
-}
-
-/// A design the rule picked in some perturbed samples.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Alternative {
-    /// Design in SPEC form.
-    pub design: String,
-    /// Number of samples in which it was picked.
-    pub count: u32,
 }
 
 /// Time history of one engagement run.
@@ -562,30 +534,6 @@ pub struct ReferenceComparison {
     pub unit: String,
     /// Caveats (unit reading, known inconsistencies).
     pub note: String,
-}
-
-/// Hypervolume of the Pareto front.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Hypervolume {
-    /// Hypervolume dominated by the front up to the reference point, in the product of the
-    /// units of the objectives it is over (the study's, [`DecisionBasis::objectives`]).
-    pub value: f64,
-    /// Reference point, one coordinate per objective, in the objectives' units and the
-    /// study's objective order.
-    pub reference_point: Vec<f64>,
-}
-
-/// How many evaluations were obtained in which way.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct EvaluationCounts {
-    /// Simulated in this run.
-    pub simulated: u64,
-    /// Read from the evaluation cache.
-    pub from_cache: u64,
-    /// Screened out by the surrogate (not simulated).
-    pub screened_by_surrogate: u64,
-    /// Infeasible (any source).
-    pub infeasible: u64,
 }
 
 impl ReportInput {

@@ -2,9 +2,9 @@
 //!
 //! The crate takes one plain-data [`ReportInput`] (filled by the optimiser, or by a test)
 //! and writes everything an engineer hands to a design review into one directory. It knows
-//! nothing of how the numbers were produced, with one exception: `summary.json` is the
-//! optimiser's own [`optimizer::summary::Summary`] type, which this crate serialises (so the
-//! writer and the type that reads the file back are one):
+//! nothing of how the numbers were produced. The output schema is owned here, in [`schema`]:
+//! [`schema::Summary`] is what `summary.json` holds (so the writer and the type that reads the
+//! file back are one), and the report reads its analyses from the same value:
 //!
 //! | file | content |
 //! | --- | --- |
@@ -15,7 +15,7 @@
 //! | `plots/sprag_forces.svg` | per-sprag normal force of the recommended design (the force the Hertz strength check reads) |
 //! | `plots/liftoff.svg` | lift-off band per sprag type vs the rated overrun speed |
 //! | `report.md`, `report.html` | the review document (same content; HTML self-contained), a verdict box at the top |
-//! | `summary.json` | [`ReportInput::summary`] (the optimiser's typed [`optimizer::summary::Summary`]), pretty-printed with sorted keys, written last |
+//! | `summary.json` | [`ReportInput::summary`] (the typed [`schema::Summary`]), pretty-printed with sorted keys, written last |
 //!
 //! The set is written whole ([`output`]): into a temporary sibling folder that is renamed into
 //! place at the end, so a reader (or an interrupted or failed run) sees the old complete set
@@ -27,7 +27,8 @@
 //! the rule's choice) are derived from the input in [`assess`], shared by the verdict box and
 //! the sections.
 //!
-//! Crates used: optimizer (the `Summary` type only), polars (CSV + Parquet; only the `csv` and
+//! Crates used: optimizer (the search's and the study's types that the schema embeds: the
+//! termination, the selection rule, the unit reading, the acquisition and proposal), polars (CSV + Parquet; only the `csv` and
 //! `parquet` features), plotters (SVG backend only), serde/serde_json, tempfile (the atomic
 //! writer's temporary files), thiserror. The HTML and Markdown are written by hand
 //! ([`doc`]): a template engine would cost more compile time than the few hundred lines it
@@ -53,6 +54,7 @@ pub mod output;
 pub mod plots;
 #[cfg(feature = "test-support")]
 pub mod render_check;
+pub mod schema;
 pub mod tables;
 pub mod trace;
 

@@ -232,7 +232,7 @@ fn html_is_self_contained_and_md_links_plots() {
     // Verbatim: byte-equal to the summary's pretty form, and it reads back as the same type.
     let summary = fs::read_to_string(dir.join("summary.json")).unwrap();
     assert_eq!(summary, input.summary.to_json_pretty().unwrap() + "\n");
-    let back: optimizer::summary::Summary = serde_json::from_str(&summary).unwrap();
+    let back: reports::schema::Summary = serde_json::from_str(&summary).unwrap();
     assert_eq!(
         back.to_json_pretty().unwrap(),
         input.summary.to_json_pretty().unwrap()
@@ -284,7 +284,7 @@ fn missing_data_skips_plots_and_says_so() {
     input.traces.clear();
     input.statics.clear();
     input.reference.clear();
-    input.hypervolume = None;
+    input.summary.hypervolume = None;
     input.study.calibration = None;
     input.rated_overrun_speed_rad_s = f64::NAN;
     let written = write_all(&input, &dir).unwrap();
@@ -325,9 +325,10 @@ fn nan_values_do_not_panic() {
     if let Some(o) = input.evaluations[5].objectives.as_mut() {
         o.peak_accel_rad_s2 = f64::NAN;
     }
-    input.hypervolume = Some(reports::Hypervolume {
+    input.summary.hypervolume = Some(reports::schema::Hypervolume {
         value: f64::NAN,
         reference_point: vec![],
+        declared: false,
     });
     let dir = fresh("nan");
     let written = write_all(&input, &dir).unwrap();

@@ -79,14 +79,14 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
             t("none (the front holds one design)."),
         ],
     }));
-    match &rec.robustness {
+    match &input.summary.robustness {
         Some(rb) => {
             blocks.push(Block::Para(vec![
                 strong("Robustness: "),
                 t(format!(
                     "in {} of {} samples — each a whole search, static screening included, with \
                      {} inputs drawn within their stated ranges — the rule recommends {} again{}.",
-                    fmt::pct(rb.same_share),
+                    fmt::pct(rb.same_share.unwrap_or(f64::NAN)),
                     rb.samples,
                     rb.inputs.len(),
                     rec.design,
@@ -107,13 +107,12 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
                     rb.alternatives
                         .iter()
                         .map(|a| {
-                            let share = if rb.samples > 0 {
-                                fmt::pct(f64::from(a.count) / f64::from(rb.samples))
-                            } else {
-                                NA.to_owned()
-                            };
+                            let share = a.share.map_or_else(|| NA.to_owned(), fmt::pct);
                             vec![
-                                a.design.clone().into(),
+                                a.design
+                                    .clone()
+                                    .unwrap_or_else(|| "no feasible design".to_owned())
+                                    .into(),
                                 a.count.to_string().into(),
                                 share.into(),
                             ]

@@ -123,11 +123,12 @@ fn key_unit(key: &str) -> &'static str {
     }
 }
 
-/// The objectives the hypervolume is over: the study's (from the decision basis) when they
-/// match the reference point's dimension, else the first ones of the report's three.
+/// The objectives the hypervolume is over: the study's declared ones (the summary's, in the
+/// reference point's order) when they match the reference point's dimension, else the first
+/// ones of the report's three.
 fn hypervolume_objectives(input: &ReportInput, n: usize) -> Vec<String> {
-    match &input.decision {
-        Some(d) if d.objectives.len() == n => d.objectives.clone(),
+    match &input.summary.objectives {
+        names if names.len() == n => names.clone(),
         _ => ["peak_accel_rad_s2", "engagement_time_s", "response_time_s"]
             .iter()
             .take(n)
@@ -138,7 +139,7 @@ fn hypervolume_objectives(input: &ReportInput, n: usize) -> Vec<String> {
 
 /// The front's hypervolume and its reference point, in the units of the objectives used.
 fn hypervolume_para(input: &ReportInput) -> Block {
-    match &input.hypervolume {
+    match &input.summary.hypervolume {
         Some(h) => {
             let keys = hypervolume_objectives(input, h.reference_point.len());
             let units: Vec<&str> = keys.iter().map(|k| key_unit(k)).collect();
@@ -148,10 +149,10 @@ fn hypervolume_para(input: &ReportInput) -> Block {
                 .zip(&units)
                 .map(|(v, u)| format!("{} {u}", fmt::sig(*v)))
                 .collect();
-            let origin = match &input.summary.hypervolume {
-                Some(sh) if sh.declared => "declared in the study",
-                Some(_) => "derived from the results",
-                None => "as given",
+            let origin = if h.declared {
+                "declared in the study"
+            } else {
+                "derived from the results"
             };
             Block::Para(vec![
                 strong("Hypervolume: "),

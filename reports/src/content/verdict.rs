@@ -159,26 +159,24 @@ fn resolution_row(d: &Indistinguishable) -> VerdictRow {
 }
 
 fn robustness_row(input: &ReportInput, rec: &str) -> VerdictRow {
-    let text = match input
-        .recommendation
-        .as_ref()
-        .and_then(|r| r.robustness.as_ref())
-    {
+    let text = match &input.summary.robustness {
         Some(rb) if rb.samples > 0 => {
-            let same = (rb.same_share * f64::from(rb.samples)).round() as u32;
+            let same_share = rb.same_share.unwrap_or(f64::NAN);
+            let same = (same_share * rb.samples as f64).round() as usize;
             let mut v = vec![
                 strong(format!("{same} of {} samples", rb.samples)),
                 t(format!(
                     " ({}) recommend {rec} again, each a whole search with {} inputs drawn \
                      within their stated ranges",
-                    fmt::pct(rb.same_share),
+                    fmt::pct(same_share),
                     rb.inputs.len()
                 )),
             ];
             if let Some(a) = rb.alternatives.iter().max_by_key(|a| a.count) {
                 v.push(t(format!(
                     "; most often instead: {} ({} samples)",
-                    a.design, a.count
+                    a.design.as_deref().unwrap_or("no feasible design"),
+                    a.count
                 )));
             }
             v.push(t("."));

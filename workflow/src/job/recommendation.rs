@@ -6,8 +6,8 @@ use std::collections::BTreeSet;
 
 use optimizer::clutch::design::Design;
 use optimizer::problem::Outcome;
-use optimizer::summary::{self as summary_types, ResidualMax, StrictFrontPick, finite};
 use reports::input as ri;
+use reports::schema::{self as summary_types, ResidualMax, StrictFrontPick, finite};
 
 use super::Results;
 use super::convert::{objective_residual_max, run_summary};
@@ -130,7 +130,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
             types: rec.design.long_types(),
             slots: rec.design.long_slots(),
             long_count: rec.design.long_count(),
-            objectives: objectives(o),
+            objectives: objectives(o, names),
             margins: o
                 .constraints
                 .iter()
@@ -202,7 +202,7 @@ fn strict_front(
     }
     Some(StrictFrontPick {
         design: spec_of(si),
-        objectives: objectives(so),
+        objectives: objectives(so, names),
         difference_percent: diffs.iter().map(|(n, d)| (n.clone(), finite(*d))).collect(),
         engine_rtol: problem.solver.rtol,
         calibration_residual_max: residual_max.map(|(r, n)| ResidualMax {

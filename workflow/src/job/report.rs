@@ -28,7 +28,7 @@ pub struct JobReport {
     /// The files written, with their paths.
     pub files: Vec<PathBuf>,
     /// What `summary.json` holds.
-    pub summary: optimizer::summary::Summary,
+    pub summary: reports::schema::Summary,
     /// Without a feasible design: each constraint that binds an evaluated design, with the
     /// number of designs it binds and its worst margin (name order). Empty otherwise.
     pub binding_constraints: Vec<BindingConstraint>,
@@ -347,7 +347,7 @@ fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
 fn report_input(
     r: &Results<'_>,
     rec: super::recommendation::Recommended,
-    summary: optimizer::summary::Summary,
+    summary: reports::schema::Summary,
 ) -> Result<ri::ReportInput> {
     let job = &r.job;
     let (problem, study, rule, seed) = (job.problem, job.study, job.rule, job.seed);
@@ -359,9 +359,8 @@ fn report_input(
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
     let a = &r.analyses;
-    let (robustness, scatter) = (&a.robustness, &a.scatter);
+    let scatter = &a.scatter;
     let calibration = &r.calibration;
-    let c = &outcome.counts;
     let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
     let statics = statics_rows(&statics_v);
     let evaluations = evaluation_rows(r);
@@ -394,37 +393,10 @@ fn report_input(
                 design: problem.short_spec(&outcome.records[ci].record.design),
                 why: why.clone(),
                 margins: margins(o),
-                robustness: robustness.as_ref().map(|r| ri::Robustness {
-                    samples: r.samples as u32,
-                    same_share: share(r.same, r.samples),
-                    alternatives: r
-                        .alternatives
-                        .iter()
-                        .map(|(d, n)| ri::Alternative {
-                            design: d
-                                .as_ref()
-                                .map(|d| problem.short_spec(d))
-                                .unwrap_or_else(|| "no feasible design".into()),
-                            count: *n as u32,
-                        })
-                        .collect(),
-                    resampled: r.resampled as u32,
-                    inputs: r.inputs.clone(),
-                }),
             }
         }),
         traces,
         reference,
-        hypervolume: outcome.hypervolume.as_ref().map(|h| ri::Hypervolume {
-            value: h.value,
-            reference_point: h.reference_point.values().to_vec(),
-        }),
-        evaluation_counts: ri::EvaluationCounts {
-            simulated: c.simulated as u64,
-            from_cache: c.from_cache as u64,
-            screened_by_surrogate: c.screened_by_surrogate as u64,
-            infeasible: c.infeasible as u64,
-        },
         sensitivity: sensitivity_rows(r),
         sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
         scatter: scatter

@@ -4,7 +4,7 @@
 
 use optimizer::problem::Outcome;
 use optimizer::search::Strategy;
-use optimizer::summary::{
+use reports::schema::{
     self as s, AnalysisSearches, Baseline, EvaluationCounts, Hypervolume, ParetoEntry, Percentiles,
     Recommended, Robustness, RobustnessAlternative, Scatter, ScatterEntry, Sensitivity,
     StrategySummary, Summary, finite,
@@ -14,14 +14,14 @@ use super::Results;
 use super::text::{answer_spec, answer_text, share};
 use crate::decision::{Answer, Answered, RobustnessResult, ScatterResult, SensitivityRow};
 
-/// The objective values of an outcome.
-pub(super) fn objectives(o: &Outcome) -> s::Objectives {
-    let get = |n: &str| o.metrics.get(n).copied();
-    s::Objectives {
-        peak_accel_rad_s2: get("peak_accel_rad_s2"),
-        engagement_time_s: get("engagement_time_s"),
-        response_time_s: get("response_time_s"),
-    }
+/// The values of the study's declared objectives `names` of an outcome, by name.
+pub(super) fn objectives(o: &Outcome, names: &[String]) -> s::Objectives {
+    s::Objectives(
+        names
+            .iter()
+            .map(|n| (n.clone(), o.metrics.get(n).copied().and_then(finite)))
+            .collect(),
+    )
 }
 
 /// summary.json's `strategy`: its kind and, for the surrogate, its settings.
@@ -33,6 +33,8 @@ pub(super) fn strategy_summary(strategy: &Strategy) -> StrategySummary {
             initial: s.initial,
             batch: s.batch,
             seed: s.seed,
+            acquisition: s.acquisition,
+            proposal: s.proposal,
         },
     }
 }
@@ -44,6 +46,7 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
     let outcome = r.outcome;
     let a = &r.analyses;
     let c = &outcome.counts;
+    let names = &r.choice.names;
     let pareto = outcome
         .front
         .iter()
@@ -53,7 +56,7 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
                 design: problem.short_spec(&r.design),
                 types: r.design.long_types(),
                 slots: r.design.long_slots(),
-                objectives: objectives(&r.outcome),
+                objectives: objectives(&r.outcome, names),
             }
         })
         .collect();
@@ -61,15 +64,16 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
         study: study.name.clone(),
         study_file: study.file.display().to_string(),
         units: crate::shared::units_note(study.unit_reading),
-        unit_reading: study.unit_reading.tag().to_string(),
+        unit_reading: study.unit_reading,
         engine_version: model::engine::ENGINE_VERSION.to_string(),
+        objectives: names.clone(),
         strategy: strategy_summary(job.strategy),
         recommended,
         baseline: r.choice.baseline_idx.map(|i| {
             let b = &outcome.records[i].record.outcome;
             Baseline {
                 design: "baseline".into(),
-                objectives: objectives(b),
+                objectives: objectives(b, names),
                 feasible: b.is_feasible(),
             }
         }),
@@ -88,8 +92,8 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
             infeasible: c.infeasible,
             failed: c.failed,
         },
-        termination: format!("{:?}", outcome.termination),
-        rule: study.rule.clone(),
+        termination: outcome.termination.clone(),
+        rule: job.rule.clone(),
         robustness: a.robustness.as_ref().map(|rb| robustness(r, rb)),
         sensitivity: a
             .sensitivity

@@ -13,8 +13,8 @@ pub(super) fn pct(new: f64, old: f64) -> String {
 
 /// The search strategy in words ("exhaustive: every candidate simulated", or the surrogate's
 /// budget, batches and seed).
-pub fn strategy_text(s: &optimizer::summary::StrategySummary) -> String {
-    use optimizer::summary::StrategySummary;
+pub fn strategy_text(s: &reports::schema::StrategySummary) -> String {
+    use reports::schema::StrategySummary;
     match s {
         StrategySummary::Exhaustive => {
             "exhaustive (every candidate of the design space; none skipped by a surrogate)"
@@ -25,6 +25,7 @@ pub fn strategy_text(s: &optimizer::summary::StrategySummary) -> String {
             initial,
             batch,
             seed,
+            ..
         } => format!(
             "surrogate-guided (at most {budget} simulations: {initial} in the initial batch, then {batch} per iteration; seed {seed})"
         ),

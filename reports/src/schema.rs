@@ -1,16 +1,23 @@
-//! `Summary`: the typed content of a run's `summary.json` (study, strategy, recommendation,
-//! baseline, Pareto front, hypervolume, evaluation counts, rule, robustness, sensitivity,
-//! manufacturing scatter and the analyses' search counts).
+//! The output schema: the typed content of a run's `summary.json` ([`Summary`]: study,
+//! strategy, recommendation, baseline, Pareto front, hypervolume, evaluation counts, rule,
+//! robustness, sensitivity, manufacturing scatter and the analyses' search counts), owned here
+//! once. The main job (`workflow::job`) fills it once; the report ([`crate::ReportInput`])
+//! carries it and reads its sections from it, and `summary.json` is its serde form, so that
+//! anyone reading `summary.json` can deserialise it back into these types.
 //!
-//! The main job builds it, `reports` writes it, and anyone reading `summary.json` can
-//! deserialise it back. Units are SI unless a field's name or doc says otherwise; objectives
-//! carry their unit in their name (`peak_accel_rad_s2`, `engagement_time_s`, …). A value that
-//! is absent or not finite is `None` and written as `null`. The file's keys come out sorted
-//! alphabetically ([`Summary::to_json_pretty`] goes through a `serde_json::Value`, whose maps
-//! are sorted), whatever the order of the fields here.
+//! Units are SI unless a field's name or doc says otherwise; objectives are keyed by the
+//! study's declared objective names, which carry their unit (`peak_accel_rad_s2`,
+//! `engagement_time_s`, `max_speed_difference_rad_s`, …). A value that is absent or not finite
+//! is `None` and written as `null`. The file's keys come out sorted alphabetically
+//! ([`Summary::to_json_pretty`] goes through a `serde_json::Value`, whose maps are sorted),
+//! whatever the order of the fields here.
 
 use std::collections::BTreeMap;
 
+use optimizer::rule::SelectionRule;
+use optimizer::search::{Proposal, Termination};
+use optimizer::study::UnitReading;
+use optimizer::surrogate::Acquisition;
 use serde::{Deserialize, Serialize};
 
 /// `Some(v)` for a finite `v`, else `None` (written as `null`).
@@ -27,10 +34,14 @@ pub struct Summary {
     pub study_file: String,
     /// The unit convention in words (SI inside, printed units per key).
     pub units: String,
-    /// The study's unit reading tag (how speeds in the file are read, e.g. `rad`).
-    pub unit_reading: String,
+    /// How the source study's engagement figures are read (`"rad"` or `"deg"`).
+    pub unit_reading: UnitReading,
     /// The engine version of every simulation (part of the cache key).
     pub engine_version: String,
+    /// The study's declared objectives (`[objectives] minimise`), in its order: the keys of
+    /// every [`Objectives`] below, and the order of the hypervolume's reference point and of
+    /// the sensitivity's objective lists.
+    pub objectives: Vec<String>,
     /// The search strategy and its settings.
     pub strategy: StrategySummary,
     /// The recommendation (`None`: no feasible design).
@@ -43,10 +54,12 @@ pub struct Summary {
     pub hypervolume: Option<Hypervolume>,
     /// What the search did with its candidates.
     pub evaluations: EvaluationCounts,
-    /// Why the search stopped (the `Debug` text of its termination, e.g. `Exhausted`).
-    pub termination: String,
-    /// The study's `[rule]` table as declared.
-    pub rule: toml::Table,
+    /// Why the search stopped (`{"reason": "exhausted"}`, `{"reason": "budget_reached",
+    /// "budget": 40}`, …).
+    pub termination: Termination,
+    /// The study's selection rule, as parsed and checked against the objectives (its flat
+    /// serde form: `kind`, the criterion's fields, `tie_break`, `tolerance_rel`, …).
+    pub rule: SelectionRule,
     /// Global robustness of the recommendation (`None`: not run).
     pub robustness: Option<Robustness>,
     /// One-at-a-time sensitivity, one row per uncertain input (empty: not run).
@@ -80,18 +93,31 @@ pub enum StrategySummary {
         batch: usize,
         /// Seed of the strategy's random choices.
         seed: u64,
+        /// The acquisition (`ehvi` or `parego`).
+        acquisition: Acquisition,
+        /// How designs are proposed (`list`: scoring the candidate list; `encoding`:
+        /// maximising over the problem's encoding).
+        proposal: Proposal,
     },
 }
 
-/// The three objective values of one outcome (`None`: the metric was not produced).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Objectives {
-    /// Peak outer-ring angular acceleration, rad/s².
-    pub peak_accel_rad_s2: Option<f64>,
-    /// Engagement time, s.
-    pub engagement_time_s: Option<f64>,
-    /// Response time, s.
-    pub response_time_s: Option<f64>,
+/// The values of the study's declared objectives for one outcome, keyed by objective name
+/// (each in the unit its name carries; `None`: the metric was not produced or not finite).
+/// Written as a JSON object, `{"engagement_time_s": 0.027, "peak_accel_rad_s2": 2057.3}`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Objectives(pub BTreeMap<String, Option<f64>>);
+
+impl Objectives {
+    /// The value of objective `name` (`None`: not declared, not produced or not finite).
+    pub fn value(&self, name: &str) -> Option<f64> {
+        self.0.get(name).copied().flatten()
+    }
+
+    /// The values of `names`, in that order (`None` where [`Objectives::value`] is).
+    pub fn values(&self, names: &[String]) -> Vec<Option<f64>> {
+        names.iter().map(|n| self.value(n)).collect()
+    }
 }
 
 /// The recommended design and its reasons.
@@ -332,11 +358,14 @@ mod tests {
     use super::*;
 
     fn objectives(k: f64) -> Objectives {
-        Objectives {
-            peak_accel_rad_s2: Some(1400.0 + k),
-            engagement_time_s: Some(0.02 * k),
-            response_time_s: None,
-        }
+        Objectives(
+            [
+                ("peak_accel_rad_s2".to_string(), Some(1400.0 + k)),
+                ("engagement_time_s".to_string(), Some(0.02 * k)),
+                ("max_speed_difference_rad_s".to_string(), None),
+            ]
+            .into(),
+        )
     }
 
     fn entry(design: &str) -> ScatterEntry {
@@ -359,21 +388,28 @@ mod tests {
     }
 
     fn sample() -> Summary {
-        let rule: toml::Table = toml::from_str(
-            "kind = \"lexicographic\"\norder = [\"peak_accel_rad_s2\"]\ntolerance_rel = 0.02",
+        let rule: SelectionRule = serde_json::from_str(
+            r#"{"kind": "lexicographic", "order": ["peak_accel_rad_s2"], "tolerance_rel": 0.02}"#,
         )
-        .expect("valid TOML");
+        .expect("a valid rule");
         Summary {
             study: "s".into(),
             study_file: "studies/s.toml".into(),
             units: "SI".into(),
-            unit_reading: "rad".into(),
+            unit_reading: UnitReading::Rad,
             engine_version: "engine-3".into(),
+            objectives: vec![
+                "peak_accel_rad_s2".into(),
+                "engagement_time_s".into(),
+                "max_speed_difference_rad_s".into(),
+            ],
             strategy: StrategySummary::Surrogate {
                 budget: 40,
                 initial: 8,
                 batch: 4,
                 seed: 7,
+                acquisition: Acquisition::Parego,
+                proposal: Proposal::Encoding,
             },
             recommended: Some(Recommended {
                 design: "9A".into(),
@@ -423,7 +459,7 @@ mod tests {
                 infeasible: 1,
                 failed: 0,
             },
-            termination: "Exhausted".into(),
+            termination: Termination::BudgetReached { budget: 40 },
             rule,
             robustness: Some(Robustness {
                 nominal: Some("9A".into()),
@@ -486,10 +522,32 @@ mod tests {
         let last = text.find("\"unit_reading\"").unwrap();
         assert!(first < last);
         assert_eq!(v["strategy"]["kind"], "surrogate");
-        assert!(v["recommended"]["objectives"]["response_time_s"].is_null());
+        assert_eq!(v["strategy"]["acquisition"], "parego");
+        assert_eq!(v["strategy"]["proposal"], "encoding");
+        assert_eq!(v["termination"]["reason"], "budget_reached");
+        assert_eq!(v["termination"]["budget"], 40);
+        assert_eq!(v["unit_reading"], "rad");
+        assert_eq!(v["rule"]["kind"], "lexicographic");
+        assert_eq!(v["rule"]["order"][0], "peak_accel_rad_s2");
+        // A declared objective beyond the three of the bundled study is keyed by its name.
+        assert!(v["recommended"]["objectives"]["max_speed_difference_rad_s"].is_null());
+        assert_eq!(v["recommended"]["objectives"]["peak_accel_rad_s2"], 1401.0);
         assert!(v["recommended"]["margins"]["pce"].is_null());
         assert_eq!(v["scatter"]["design"], "9A");
         assert_eq!(v["scatter"]["runner_up"]["design"], "9B");
+    }
+
+    #[test]
+    fn reads_back_as_written() {
+        let summary = sample();
+        let text = summary.to_json_pretty().unwrap();
+        let back: Summary = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, summary);
+        let o = &back.recommended.as_ref().unwrap().objectives;
+        assert_eq!(o.value("peak_accel_rad_s2"), Some(1401.0));
+        assert_eq!(o.value("max_speed_difference_rad_s"), None);
+        let names = ["engagement_time_s".to_string(), "nope".to_string()];
+        assert_eq!(o.values(&names), vec![Some(0.02), None]);
     }
 
     #[test]
