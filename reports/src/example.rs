@@ -240,68 +240,103 @@ impl ReportInput {
     }
 }
 
-/// The statics table: the baseline type, then the long types.
-fn statics() -> Vec<StaticsRow> {
-    let mut statics = vec![StaticsRow {
-        type_name: "baseline".into(),
-        difference_mm: 0.0,
-        inner_wedge_angle_deg: 3.6290,
-        outer_wedge_angle_deg: 2.0751,
-        inner_normal_force_n: 5897.0,
-        outer_normal_force_n: 5903.2,
-        p0_inner_mpa: 2210.0,
-        p0_outer_mpa: 1820.0,
-        ring_hoop_stress_mpa: 148.2,
-        lift_needed_mm: 0.0412,
-        lift_available_mm: 0.0655,
-        pce_margin: 0.37,
-        min_long_count: None,
-        liftoff_rad_s_min: 1268.32,
-        liftoff_rad_s_max: 1340.54,
+/// One statics row of the example: the numbers that the report shows, the rest shaped alike.
+struct TypeNumbers {
+    name: &'static str,
+    difference_mm: f64,
+    wedge_deg: (f64, f64),
+    force_n: (f64, f64),
+    p0_mpa: (f64, f64),
+    hoop_mpa: f64,
+    lift_mm: (f64, f64),
+    pce_margin: f64,
+    min_long_count: Option<usize>,
+    liftoff_rad_s: (f64, f64),
+    margins: [f64; 4],
+}
+
+fn type_row(n: TypeNumbers) -> s::statics::TypeStaticsRow {
+    use s::statics::CheckRow;
+    s::statics::TypeStaticsRow {
+        centre_corner_deg: 42.0,
+        centre_distance_mm: 1.6 + n.difference_mm,
         constraints: ["angle", "lift", "pce", "strength"]
             .iter()
-            .zip([0.21, 0.37, 0.37, 0.16])
-            .map(|(n, m)| ConstraintCheck {
-                name: (*n).into(),
-                ok: true,
-                margin: m,
+            .zip(n.margins)
+            .map(|(name, m)| {
+                let check = CheckRow {
+                    detail: format!("example margin {m:.2}"),
+                    margin: Some(m),
+                    ok: m >= 0.0,
+                };
+                ((*name).to_owned(), check)
             })
             .collect(),
-    }];
+        design_torque_n_m: 160.0,
+        difference_mm: n.difference_mm,
+        inner_normal_force_n: n.force_n.0,
+        inner_wedge_angle_deg: n.wedge_deg.0,
+        installed_attitude_deg: 1.2,
+        lift_available_mm: n.lift_mm.1,
+        lift_needed_mm: n.lift_mm.0,
+        liftoff_rad_s_max: n.liftoff_rad_s.1,
+        liftoff_rad_s_min: n.liftoff_rad_s.0,
+        liftoff_rpm_max: n.liftoff_rad_s.1 * 30.0 / std::f64::consts::PI,
+        liftoff_rpm_min: n.liftoff_rad_s.0 * 30.0 / std::f64::consts::PI,
+        limit_attitude_deg: 6.5,
+        loaded: None,
+        long_only_capacity: Vec::new(),
+        min_long_count: n.min_long_count,
+        name: n.name.to_owned(),
+        outer_normal_force_n: n.force_n.1,
+        outer_wedge_angle_deg: n.wedge_deg.1,
+        p0_inner_mpa: n.p0_mpa.0,
+        p0_outer_mpa: n.p0_mpa.1,
+        pce_margin: n.pce_margin,
+        reference_clearance_mm: 0.01,
+        ring_hoop_stress_mpa: n.hoop_mpa,
+        ring_total_stress_mpa: n.hoop_mpa * 1.1,
+        run_liftoff_rad_s_max: n.liftoff_rad_s.1,
+        run_liftoff_rad_s_min: n.liftoff_rad_s.0,
+    }
+}
+
+/// The statics table: the baseline type, then the long types.
+fn statics() -> Vec<s::statics::TypeStaticsRow> {
+    let mut statics = vec![type_row(TypeNumbers {
+        name: "baseline",
+        difference_mm: 0.0,
+        wedge_deg: (3.6290, 2.0751),
+        force_n: (5897.0, 5903.2),
+        p0_mpa: (2210.0, 1820.0),
+        hoop_mpa: 148.2,
+        lift_mm: (0.0412, 0.0655),
+        pce_margin: 0.37,
+        min_long_count: None,
+        liftoff_rad_s: (1268.32, 1340.54),
+        margins: [0.21, 0.37, 0.37, 0.16],
+    })];
     for (k, (name, min)) in TYPES.iter().zip(MIN_COUNTS).enumerate() {
         let kf = (k + 1) as f64;
         let rise = 1.0 + 0.022 * kf;
-        statics.push(StaticsRow {
-            type_name: (*name).into(),
+        statics.push(type_row(TypeNumbers {
+            name,
             difference_mm: 0.005 * kf,
-            inner_wedge_angle_deg: 3.6290 - 0.031 * kf,
-            outer_wedge_angle_deg: 2.0751 - 0.017 * kf,
-            inner_normal_force_n: 5897.0 + 21.0 * kf,
-            outer_normal_force_n: 5903.2 + 21.5 * kf,
-            p0_inner_mpa: 2210.0 + 12.0 * kf,
-            p0_outer_mpa: 1820.0 + 10.0 * kf,
-            ring_hoop_stress_mpa: 148.2 + 0.6 * kf,
-            lift_needed_mm: 0.0412 + 0.0011 * kf,
-            lift_available_mm: 0.0655 - 0.0009 * kf,
+            wedge_deg: (3.6290 - 0.031 * kf, 2.0751 - 0.017 * kf),
+            force_n: (5897.0 + 21.0 * kf, 5903.2 + 21.5 * kf),
+            p0_mpa: (2210.0 + 12.0 * kf, 1820.0 + 10.0 * kf),
+            hoop_mpa: 148.2 + 0.6 * kf,
+            lift_mm: (0.0412 + 0.0011 * kf, 0.0655 - 0.0009 * kf),
             pce_margin: 0.37 - 0.03 * kf,
-            min_long_count: Some(min),
-            liftoff_rad_s_min: 1268.32 * rise,
-            liftoff_rad_s_max: 1340.54 * rise,
-            constraints: ["angle", "lift", "pce", "strength"]
-                .iter()
-                .zip([
-                    0.21 + 0.01 * kf,
-                    0.32 - 0.02 * kf,
-                    0.37 - 0.03 * kf,
-                    0.15 - 0.01 * kf,
-                ])
-                .map(|(n, m)| ConstraintCheck {
-                    name: (*n).into(),
-                    ok: m >= 0.0,
-                    margin: m,
-                })
-                .collect(),
-        });
+            min_long_count: Some(min as usize),
+            liftoff_rad_s: (1268.32 * rise, 1340.54 * rise),
+            margins: [
+                0.21 + 0.01 * kf,
+                0.32 - 0.02 * kf,
+                0.37 - 0.03 * kf,
+                0.15 - 0.01 * kf,
+            ],
+        }));
     }
     statics
 }

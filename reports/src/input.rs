@@ -20,8 +20,10 @@ use serde::{Deserialize, Serialize};
 pub struct ReportInput {
     /// The study: name, file, unit reading, search settings, rule, assumptions, calibration.
     pub study: StudyInfo,
-    /// Statics per sprag type (baseline first, then the long types), at the design torque.
-    pub statics: Vec<StaticsRow>,
+    /// Statics per sprag type (baseline first, then the long types), at the design torque:
+    /// the types of `optimize statics --json` ([`crate::schema::statics`]). The report's
+    /// lift-off bands are the engagement run's (`run_liftoff_rad_s_*`).
+    pub statics: Vec<crate::schema::statics::TypeStaticsRow>,
     /// Rated overrun speed of the clutch, rad/s (the line the lift-off bands are compared
     /// with).
     pub rated_overrun_speed_rad_s: f64,
@@ -336,56 +338,6 @@ pub struct Residual {
     /// Residual, dimensionless: (model − target) / target for a value, model change − target
     /// change for a change against the baseline.
     pub relative: f64,
-}
-
-/// Statics of one sprag type at the design torque.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StaticsRow {
-    /// Type name ("baseline", "A" … "E").
-    pub type_name: String,
-    /// Wedge difference Δ of this type, mm (0 for the baseline).
-    pub difference_mm: f64,
-    /// Wedge angle at the inner contact, degrees.
-    pub inner_wedge_angle_deg: f64,
-    /// Wedge angle at the outer contact, degrees.
-    pub outer_wedge_angle_deg: f64,
-    /// Normal force at the inner contact, N.
-    pub inner_normal_force_n: f64,
-    /// Normal force at the outer contact, N.
-    pub outer_normal_force_n: f64,
-    /// Peak Hertz line-contact pressure at the inner contact, MPa.
-    pub p0_inner_mpa: f64,
-    /// Peak Hertz line-contact pressure at the outer contact, MPa.
-    pub p0_outer_mpa: f64,
-    /// Hoop stress in the outer ring, MPa.
-    pub ring_hoop_stress_mpa: f64,
-    /// Radial lift needed to carry the design torque, mm.
-    pub lift_needed_mm: f64,
-    /// Radial lift available before the limit attitude, mm.
-    pub lift_available_mm: f64,
-    /// Margin to the limit attitude (PCE / overload deflection), dimensionless.
-    pub pce_margin: f64,
-    /// Computed minimum number of long sprags of this type that carry the torque alone
-    /// (`None` for the baseline type or when not computed).
-    pub min_long_count: Option<u32>,
-    /// Lower end of the lift-off speed band (gravity helping), rad/s, on the speed scale the
-    /// engagement run and the wear check use.
-    pub liftoff_rad_s_min: f64,
-    /// Upper end of the lift-off speed band (gravity opposing), rad/s.
-    pub liftoff_rad_s_max: f64,
-    /// Design checks of this type.
-    pub constraints: Vec<ConstraintCheck>,
-}
-
-/// One design check and its outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConstraintCheck {
-    /// Constraint name (e.g. "angle", "lift", "pce", "strength").
-    pub name: String,
-    /// Whether the check passed.
-    pub ok: bool,
-    /// Dimensionless margin (≥ 0 passes).
-    pub margin: f64,
 }
 
 /// A constraint margin of a design.

@@ -321,7 +321,7 @@ fn nan_values_do_not_panic() {
         }
         t.sprag_normal_force_n[0] = vec![f64::NAN; t.time_s.len()];
     }
-    input.statics[1].liftoff_rad_s_max = f64::INFINITY;
+    input.statics[1].run_liftoff_rad_s_max = f64::INFINITY;
     if let Some(o) = input.evaluations[5].objectives.as_mut() {
         o.peak_accel_rad_s2 = f64::NAN;
     }

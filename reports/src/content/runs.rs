@@ -272,8 +272,8 @@ pub(super) fn liftoff_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
                 .iter()
                 .map(|s| {
                     let (lo, hi) = (
-                        s.liftoff_rad_s_min.min(s.liftoff_rad_s_max),
-                        s.liftoff_rad_s_min.max(s.liftoff_rad_s_max),
+                        s.run_liftoff_rad_s_min.min(s.run_liftoff_rad_s_max),
+                        s.run_liftoff_rad_s_min.max(s.run_liftoff_rad_s_max),
                     );
                     let finite = lo.is_finite() && hi.is_finite();
                     let state = if !finite || !rated.is_finite() {
@@ -286,7 +286,7 @@ pub(super) fn liftoff_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
                         "within the band".to_owned()
                     };
                     vec![
-                        s.type_name.clone().into(),
+                        s.name.clone().into(),
                         if finite {
                             format!("{}–{}", fmt::num(lo, 1), fmt::num(hi, 1))
                         } else {

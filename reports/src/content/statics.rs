@@ -25,7 +25,7 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
         rows.iter()
             .map(|s| {
                 vec![
-                    s.type_name.clone().into(),
+                    s.name.clone().into(),
                     fmt::num(s.difference_mm, 3).into(),
                     fmt::num(s.inner_wedge_angle_deg, 4).into(),
                     fmt::num(s.outer_wedge_angle_deg, 4).into(),
@@ -54,24 +54,24 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
         rows.iter()
             .map(|s| {
                 vec![
-                    s.type_name.clone().into(),
+                    s.name.clone().into(),
                     fmt::num(s.p0_inner_mpa, 0).into(),
                     fmt::num(s.p0_outer_mpa, 0).into(),
                     fmt::num(s.ring_hoop_stress_mpa, 1).into(),
                     fmt::num(s.lift_needed_mm, 4).into(),
                     fmt::num(s.lift_available_mm, 4).into(),
                     margin_cell(s.pce_margin),
-                    fmt::num(s.liftoff_rad_s_min, 1).into(),
-                    fmt::num(s.liftoff_rad_s_max, 1).into(),
+                    fmt::num(s.run_liftoff_rad_s_min, 1).into(),
+                    fmt::num(s.run_liftoff_rad_s_max, 1).into(),
                 ]
             })
             .collect(),
     );
     let mut names: Vec<String> = Vec::new();
     for s in rows {
-        for c in &s.constraints {
-            if !names.contains(&c.name) {
-                names.push(c.name.clone());
+        for name in s.constraints.keys() {
+            if !names.contains(name) {
+                names.push(name.clone());
             }
         }
     }
@@ -81,21 +81,21 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
     let check_rows: Vec<Vec<Cell>> = rows
         .iter()
         .map(|s| {
-            let mut cells = vec![Cell::plain(s.type_name.clone())];
+            let mut cells = vec![Cell::plain(s.name.clone())];
             for n in &names {
-                cells.push(match s.constraints.iter().find(|c| c.name == *n) {
+                cells.push(match s.constraints.get(n) {
                     Some(c) => Cell::check(
                         format!(
                             "{} ({})",
                             if c.ok { "pass" } else { "FAIL" },
-                            fmt::num(c.margin, 3)
+                            fmt::num(c.margin.unwrap_or(f64::NAN), 3)
                         ),
                         c.ok,
                     ),
                     None => Cell::plain("—"),
                 });
             }
-            let all = s.constraints.iter().all(|c| c.ok);
+            let all = s.constraints.values().all(|c| c.ok);
             cells.push(Cell::check(if all { "pass" } else { "FAIL" }, all));
             cells
         })
@@ -103,8 +103,8 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
     // A long type that fails alone, and whether the recommendation uses it.
     let failing: Vec<&str> = rows
         .iter()
-        .filter(|s| !s.constraints.iter().all(|c| c.ok))
-        .map(|s| s.type_name.as_str())
+        .filter(|s| !s.constraints.values().all(|c| c.ok))
+        .map(|s| s.name.as_str())
         .collect();
     let rec_types: Vec<String> = input
         .recommended_design()

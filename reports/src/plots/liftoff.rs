@@ -24,18 +24,18 @@ fn draw_liftoff(input: &ReportInput, title: &str) -> Result<String, String> {
     let bands: Vec<(String, f64, f64, bool)> = input
         .statics
         .iter()
-        .filter(|s| s.liftoff_rad_s_min.is_finite() && s.liftoff_rad_s_max.is_finite())
+        .filter(|s| s.run_liftoff_rad_s_min.is_finite() && s.run_liftoff_rad_s_max.is_finite())
         .map(|s| {
-            let (lo, hi) = if s.liftoff_rad_s_min <= s.liftoff_rad_s_max {
-                (s.liftoff_rad_s_min, s.liftoff_rad_s_max)
+            let (lo, hi) = if s.run_liftoff_rad_s_min <= s.run_liftoff_rad_s_max {
+                (s.run_liftoff_rad_s_min, s.run_liftoff_rad_s_max)
             } else {
-                (s.liftoff_rad_s_max, s.liftoff_rad_s_min)
+                (s.run_liftoff_rad_s_max, s.run_liftoff_rad_s_min)
             };
             let is_baseline = s.difference_mm == 0.0;
             let name = if s.difference_mm.is_finite() && !is_baseline {
-                format!("{} (Δ {:.3} mm)", s.type_name, s.difference_mm)
+                format!("{} (Δ {:.3} mm)", s.name, s.difference_mm)
             } else {
-                s.type_name.clone()
+                s.name.clone()
             };
             (name, lo, hi, is_baseline)
         })

@@ -503,7 +503,7 @@ mod tests {
             t.time_s.iter_mut().for_each(|v| *v = f64::NAN);
         }
         for s in &mut input.statics {
-            s.liftoff_rad_s_min = f64::NAN;
+            s.run_liftoff_rad_s_min = f64::NAN;
         }
         input.rated_overrun_speed_rad_s = f64::NAN;
         for r in &mut input.evaluations {

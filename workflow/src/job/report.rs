@@ -248,41 +248,6 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
         .collect()
 }
 
-/// The report's statics table, from the typed statics.
-fn statics_rows(statics: &StaticsReport) -> Vec<ri::StaticsRow> {
-    statics
-        .types
-        .iter()
-        .map(|t| ri::StaticsRow {
-            type_name: t.name.clone(),
-            difference_mm: t.difference_mm,
-            inner_wedge_angle_deg: t.inner_wedge_angle_deg,
-            outer_wedge_angle_deg: t.outer_wedge_angle_deg,
-            inner_normal_force_n: t.inner_normal_force_n,
-            outer_normal_force_n: t.outer_normal_force_n,
-            p0_inner_mpa: t.p0_inner_mpa,
-            p0_outer_mpa: t.p0_outer_mpa,
-            ring_hoop_stress_mpa: t.ring_hoop_stress_mpa,
-            lift_needed_mm: t.lift_needed_mm,
-            lift_available_mm: t.lift_available_mm,
-            pce_margin: t.pce_margin,
-            min_long_count: t.min_long_count.map(|n| n as u32),
-            // The run's speed scale, which the engine and the wear check use.
-            liftoff_rad_s_min: t.run_liftoff_rad_s_min,
-            liftoff_rad_s_max: t.run_liftoff_rad_s_max,
-            constraints: t
-                .constraints
-                .iter()
-                .map(|(k, c)| ri::ConstraintCheck {
-                    name: k.clone(),
-                    ok: c.ok,
-                    margin: c.margin.unwrap_or(f64::NAN),
-                })
-                .collect(),
-        })
-        .collect()
-}
-
 /// The calibration's objective, optimiser, fitted parameters, residuals, identifiability and
 /// leave-one-type-out checks, from its sidecar.
 fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
@@ -362,7 +327,7 @@ fn report_input(
     let scatter = &a.scatter;
     let calibration = &r.calibration;
     let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
-    let statics = statics_rows(&statics_v);
+    let statics = statics_v.types.clone();
     let evaluations = evaluation_rows(r);
     let (traces, strength) = traces(r);
     let calibration_info = calibration_info(r);

@@ -3,7 +3,9 @@
 //! robustness, sensitivity, manufacturing scatter and the analyses' search counts), owned here
 //! once. The main job (`workflow::job`) fills it once; the report ([`crate::ReportInput`])
 //! carries it and reads its sections from it, and `summary.json` is its serde form, so that
-//! anyone reading `summary.json` can deserialise it back into these types.
+//! anyone reading `summary.json` can deserialise it back into these types. [`statics`] holds
+//! the statics of a study's sprag types, which `optimize statics --json` prints and the
+//! report's statics tables read.
 //!
 //! Units are SI unless a field's name or doc says otherwise; objectives are keyed by the
 //! study's declared objective names, which carry their unit (`peak_accel_rad_s2`,
@@ -11,6 +13,8 @@
 //! is `None` and written as `null`. The file's keys come out sorted alphabetically
 //! ([`Summary::to_json_pretty`] goes through a `serde_json::Value`, whose maps are sorted),
 //! whatever the order of the fields here.
+
+pub mod statics;
 
 use std::collections::BTreeMap;
 
