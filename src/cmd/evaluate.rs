@@ -39,6 +39,13 @@ an error, also answers a partial batch at once. A design given twice in one batc
 once and answered on both lines. Warnings (a corrupt cache entry recomputed) go to stderr, and
 at the end of input one line of totals (designs simulated, from the cache, screened).";
 
+/// An input line's object form, `{"design": SPEC}` (other keys ignored).
+#[derive(serde::Deserialize)]
+struct Request {
+    /// The design's SPEC.
+    design: String,
+}
+
 /// One input line, waiting for its answer.
 enum Pending {
     /// A design to evaluate, from line `line`.
@@ -139,8 +146,8 @@ pub fn evaluate(
             continue;
         }
         let spec = match serde_json::from_str::<serde_json::Value>(text) {
-            Ok(serde_json::Value::Object(o)) => {
-                o.get("design").and_then(|d| d.as_str()).map(str::to_string)
+            Ok(v @ serde_json::Value::Object(_)) => {
+                serde_json::from_value::<Request>(v).ok().map(|r| r.design)
             }
             Ok(serde_json::Value::String(s)) => Some(s),
             _ => Some(text.to_string()),

@@ -49,7 +49,7 @@ fn corrupt_entries_are_detected_and_recomputed() {
     r.expect_code(0);
     let sref = summary(&reference);
     let entries = cache_entries(&clean);
-    assert!(entries.len() as u64 >= count(&sref, "simulated"));
+    assert!(entries.len() as u64 >= sref.evaluations.simulated as u64);
 
     // Two damaged entries.
     let cache = dir.join("cache-two");
@@ -82,12 +82,12 @@ fn corrupt_entries_are_detected_and_recomputed() {
         "summaries",
     );
     assert!(
-        count(&s, "simulated") <= 2,
+        (s.evaluations.simulated as u64) <= 2,
         "only the damaged entries are recomputed"
     );
     assert_eq!(
-        count(&s, "simulated") + count(&s, "from_cache"),
-        count(&sref, "simulated")
+        s.evaluations.simulated as u64 + s.evaluations.from_cache as u64,
+        sref.evaluations.simulated as u64
     );
     // Rewritten: the next run finds everything intact.
     let (again, out) = main_job(&dir, &study, "two-again", &cache, &["--quiet"]);
@@ -97,7 +97,7 @@ fn corrupt_entries_are_detected_and_recomputed() {
         "{}",
         again.stderr
     );
-    assert_eq!(count(&summary(&out), "simulated"), 0);
+    assert_eq!(summary(&out).evaluations.simulated as u64, 0);
     for p in [flipped, truncated] {
         assert_eq!(
             fs::read(p).unwrap(),
@@ -131,8 +131,14 @@ fn corrupt_entries_are_detected_and_recomputed() {
         &without_provenance(&sref),
         "summaries",
     );
-    assert_eq!(count(&s, "from_cache"), 0, "no damaged entry is trusted");
-    assert_eq!(count(&s, "simulated"), count(&sref, "simulated"));
+    assert_eq!(
+        s.evaluations.from_cache as u64, 0,
+        "no damaged entry is trusted"
+    );
+    assert_eq!(
+        s.evaluations.simulated as u64,
+        sref.evaluations.simulated as u64
+    );
 }
 
 #[test]
@@ -160,17 +166,17 @@ fn two_processes_share_a_cache() {
         &without_provenance(&sb),
         "the two summaries",
     );
-    let cold_simulated = count(&sa, "simulated") + count(&sa, "from_cache");
+    let cold_simulated = sa.evaluations.simulated as u64 + sa.evaluations.from_cache as u64;
     assert_eq!(
-        count(&sb, "simulated") + count(&sb, "from_cache"),
+        sb.evaluations.simulated as u64 + sb.evaluations.from_cache as u64,
         cold_simulated
     );
     eprintln!(
         "concurrent runs: A simulated {} / read {}, B simulated {} / read {}",
-        count(&sa, "simulated"),
-        count(&sa, "from_cache"),
-        count(&sb, "simulated"),
-        count(&sb, "from_cache")
+        sa.evaluations.simulated as u64,
+        sa.evaluations.from_cache as u64,
+        sb.evaluations.simulated as u64,
+        sb.evaluations.from_cache as u64
     );
     assert!(
         cache_temp_files(&cache).is_empty(),
@@ -182,8 +188,8 @@ fn two_processes_share_a_cache() {
     rc.expect_code(0);
     assert!(!rc.stderr.contains("warning"), "{}", rc.stderr);
     let sc = summary(&out);
-    assert_eq!(count(&sc, "simulated"), 0);
-    assert_eq!(count(&sc, "from_cache"), cold_simulated);
+    assert_eq!(sc.evaluations.simulated as u64, 0);
+    assert_eq!(sc.evaluations.from_cache as u64, cold_simulated);
     assert_json_eq(
         &without_provenance(&sc),
         &without_provenance(&sa),
@@ -193,5 +199,5 @@ fn two_processes_share_a_cache() {
     // And a cold run elsewhere agrees on how many designs the job simulates.
     let (rd, out) = main_job(&dir, &study, "d", &dir.join("cache-fresh"), &["--quiet"]);
     rd.expect_code(0);
-    assert_eq!(count(&summary(&out), "simulated"), cold_simulated);
+    assert_eq!(summary(&out).evaluations.simulated as u64, cold_simulated);
 }

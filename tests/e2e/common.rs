@@ -337,57 +337,30 @@ pub fn main_job(
     (run, out)
 }
 
-/// Reads a JSON file.
-pub fn read_json(path: &Path) -> serde_json::Value {
-    let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("parse {}: {e}", path.display()))
-}
-
 /// `summary.json` of an output folder, read as the optimiser's typed
-/// [`Summary`](optimizer::summary::Summary): a file the type does not describe fails the test.
-pub fn typed_summary(out: &Path) -> optimizer::summary::Summary {
+/// [`Summary`](reports::schema::Summary): a file the type does not describe fails the test.
+pub fn typed_summary(out: &Path) -> reports::schema::Summary {
     let path = out.join("summary.json");
     let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
     serde_json::from_str(&text)
         .unwrap_or_else(|e| panic!("{} is not a typed Summary: {e}", path.display()))
 }
 
-/// `summary.json` of an output folder as JSON, for comparing whole summaries (with
-/// [`assert_json_eq`]'s first differing path); it is read as the typed summary first
-/// ([`typed_summary`]), so every test that reads a summary checks it against its type.
-pub fn summary(out: &Path) -> serde_json::Value {
-    let _typed = typed_summary(out);
-    read_json(&out.join("summary.json"))
+/// `summary.json` of an output folder as the typed summary ([`typed_summary`]).
+pub fn summary(out: &Path) -> reports::schema::Summary {
+    typed_summary(out)
 }
 
-/// The summary without the fields that say where this run's results came from
-/// (`evaluations.simulated`, `evaluations.from_cache`, and the same counts of the analyses'
-/// searches under `analysis_searches`): they legitimately differ between a cold and a warm run
-/// of the same study; everything else must not.
-pub fn without_provenance(summary: &serde_json::Value) -> serde_json::Value {
+/// A summary as JSON without the run's provenance (what was simulated in this run and what
+/// came from the cache, in the search and in the analyses), for comparing the results of
+/// runs that differ only in their cache (with [`assert_json_eq`]'s first differing path).
+pub fn without_provenance(summary: &reports::schema::Summary) -> serde_json::Value {
     let mut s = summary.clone();
-    let e = s["evaluations"]
-        .as_object_mut()
-        .expect("summary.evaluations is an object");
-    for k in ["simulated", "from_cache"] {
-        assert!(e.remove(k).is_some(), "summary.evaluations.{k} missing");
-    }
-    // The same for the searches of the robustness and sensitivity analyses.
-    if let Some(a) = s
-        .get_mut("analysis_searches")
-        .and_then(|a| a.as_object_mut())
-    {
-        a.remove("simulated");
-        a.remove("from_cache");
-    }
-    s
-}
-
-/// `summary.evaluations.<key>` as a number.
-pub fn count(summary: &serde_json::Value, key: &str) -> u64 {
-    summary["evaluations"][key]
-        .as_u64()
-        .unwrap_or_else(|| panic!("summary.evaluations.{key} is not a count"))
+    s.evaluations.simulated = 0;
+    s.evaluations.from_cache = 0;
+    s.analysis_searches.simulated = 0;
+    s.analysis_searches.from_cache = 0;
+    serde_json::to_value(&s).expect("a summary serialises")
 }
 
 /// Asserts two JSON values are equal, printing the first differing path.
@@ -602,21 +575,19 @@ pub fn declared_objectives(study: &Path) -> Vec<String> {
 /// The values of the objectives `names` (a study's declared ones, [`declared_objectives`]) in a
 /// typed summary's design entry, in that order; panics when the summary holds no value for one
 /// (an objective the summary's type does not carry fails the test rather than being skipped).
-pub fn objectives(o: &optimizer::summary::Objectives, names: &[String]) -> Vec<f64> {
-    let v = serde_json::to_value(o).expect("objectives serialise");
+pub fn objectives(o: &reports::schema::Objectives, names: &[String]) -> Vec<f64> {
     names
         .iter()
         .map(|n| {
-            v.get(n)
-                .and_then(serde_json::Value::as_f64)
-                .unwrap_or_else(|| panic!("the summary holds no value of objective `{n}`: {v}"))
+            o.value(n)
+                .unwrap_or_else(|| panic!("the summary holds no value of objective `{n}`: {o:?}"))
         })
         .collect()
 }
 
 /// The set of (design, bits of the objectives `names`) of a typed summary's Pareto list.
 pub fn front_set(
-    summary: &optimizer::summary::Summary,
+    summary: &reports::schema::Summary,
     names: &[String],
 ) -> BTreeSet<(String, Vec<u64>)> {
     summary

@@ -13,6 +13,8 @@
 
 use std::path::{Path, PathBuf};
 
+use reports::schema::Summary;
+
 use crate::common::*;
 
 const SAMPLES: usize = 6;
@@ -52,7 +54,7 @@ fn treq_nominal(dir: &Path) -> f64 {
     required_torque(dir, &study())
 }
 
-fn run_ok(dir: &Path, study: &Path, tag: &str, cache: &Path) -> serde_json::Value {
+fn run_ok(dir: &Path, study: &Path, tag: &str, cache: &Path) -> Summary {
     let (run, out) = main_job(dir, study, tag, cache, &["--quiet"]);
     assert!(
         run.code == Some(0) || run.code == Some(1),
@@ -64,8 +66,8 @@ fn run_ok(dir: &Path, study: &Path, tag: &str, cache: &Path) -> serde_json::Valu
 }
 
 /// The recommended SPEC, `None` when nothing feasible was found.
-fn recommended(s: &serde_json::Value) -> Option<String> {
-    s["recommended"]["design"].as_str().map(str::to_string)
+fn recommended(s: &Summary) -> Option<String> {
+    s.recommended.as_ref().map(|r| r.design.clone())
 }
 
 #[test]
@@ -81,24 +83,21 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     let s = run_ok(&dir, &study, "flip", &cache);
     let rec = recommended(&s).expect("the bundled study has a recommendation");
 
-    let sens = s["sensitivity"].as_array().expect("summary.sensitivity");
+    let sens = &s.sensitivity;
     assert_eq!(sens.len(), 1, "{sens:#?}");
     let row = &sens[0];
-    assert_eq!(
-        row["parameter"].as_str(),
-        Some("constraints.required_engagement_torque_n_m")
-    );
-    assert_eq!(row["unit"].as_str(), Some("N·m"));
-    assert_eq!(row["nominal"].as_f64(), Some(nominal));
-    assert_eq!(row["recommended_at_low"].as_str(), Some(rec.as_str()));
+    assert_eq!(row.parameter, "constraints.required_engagement_torque_n_m");
+    assert_eq!(row.unit, "N·m");
+    assert_eq!(row.nominal, nominal);
+    assert_eq!(row.recommended_at_low.as_deref(), Some(rec.as_str()));
     assert_ne!(
-        row["recommended_at_high"].as_str(),
+        row.recommended_at_high.as_deref(),
         Some(rec.as_str()),
-        "no clutch carries {high} N·m the same way: {row:#}"
+        "no clutch carries {high} N·m the same way: {row:#?}"
     );
-    let flip = row["flips_at"]
-        .as_f64()
-        .unwrap_or_else(|| panic!("a flip value: {row:#}"));
+    let flip = row
+        .flips_at
+        .unwrap_or_else(|| panic!("a flip value: {row:#?}"));
     assert!(nominal < flip && flip < high, "{flip}");
 
     // The main job with the torque just inside and just beyond the flip: the final bisection
@@ -116,52 +115,44 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     };
     assert_eq!(at(flip - half, "inside").as_deref(), Some(rec.as_str()));
     let beyond = at(flip + half, "beyond");
-    let flips_to = row["flips_to"].as_str().expect("flips_to");
+    let flips_to = row.flips_to.as_deref().expect("flips_to");
     match &beyond {
         Some(d) => assert_eq!(flips_to, d),
         None => assert_eq!(flips_to, "no feasible design"),
     }
 
     // Robustness: the torque drawn over the range; every sample accounted for.
-    let r = &s["robustness"];
-    assert_eq!(r["samples"].as_u64(), Some(SAMPLES as u64), "{r:#}");
-    assert_eq!(r["requested"].as_u64(), Some(SAMPLES as u64));
-    assert!(r["resampled"].is_u64());
-    let same = r["same_share"].as_f64().unwrap();
-    let alts = r["alternatives"].as_array().unwrap();
-    let alt_total: f64 = alts.iter().map(|a| a["share"].as_f64().unwrap()).sum();
-    assert!((same + alt_total - 1.0).abs() < 1e-9, "{r:#}");
+    let r = s.robustness.as_ref().expect("robustness assessed");
+    assert_eq!(r.samples, SAMPLES, "{r:#?}");
+    assert_eq!(r.requested, SAMPLES);
+    let same = r.same_share.expect("a share of valid samples");
+    let alts = &r.alternatives;
+    let alt_total: f64 = alts.iter().map(|a| a.share.unwrap()).sum();
+    assert!((same + alt_total - 1.0).abs() < 1e-9, "{r:#?}");
     // Uniform draws over [nominal, 200] N·m: the flip is at `flip`, so a sample beyond it is
     // all but certain with these many samples unless the flip is near the top.
     if (high - flip) / (high - nominal) > 0.5 {
-        assert!(same < 1.0 && !alts.is_empty(), "{r:#}");
+        assert!(same < 1.0 && !alts.is_empty(), "{r:#?}");
     }
     for a in alts {
-        assert_ne!(a["design"].as_str(), Some(rec.as_str()));
-        assert!(a["share"].as_f64().unwrap() > 0.0);
+        assert_ne!(a.design.as_deref(), Some(rec.as_str()));
+        assert!(a.share.unwrap() > 0.0);
     }
 
     // The decision shown honestly.
-    let d = &s["recommended"];
-    let strict = &d["strict_front_pick"];
-    let strict_design = strict["design"].as_str().expect("strict_front_pick.design");
-    let pareto: Vec<&str> = s["pareto"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p["design"].as_str().unwrap())
-        .collect();
+    let d = s.recommended.as_ref().expect("a recommendation");
+    let strict = d.strict_front_pick.as_ref().expect("strict_front_pick");
     assert!(
-        pareto.contains(&strict_design),
+        s.pareto.iter().any(|p| p.design == strict.design),
         "the strict pick is on the front"
     );
-    for n in ["peak_accel_rad_s2", "engagement_time_s"] {
-        let x = d["objectives"][n].as_f64().unwrap();
-        let y = strict["objectives"][n].as_f64().unwrap();
-        let pct = strict["difference_percent"][n].as_f64().unwrap();
+    for n in declared_objectives(&study) {
+        let x = d.objectives.value(&n).unwrap();
+        let y = strict.objectives.value(&n).unwrap();
+        let pct = strict.difference_percent[&n].unwrap();
         assert!((pct - 100.0 * (x / y - 1.0)).abs() < 1e-9, "{n}");
     }
-    if let Some(runner) = d["runner_up"].as_str() {
+    if let Some(runner) = d.runner_up.as_deref() {
         let spec = |design: &str| -> (Vec<String>, u64) {
             let v = simulate_json(&dir, &study, design);
             let types = v["types"]
@@ -178,9 +169,7 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
             "the runner-up differs in type or count"
         );
     }
-    let why = d["why"].as_array().unwrap();
-    for w in why {
-        let w = w.as_str().unwrap();
+    for w in &d.why {
         assert!(
             !w.contains("LowestId") && !w.contains("Decided by") && !w.contains("TieBreak"),
             "{w}"
@@ -202,21 +191,19 @@ fn an_assumption_that_changes_nothing_keeps_the_answer_in_every_sample() {
     let study = study_with(&dir, "steady.toml", SAMPLES, &unc, "");
     let s = run_ok(&dir, &study, "steady", &cache);
     let rec = recommended(&s).expect("a recommendation");
-    let r = &s["robustness"];
-    assert_eq!(r["samples"].as_u64(), Some(SAMPLES as u64), "{r:#}");
-    assert_eq!(r["same_share"].as_f64(), Some(1.0), "{r:#}");
-    assert_eq!(r["alternatives"].as_array().map(Vec::len), Some(0));
-    let row = &s["sensitivity"][0];
-    assert_eq!(row["recommended_at_low"].as_str(), Some(rec.as_str()));
-    assert_eq!(row["recommended_at_high"].as_str(), Some(rec.as_str()));
-    assert!(row["flips_at"].is_null(), "{row:#}");
-    let why: Vec<&str> = s["recommended"]["why"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| w.as_str().unwrap())
-        .collect();
-    let line = why
+    let r = s.robustness.as_ref().expect("robustness assessed");
+    assert_eq!(r.samples, SAMPLES, "{r:#?}");
+    assert_eq!(r.same_share, Some(1.0), "{r:#?}");
+    assert!(r.alternatives.is_empty());
+    let row = &s.sensitivity[0];
+    assert_eq!(row.recommended_at_low.as_deref(), Some(rec.as_str()));
+    assert_eq!(row.recommended_at_high.as_deref(), Some(rec.as_str()));
+    assert!(row.flips_at.is_none(), "{row:#?}");
+    let line = s
+        .recommended
+        .as_ref()
+        .expect("a recommendation")
+        .why
         .iter()
         .find(|w| w.starts_with("Robustness:"))
         .expect("a robustness sentence");

@@ -36,7 +36,7 @@ fn cold_runs_are_byte_identical_across_jobs_and_processes() {
     for f in DETERMINISTIC_FILES {
         assert_same_bytes(&j1.join(f), &j2.join(f));
     }
-    assert_eq!(count(&summary(&j1), "from_cache"), 0);
+    assert_eq!(summary(&j1).evaluations.from_cache as u64, 0);
 }
 
 #[test]
@@ -60,10 +60,16 @@ fn warm_rerun_differs_only_in_provenance() {
         &without_provenance(&sw),
         "cold and warm summaries (beyond the provenance counts)",
     );
-    assert!(count(&sc, "simulated") > 0);
-    assert_eq!(count(&sw, "simulated"), 0, "warm: nothing simulated");
-    assert_eq!(count(&sw, "from_cache"), count(&sc, "simulated"));
-    assert_eq!(count(&sc, "from_cache"), 0);
+    assert!(sc.evaluations.simulated as u64 > 0);
+    assert_eq!(
+        sw.evaluations.simulated as u64, 0,
+        "warm: nothing simulated"
+    );
+    assert_eq!(
+        sw.evaluations.from_cache as u64,
+        sc.evaluations.simulated as u64
+    );
+    assert_eq!(sc.evaluations.from_cache as u64, 0);
 
     for table in ["evaluations", "pareto"] {
         let (ec, ew) = (
@@ -91,7 +97,7 @@ fn surrogate_is_identical_for_any_jobs() {
         assert_same_bytes(&j1.join(f), &j2.join(f));
     }
     assert!(
-        count(&summary(&j1), "screened_by_surrogate") > 0,
+        summary(&j1).evaluations.screened_by_surrogate as u64 > 0,
         "the surrogate did skip"
     );
 }

@@ -53,11 +53,11 @@ fn run_infeasible(dir: &Path, file: &str, text: &str) -> BTreeMap<String, (usize
     }
     let s = summary(&out);
     assert!(
-        s["recommended"].is_null(),
-        "nothing recommended: {}",
-        s["recommended"]
+        s.recommended.is_none(),
+        "nothing recommended: {:?}",
+        s.recommended
     );
-    assert_eq!(s["pareto"].as_array().map(Vec::len), Some(0));
+    assert!(s.pareto.is_empty());
 
     let printed = printed_binding(&run.stdout);
     assert!(

@@ -102,7 +102,7 @@ fn resume(
     tag: &str,
     cache: &Path,
     reference: &Path,
-) -> serde_json::Value {
+) -> reports::schema::Summary {
     let (run, out) = main_job(dir, study, tag, cache, &["--jobs", JOBS]);
     run.expect_code(0);
     assert!(
@@ -139,7 +139,7 @@ fn interrupted_runs_resume_with_the_same_result() {
     );
     r.expect_code(0);
     let sref = summary(&reference);
-    let total = count(&sref, "simulated") as usize;
+    let total = sref.evaluations.simulated;
     // Every simulated design of the search has its entry; beside them are the report's runs
     // (the traces and lift-off tests of the baseline and the recommendation, the study's own
     // designs the search did not simulate), which go through the evaluator and its cache too.
@@ -173,7 +173,7 @@ fn interrupted_runs_resume_with_the_same_result() {
     );
     assert_eq!(
         cache_verdicts(&dir.join("cache-ref")).len(),
-        count(&sref, "screened_by_constraints") as usize,
+        sref.evaluations.screened_by_constraints,
         "one kept verdict per design the screen rejected"
     );
     // A quarter of the way: the progress log (every ~10 %) has reported done counts by then.
@@ -212,9 +212,9 @@ fn interrupted_runs_resume_with_the_same_result() {
     );
     assert_eq!(i.temp_files, 0, "a graceful stop leaves no temporary files");
     let s = resume(&dir, &study, "int-resumed", &cache, &reference);
-    assert_eq!(count(&s, "from_cache") as usize, i.entries);
+    assert_eq!(s.evaluations.from_cache, i.entries);
     assert_eq!(
-        count(&s, "simulated") as usize,
+        s.evaluations.simulated,
         total - completed,
         "the resumed run recomputes nothing that had finished"
     );
@@ -222,8 +222,8 @@ fn interrupted_runs_resume_with_the_same_result() {
         "SIGINT at {} entries: stopped after {completed} of {requested} (in flight at the signal: {}); resumed run: {} from cache, {} simulated",
         i.at_signal,
         completed - i.at_signal,
-        count(&s, "from_cache"),
-        count(&s, "simulated")
+        s.evaluations.from_cache as u64,
+        s.evaluations.simulated as u64
     );
 
     // (b) SIGKILL: abrupt.
@@ -244,14 +244,14 @@ fn interrupted_runs_resume_with_the_same_result() {
         k.entries
     );
     let s = resume(&dir, &study, "kill-resumed", &cache, &reference);
-    assert_eq!(count(&s, "from_cache") as usize, k.entries);
-    assert_eq!(count(&s, "simulated") as usize, total - k.entries);
+    assert_eq!(s.evaluations.from_cache, k.entries);
+    assert_eq!(s.evaluations.simulated, total - k.entries);
     eprintln!(
         "SIGKILL at {} entries: {} on disk (last progress line: {reported} done), {} stale temporary file(s); resumed run: {} from cache, {} simulated",
         k.at_signal,
         k.entries,
         k.temp_files,
-        count(&s, "from_cache"),
-        count(&s, "simulated")
+        s.evaluations.from_cache as u64,
+        s.evaluations.simulated as u64
     );
 }

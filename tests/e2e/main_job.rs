@@ -7,7 +7,7 @@
 //! tables. The study's published choice (6 long sprags of type E) is printed beside the
 //! model's, not asserted: with engine v4 the model recommends otherwise (README "What the
 //! bundled study gives"), and tuning toward the published answer is not allowed.
-//! `summary.json` must also read back as the typed `optimizer::summary::Summary` and write
+//! `summary.json` must also read back as the typed `reports::schema::Summary` and write
 //! back to the same bytes.
 
 use std::collections::BTreeSet;
@@ -70,8 +70,8 @@ fn main_job_recommends_the_declared_rules_pick() {
     // summary.json is the typed `Summary`: it reads back into the type and writes back to the
     // same bytes, so a field the writer adds, drops or renames without the type fails here.
     let text = fs::read_to_string(out.join("summary.json")).unwrap();
-    let typed: optimizer::summary::Summary = serde_json::from_str(&text)
-        .expect("summary.json reads back as optimizer::summary::Summary");
+    let typed: reports::schema::Summary =
+        serde_json::from_str(&text).expect("summary.json reads back as reports::schema::Summary");
     assert_eq!(
         typed.to_json_pretty().unwrap() + "\n",
         text,
@@ -79,83 +79,52 @@ fn main_job_recommends_the_declared_rules_pick() {
     );
     assert_eq!(typed.study, declared["study"]["name"].as_str().unwrap());
 
-    // Top-level shape.
-    for key in [
-        "study",
-        "units",
-        "unit_reading",
-        "recommended",
-        "baseline",
-        "pareto",
-        "evaluations",
-        "hypervolume",
-        "robustness",
-        "rule",
-    ] {
-        assert!(
-            s.get(key).is_some_and(|v| !v.is_null()),
-            "summary.json has `{key}`"
-        );
-    }
-    assert_eq!(s["study"].as_str(), declared["study"]["name"].as_str());
+    // The study as declared: its unit reading and its rule.
     assert_eq!(
-        s["unit_reading"].as_str(),
+        Some(typed.unit_reading.tag()),
         declared["study"]["unit_reading"].as_str()
     );
-    assert!(s["units"].as_str().is_some_and(|u| !u.is_empty()));
+    assert!(!typed.units.is_empty());
+    let declared_rule: optimizer::rule::SelectionRule = declared["rule"]
+        .clone()
+        .try_into()
+        .expect("the study's [rule] is a selection rule");
     assert_eq!(
-        s["rule"],
-        serde_json::to_value(&declared["rule"]).unwrap(),
+        typed.rule, declared_rule,
         "summary.rule is the rule as declared in the study"
     );
 
     // The recommendation.
-    let rec = &s["recommended"];
-    let rec_design = rec["design"]
-        .as_str()
-        .expect("recommended.design")
-        .to_string();
-    let rec_count = rec["long_count"].as_u64().expect("recommended.long_count");
+    let rec = typed.recommended.as_ref().expect("a recommendation");
+    let rec_design = rec.design.clone();
+    let rec_count = rec.long_count as u64;
     eprintln!(
         "recommended: {rec_design} ({}); the study's published choice: {PUBLISHED_DESIGN}",
-        rec["explicit"].as_str().unwrap_or("")
+        rec.explicit
     );
-    assert!(
-        rec["types"].as_array().is_some_and(|t| !t.is_empty()),
-        "{rec:#}"
-    );
-    let slots = rec["slots"]
-        .as_array()
-        .expect("recommended.slots is a list");
-    assert_eq!(slots.len() as u64, rec_count);
-    let distinct: BTreeSet<u64> = slots.iter().map(|v| v.as_u64().unwrap()).collect();
-    assert_eq!(distinct.len(), slots.len(), "slots are distinct");
+    assert!(!rec.types.is_empty(), "{rec:#?}");
+    assert_eq!(rec.slots.len() as u64, rec_count);
+    let distinct: BTreeSet<usize> = rec.slots.iter().copied().collect();
+    assert_eq!(distinct.len(), rec.slots.len(), "slots are distinct");
     let names = declared_objectives(&study());
-    let rec_obj = objectives(
-        &typed
-            .recommended
-            .as_ref()
-            .expect("a recommendation")
-            .objectives,
-        &names,
-    );
+    let rec_obj = objectives(&rec.objectives, &names);
     assert!(rec_obj.iter().all(|v| v.is_finite() && *v > 0.0));
-    let margins = rec["margins"].as_object().expect("recommended.margins");
+    assert_eq!(
+        rec.objectives.0.keys().collect::<BTreeSet<_>>(),
+        names.iter().collect::<BTreeSet<_>>(),
+        "objectives keyed by the declared names"
+    );
     for c in declared["constraints"]["enabled"].as_array().unwrap() {
         let name = c.as_str().unwrap();
-        let m = margins
+        let m = rec
+            .margins
             .get(name)
-            .and_then(|m| m.as_f64())
+            .copied()
+            .flatten()
             .unwrap_or_else(|| panic!("margin of `{name}` reported"));
         assert!(m >= 0.0, "the recommendation violates `{name}` ({m})");
     }
-    let why = rec["why"].as_array().expect("recommended.why is a list");
-    assert!(
-        !why.is_empty()
-            && why
-                .iter()
-                .all(|w| w.as_str().is_some_and(|t| !t.is_empty()))
-    );
+    assert!(!rec.why.is_empty() && rec.why.iter().all(|t| !t.is_empty()));
 
     // Baseline.
     let base = objectives(
@@ -166,40 +135,27 @@ fn main_job_recommends_the_declared_rules_pick() {
 
     // Counts agree with each other and with the evaluation table.
     let ev = Csv::read(&out.join("evaluations.csv"));
-    let candidates = count(&s, "candidates");
+    let candidates = s.evaluations.candidates as u64;
     assert_eq!(ev.rows.len() as u64, candidates, "one row per candidate");
     assert_eq!(
-        count(&s, "simulated")
-            + count(&s, "from_cache")
-            + count(&s, "screened_by_constraints")
-            + count(&s, "screened_by_surrogate"),
+        s.evaluations.simulated as u64
+            + s.evaluations.from_cache as u64
+            + s.evaluations.screened_by_constraints as u64
+            + s.evaluations.screened_by_surrogate as u64,
         candidates
     );
-    assert_eq!(count(&s, "from_cache"), 0, "fresh cache");
-    assert!(count(&s, "simulated") > 0);
+    assert_eq!(s.evaluations.from_cache as u64, 0, "fresh cache");
+    assert!(s.evaluations.simulated as u64 > 0);
     let sources = ev.column("source");
     assert_eq!(
         sources.iter().filter(|v| **v == "simulated").count() as u64,
-        count(&s, "simulated")
+        s.evaluations.simulated as u64
     );
-    for k in [
-        "simulated",
-        "from_cache",
-        "screened_by_surrogate",
-        "infeasible",
-    ] {
-        count(&s, k); // the documented counts are present and are counts
-    }
 
-    // The Pareto list: entries have the documented keys, match pareto.csv, are feasible, flagged
+    // The Pareto list: entries match pareto.csv, are feasible, flagged
     // on_front in the evaluation table, and are not dominated by any feasible design.
-    let pareto = s["pareto"].as_array().expect("summary.pareto is a list");
+    let pareto = &typed.pareto;
     assert!(!pareto.is_empty());
-    for p in pareto {
-        for k in ["design", "types", "slots", "objectives"] {
-            assert!(p.get(k).is_some(), "pareto entry has `{k}`: {p}");
-        }
-    }
     assert_eq!(Csv::read(&out.join("pareto.csv")).rows.len(), pareto.len());
     let (c_design, c_feasible, c_front, c_peak, c_eng, c_count) = (
         ev.col("design"),
@@ -211,8 +167,8 @@ fn main_job_recommends_the_declared_rules_pick() {
     );
     let feasible: Vec<&Vec<String>> = ev.rows.iter().filter(|r| r[c_feasible] == "true").collect();
     let obj2 = |r: &Vec<String>| [f(&r[c_peak]), f(&r[c_eng])];
-    for (p, typed_p) in pareto.iter().zip(&typed.pareto) {
-        let d = p["design"].as_str().unwrap();
+    for typed_p in pareto {
+        let d = typed_p.design.as_str();
         let row = feasible
             .iter()
             .find(|r| r[c_design] == d)
@@ -308,32 +264,24 @@ fn main_job_recommends_the_declared_rules_pick() {
     );
 
     // Hypervolume: positive, with a reference point every front point improves on.
-    let hv = &s["hypervolume"];
-    let value = hv["value"].as_f64().expect("hypervolume.value");
-    assert!(value.is_finite() && value > 0.0);
-    let reference: Vec<f64> = hv["reference_point"]
-        .as_array()
-        .expect("hypervolume.reference_point")
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let hv = typed.hypervolume.as_ref().expect("a hypervolume");
+    assert!(hv.value.is_finite() && hv.value > 0.0);
+    let reference = &hv.reference_point;
     assert_eq!(reference.len(), 2, "one coordinate per declared objective");
     for p in &front {
         assert!(p[0] < reference[0] && p[1] < reference[1]);
     }
 
     // Robustness is about the recommended design.
-    let r = &s["robustness"];
+    let r = typed.robustness.as_ref().expect("robustness assessed");
     assert_eq!(
-        r["samples"].as_u64(),
-        declared["search"]["robustness_samples"]
-            .as_integer()
-            .map(|n| n as u64)
+        Some(r.samples as i64),
+        declared["search"]["robustness_samples"].as_integer()
     );
-    let share = r["same_share"].as_f64().expect("robustness.same_share");
+    let share = r.same_share.expect("robustness.same_share");
     assert!((0.0..=1.0).contains(&share));
     assert_eq!(
-        r["nominal"].as_str(),
+        r.nominal.as_deref(),
         Some(rec_design.as_str()),
         "the robustness assessment's nominal choice is the recommendation"
     );
@@ -352,8 +300,11 @@ fn main_job_recommends_the_declared_rules_pick() {
         warm.wall.as_secs_f64()
     );
     let w = summary(&out2);
-    assert_eq!(count(&w, "simulated"), 0);
-    assert_eq!(count(&w, "from_cache"), count(&s, "simulated"));
+    assert_eq!(w.evaluations.simulated as u64, 0);
+    assert_eq!(
+        w.evaluations.from_cache as u64,
+        s.evaluations.simulated as u64
+    );
     assert_json_eq(
         &without_provenance(&w),
         &without_provenance(&s),

@@ -233,8 +233,10 @@ fn md_table(md: &str, header_start: &str) -> Vec<Vec<String>> {
 fn strength_margin_and_plotted_peak_force_agree() {
     let (_, out) = report_run();
     let s = summary(out);
-    let margin = s["recommended"]["margins"]["strength_hertz"]
-        .as_f64()
+    let margin = s
+        .recommended
+        .as_ref()
+        .and_then(|r| r.margins.get("strength_hertz").copied().flatten())
         .expect("the recommendation has a strength_hertz margin");
     // The strength table: slot, type, peak checked force, p0 at it, p0 / limit, total force.
     let md = fs::read_to_string(out.join("report.md")).unwrap();
@@ -309,10 +311,7 @@ fn real_report_renders_in_headless_chromium() {
     let bin = chromium_for_test();
     let (dir, out) = report_run();
     let (dir, out) = (dir.as_path(), out.as_path());
-    let design = summary(out)["recommended"]["design"]
-        .as_str()
-        .expect("a recommendation")
-        .to_string();
+    let design = summary(out).recommended.expect("a recommendation").design;
     let html = fs::canonicalize(out.join("report.html")).unwrap();
     let url = format!("file://{}", html.display());
 

@@ -82,16 +82,13 @@ fn names(dir: &Path) -> Vec<String> {
 /// Pareto list of summary.json is pareto.csv's, and report.md names the recommendation.
 fn consistent_recommendation(out: &Path) -> String {
     let s = summary(out);
-    let rec = s["recommended"]["design"]
-        .as_str()
-        .unwrap_or_else(|| panic!("summary.recommended.design in {}", out.display()))
-        .to_string();
-    let mut listed: Vec<String> = s["pareto"]
-        .as_array()
-        .expect("summary.pareto")
-        .iter()
-        .map(|p| p["design"].as_str().expect("pareto design").to_string())
-        .collect();
+    let rec = s
+        .recommended
+        .as_ref()
+        .unwrap_or_else(|| panic!("summary.recommended in {}", out.display()))
+        .design
+        .clone();
+    let mut listed: Vec<String> = s.pareto.iter().map(|p| p.design.clone()).collect();
     let pareto = Csv::read(&out.join("pareto.csv"));
     let mut tabled: Vec<String> = pareto
         .column("design")
@@ -324,9 +321,9 @@ fn sigterm_and_sighup_stop_and_resume_like_sigint() {
         let (run, out) = main_job(&dir, &study, &format!("out-{tag}"), &cache, &["--quiet"]);
         run.expect_code(0);
         let s = summary(&out);
-        assert_eq!(count(&s, "from_cache") as usize, entries, "{signal}");
+        assert_eq!(s.evaluations.from_cache, entries, "{signal}");
         assert_eq!(
-            (count(&s, "from_cache") + count(&s, "simulated")) as usize,
+            s.evaluations.from_cache + s.evaluations.simulated,
             requested,
             "{signal}"
         );

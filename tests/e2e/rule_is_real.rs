@@ -71,26 +71,21 @@ fn without_type_e_another_feasible_design_is_recommended() {
     run.expect_code(0);
 
     let s = summary(&out);
-    let rec = &s["recommended"];
-    let design = rec["design"]
-        .as_str()
-        .expect("a recommendation")
-        .to_string();
+    let rec = s.recommended.as_ref().expect("a recommendation");
+    let design = rec.design.clone();
     assert_ne!(design, PUBLISHED_DESIGN);
-    let types: Vec<&str> = rec["types"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t.as_str().unwrap())
-        .collect();
-    assert!(!types.is_empty(), "a design with long sprags: {rec:#}");
+    let types: Vec<&str> = rec.types.iter().map(String::as_str).collect();
+    assert!(!types.is_empty(), "a design with long sprags: {rec:?}");
     assert!(
         !types.contains(&REMOVED),
         "{design} uses {REMOVED}: {types:?}"
     );
     assert!(!design.contains(REMOVED), "{design}");
-    for (name, m) in rec["margins"].as_object().unwrap() {
-        assert!(m.as_f64().unwrap() >= 0.0, "{design} violates {name}");
+    for (name, m) in &rec.margins {
+        assert!(
+            m.expect("a finite margin") >= 0.0,
+            "{design} violates {name}"
+        );
     }
 
     // Nothing with E was evaluated; the recommended row is feasible and was simulated.

@@ -95,9 +95,13 @@ fn check_main_job(dir: &std::path::Path, study: &std::path::Path, budget: u64) -
     // Progress is shown (not --quiet).
     assert!(run.stderr.contains("designs to evaluate"), "{}", run.stderr);
     let s = summary(&out);
-    assert!(s["recommended"]["design"].is_string(), "no recommendation");
-    assert!(count(&s, "simulated") <= budget, "{}", s["evaluations"]);
-    assert!(count(&s, "simulated") > 0);
+    let rec = s.recommended.as_ref().expect("a recommendation");
+    assert!(
+        (s.evaluations.simulated as u64) <= budget,
+        "{:?}",
+        s.evaluations
+    );
+    assert!(s.evaluations.simulated as u64 > 0);
     let rows = rows(&out);
     let front: Vec<_> = rows.iter().filter(|r| r.2).collect();
     assert!(!front.is_empty());
@@ -105,7 +109,7 @@ fn check_main_job(dir: &std::path::Path, study: &std::path::Path, budget: u64) -
         assert_eq!(r.1, "simulated", "front design {} not simulated", r.0);
         assert!(r.3, "front design {} infeasible", r.0);
     }
-    let recommended = s["recommended"]["explicit"].as_str().unwrap().to_string();
+    let recommended = rec.explicit.clone();
     assert!(
         front.iter().any(|r| r.0 == recommended) || rows.iter().any(|r| r.0 == recommended),
         "recommended {recommended} not evaluated"

@@ -13,13 +13,17 @@ use std::collections::BTreeMap;
 
 use crate::common::*;
 
-fn recommended(s: &serde_json::Value) -> (String, serde_json::Value, u64) {
-    let r = &s["recommended"];
-    (
-        r["design"].as_str().expect("a recommendation").to_string(),
-        r["types"].clone(),
-        r["long_count"].as_u64().expect("long_count"),
-    )
+fn recommended(s: &reports::schema::Summary) -> (String, Vec<String>, usize) {
+    let r = s.recommended.as_ref().expect("a recommendation");
+    (r.design.clone(), r.types.clone(), r.long_count)
+}
+
+/// The strategy's kind and, for the surrogate, its seed.
+fn strategy(s: &reports::schema::Summary) -> (&'static str, Option<u64>) {
+    match s.strategy {
+        reports::schema::StrategySummary::Exhaustive => ("exhaustive", None),
+        reports::schema::StrategySummary::Surrogate { seed, .. } => ("surrogate", Some(seed)),
+    }
 }
 
 #[test]
@@ -70,11 +74,9 @@ fn surrogate_study_against_exhaustive() {
     c.expect_code(0);
     let (sa, sb, sc) = (summary(&out_a), summary(&out_b), summary(&out_c));
 
-    assert_eq!(sb["strategy"]["kind"].as_str(), Some("exhaustive"));
-    assert_eq!(sa["strategy"]["kind"].as_str(), Some("surrogate"));
-    assert_eq!(sa["strategy"]["seed"].as_u64(), Some(1));
-    assert_eq!(sc["strategy"]["kind"].as_str(), Some("surrogate"));
-    assert_eq!(sc["strategy"]["seed"].as_u64(), Some(1));
+    assert_eq!(strategy(&sb), ("exhaustive", None));
+    assert_eq!(strategy(&sa), ("surrogate", Some(1)));
+    assert_eq!(strategy(&sc), ("surrogate", Some(1)));
 
     // The study's declared surrogate is the override's surrogate.
     let names = declared_objectives(&study());
@@ -82,16 +84,13 @@ fn surrogate_study_against_exhaustive() {
     assert_eq!(front_set(&ta, &names), front_set(&tc, &names), "same front");
     assert_eq!(recommended(&sa), recommended(&sc), "same recommendation");
     assert_eq!(
-        sa["recommended"]["objectives"], sc["recommended"]["objectives"],
+        sa.recommended.as_ref().map(|r| &r.objectives),
+        sc.recommended.as_ref().map(|r| &r.objectives),
         "same recommended objectives"
     );
+    assert_eq!(sa.evaluations, sc.evaluations, "same evaluation counts");
     assert_eq!(
-        sa["evaluations"], sc["evaluations"],
-        "same evaluation counts"
-    );
-    assert_eq!(
-        count(&sb, "screened_by_surrogate"),
-        0,
+        sb.evaluations.screened_by_surrogate as u64, 0,
         "exhaustive skips nothing"
     );
 
@@ -99,11 +98,11 @@ fn surrogate_study_against_exhaustive() {
     let (ed, et, en) = recommended(&sb);
     let (sd, st, sn) = recommended(&sc);
     eprintln!(
-        "exhaustive: {ed}, {} simulated; surrogate (seed 1): {sd}, {} simulated, {} screened by the surrogate, termination {}",
-        count(&sb, "simulated"),
-        count(&sc, "simulated"),
-        count(&sc, "screened_by_surrogate"),
-        sc["termination"]
+        "exhaustive: {ed}, {} simulated; surrogate (seed 1): {sd}, {} simulated, {} screened by the surrogate, termination {:?}",
+        sb.evaluations.simulated as u64,
+        sc.evaluations.simulated as u64,
+        sc.evaluations.screened_by_surrogate as u64,
+        sc.termination
     );
     assert_eq!(
         (&st, sn),
@@ -111,12 +110,12 @@ fn surrogate_study_against_exhaustive() {
         "surrogate: same type(s) and long count"
     );
     assert!(
-        count(&sc, "simulated") < count(&sb, "simulated"),
+        (sc.evaluations.simulated as u64) < sb.evaluations.simulated as u64,
         "the surrogate saves simulations"
     );
     assert_eq!(
-        count(&sc, "simulated") + count(&sc, "screened_by_surrogate"),
-        count(&sb, "simulated"),
+        sc.evaluations.simulated as u64 + sc.evaluations.screened_by_surrogate as u64,
+        sb.evaluations.simulated as u64,
         "every unscreened candidate is either simulated or skipped by the surrogate"
     );
     // Its front holds simulated results only: every point has the exhaustive run's exact
