@@ -6,7 +6,7 @@
 //! baseline and recommended traces with per-sprag forces (long sprags loading first). They
 //! exercise every part of the report; they are not results.
 
-use optimizer::summary as s;
+use crate::schema as s;
 
 use crate::input::*;
 
@@ -192,12 +192,11 @@ impl ReportInput {
             trace("6E", &rec_slots, "E", true),
         ];
         let traces_for_strength = traces[1].clone();
-        let counts = counts(&evaluations);
         let rule = "among feasible designs on the front, minimise peak_accel_rad_s2; \
                     ties within 2 % broken by engagement_time_s"
             .to_owned();
         let rec_obj = rec_row.objectives.expect("6E is simulated");
-        let summary = summary(&rec_row, &pareto, &evaluations, &unit_reading, &rule);
+        let summary = summary(&rec_row, &pareto, &evaluations, &unit_reading);
         ReportInput {
             liftoff_tests: Vec::new(),
             study_designs: Vec::new(),
@@ -212,11 +211,6 @@ impl ReportInput {
             recommendation: recommendation(&rec_row, &rec_obj),
             traces,
             reference: reference(),
-            hypervolume: Some(Hypervolume {
-                value: 1.234e-3,
-                reference_point: vec![8000.0, 0.045, 0.025],
-            }),
-            evaluation_counts: counts,
             sensitivity: sensitivity(),
             sensitivity_objective: "peak outer-ring acceleration".into(),
             scatter: scatter(),
@@ -246,68 +240,103 @@ impl ReportInput {
     }
 }
 
-/// The statics table: the baseline type, then the long types.
-fn statics() -> Vec<StaticsRow> {
-    let mut statics = vec![StaticsRow {
-        type_name: "baseline".into(),
-        difference_mm: 0.0,
-        inner_wedge_angle_deg: 3.6290,
-        outer_wedge_angle_deg: 2.0751,
-        inner_normal_force_n: 5897.0,
-        outer_normal_force_n: 5903.2,
-        p0_inner_mpa: 2210.0,
-        p0_outer_mpa: 1820.0,
-        ring_hoop_stress_mpa: 148.2,
-        lift_needed_mm: 0.0412,
-        lift_available_mm: 0.0655,
-        pce_margin: 0.37,
-        min_long_count: None,
-        liftoff_rad_s_min: 1268.32,
-        liftoff_rad_s_max: 1340.54,
+/// One statics row of the example: the numbers that the report shows, the rest shaped alike.
+struct TypeNumbers {
+    name: &'static str,
+    difference_mm: f64,
+    wedge_deg: (f64, f64),
+    force_n: (f64, f64),
+    p0_mpa: (f64, f64),
+    hoop_mpa: f64,
+    lift_mm: (f64, f64),
+    pce_margin: f64,
+    min_long_count: Option<usize>,
+    liftoff_rad_s: (f64, f64),
+    margins: [f64; 4],
+}
+
+fn type_row(n: TypeNumbers) -> s::statics::TypeStaticsRow {
+    use s::statics::CheckRow;
+    s::statics::TypeStaticsRow {
+        centre_corner_deg: 42.0,
+        centre_distance_mm: 1.6 + n.difference_mm,
         constraints: ["angle", "lift", "pce", "strength"]
             .iter()
-            .zip([0.21, 0.37, 0.37, 0.16])
-            .map(|(n, m)| ConstraintCheck {
-                name: (*n).into(),
-                ok: true,
-                margin: m,
+            .zip(n.margins)
+            .map(|(name, m)| {
+                let check = CheckRow {
+                    detail: format!("example margin {m:.2}"),
+                    margin: Some(m),
+                    ok: m >= 0.0,
+                };
+                ((*name).to_owned(), check)
             })
             .collect(),
-    }];
+        design_torque_n_m: 160.0,
+        difference_mm: n.difference_mm,
+        inner_normal_force_n: n.force_n.0,
+        inner_wedge_angle_deg: n.wedge_deg.0,
+        installed_attitude_deg: 1.2,
+        lift_available_mm: n.lift_mm.1,
+        lift_needed_mm: n.lift_mm.0,
+        liftoff_rad_s_max: n.liftoff_rad_s.1,
+        liftoff_rad_s_min: n.liftoff_rad_s.0,
+        liftoff_rpm_max: n.liftoff_rad_s.1 * 30.0 / std::f64::consts::PI,
+        liftoff_rpm_min: n.liftoff_rad_s.0 * 30.0 / std::f64::consts::PI,
+        limit_attitude_deg: 6.5,
+        loaded: None,
+        long_only_capacity: Vec::new(),
+        min_long_count: n.min_long_count,
+        name: n.name.to_owned(),
+        outer_normal_force_n: n.force_n.1,
+        outer_wedge_angle_deg: n.wedge_deg.1,
+        p0_inner_mpa: n.p0_mpa.0,
+        p0_outer_mpa: n.p0_mpa.1,
+        pce_margin: n.pce_margin,
+        reference_clearance_mm: 0.01,
+        ring_hoop_stress_mpa: n.hoop_mpa,
+        ring_total_stress_mpa: n.hoop_mpa * 1.1,
+        run_liftoff_rad_s_max: n.liftoff_rad_s.1,
+        run_liftoff_rad_s_min: n.liftoff_rad_s.0,
+    }
+}
+
+/// The statics table: the baseline type, then the long types.
+fn statics() -> Vec<s::statics::TypeStaticsRow> {
+    let mut statics = vec![type_row(TypeNumbers {
+        name: "baseline",
+        difference_mm: 0.0,
+        wedge_deg: (3.6290, 2.0751),
+        force_n: (5897.0, 5903.2),
+        p0_mpa: (2210.0, 1820.0),
+        hoop_mpa: 148.2,
+        lift_mm: (0.0412, 0.0655),
+        pce_margin: 0.37,
+        min_long_count: None,
+        liftoff_rad_s: (1268.32, 1340.54),
+        margins: [0.21, 0.37, 0.37, 0.16],
+    })];
     for (k, (name, min)) in TYPES.iter().zip(MIN_COUNTS).enumerate() {
         let kf = (k + 1) as f64;
         let rise = 1.0 + 0.022 * kf;
-        statics.push(StaticsRow {
-            type_name: (*name).into(),
+        statics.push(type_row(TypeNumbers {
+            name,
             difference_mm: 0.005 * kf,
-            inner_wedge_angle_deg: 3.6290 - 0.031 * kf,
-            outer_wedge_angle_deg: 2.0751 - 0.017 * kf,
-            inner_normal_force_n: 5897.0 + 21.0 * kf,
-            outer_normal_force_n: 5903.2 + 21.5 * kf,
-            p0_inner_mpa: 2210.0 + 12.0 * kf,
-            p0_outer_mpa: 1820.0 + 10.0 * kf,
-            ring_hoop_stress_mpa: 148.2 + 0.6 * kf,
-            lift_needed_mm: 0.0412 + 0.0011 * kf,
-            lift_available_mm: 0.0655 - 0.0009 * kf,
+            wedge_deg: (3.6290 - 0.031 * kf, 2.0751 - 0.017 * kf),
+            force_n: (5897.0 + 21.0 * kf, 5903.2 + 21.5 * kf),
+            p0_mpa: (2210.0 + 12.0 * kf, 1820.0 + 10.0 * kf),
+            hoop_mpa: 148.2 + 0.6 * kf,
+            lift_mm: (0.0412 + 0.0011 * kf, 0.0655 - 0.0009 * kf),
             pce_margin: 0.37 - 0.03 * kf,
-            min_long_count: Some(min),
-            liftoff_rad_s_min: 1268.32 * rise,
-            liftoff_rad_s_max: 1340.54 * rise,
-            constraints: ["angle", "lift", "pce", "strength"]
-                .iter()
-                .zip([
-                    0.21 + 0.01 * kf,
-                    0.32 - 0.02 * kf,
-                    0.37 - 0.03 * kf,
-                    0.15 - 0.01 * kf,
-                ])
-                .map(|(n, m)| ConstraintCheck {
-                    name: (*n).into(),
-                    ok: m >= 0.0,
-                    margin: m,
-                })
-                .collect(),
-        });
+            min_long_count: Some(min as usize),
+            liftoff_rad_s: (1268.32 * rise, 1340.54 * rise),
+            margins: [
+                0.21 + 0.01 * kf,
+                0.32 - 0.02 * kf,
+                0.37 - 0.03 * kf,
+                0.15 - 0.01 * kf,
+            ],
+        }));
     }
     statics
 }
@@ -434,25 +463,6 @@ fn mark_front(evaluations: &mut [EvaluationRow]) -> Vec<usize> {
     pareto
 }
 
-/// The evaluation counts of the example's designs.
-fn counts(evaluations: &[EvaluationRow]) -> EvaluationCounts {
-    EvaluationCounts {
-        simulated: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Simulated)
-            .count() as u64,
-        from_cache: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Cache)
-            .count() as u64,
-        screened_by_surrogate: evaluations
-            .iter()
-            .filter(|r| r.source == EvaluationSource::Screened)
-            .count() as u64,
-        infeasible: evaluations.iter().filter(|r| !r.feasible).count() as u64,
-    }
-}
-
 /// The study block.
 fn study_info(unit_reading: String, rule: String) -> StudyInfo {
     StudyInfo {
@@ -556,25 +566,6 @@ fn recommendation(rec_row: &EvaluationRow, rec_obj: &Objectives) -> Option<Recom
             "6 long sprags, above the computed minimum of 5 for type E".into(),
         ],
         margins: rec_row.margins.clone(),
-        robustness: Some(Robustness {
-            samples: 200,
-            same_share: 0.87,
-            alternatives: vec![
-                Alternative {
-                    design: "9E".into(),
-                    count: 21,
-                },
-                Alternative {
-                    design: "6D".into(),
-                    count: 5,
-                },
-            ],
-            resampled: 3,
-            inputs: vec![
-                "constraints.friction_coefficient".into(),
-                "constraints.hertz_limit_mpa".into(),
-            ],
-        }),
     })
 }
 
@@ -727,25 +718,39 @@ fn summary(
     pareto: &[usize],
     evaluations: &[EvaluationRow],
     unit_reading: &str,
-    rule: &str,
 ) -> s::Summary {
-    let objectives = |o: Option<Objectives>| s::Objectives {
-        peak_accel_rad_s2: o.map(|o| o.peak_accel_rad_s2),
-        engagement_time_s: o.map(|o| o.engagement_time_s),
-        response_time_s: o.map(|o| o.response_time_s),
+    let objectives = |o: Option<Objectives>| {
+        s::Objectives(
+            [
+                ("peak_accel_rad_s2", o.map(|o| o.peak_accel_rad_s2)),
+                ("engagement_time_s", o.map(|o| o.engagement_time_s)),
+                ("response_time_s", o.map(|o| o.response_time_s)),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), v))
+            .collect(),
+        )
     };
     let slots =
         |text: &str| -> Vec<usize> { text.split(',').filter_map(|s| s.parse().ok()).collect() };
     let count =
         |source: EvaluationSource| evaluations.iter().filter(|r| r.source == source).count();
-    let mut rule_table = toml::Table::new();
-    rule_table.insert("text".into(), toml::Value::String(rule.to_owned()));
+    // The rule the example's text describes.
+    let rule: optimizer::rule::SelectionRule = serde_json::from_str(
+        r#"{"kind": "lexicographic", "order": ["peak_accel_rad_s2", "engagement_time_s"], "tolerance_rel": 0.02}"#,
+    )
+    .expect("a valid rule");
     s::Summary {
         study: "slow_connect (example)".into(),
         study_file: "studies/slow_connect.toml".into(),
         units: unit_reading.to_owned(),
-        unit_reading: "rad".into(),
+        unit_reading: optimizer::study::UnitReading::Rad,
         engine_version: "example".into(),
+        objectives: vec![
+            "peak_accel_rad_s2".into(),
+            "engagement_time_s".into(),
+            "response_time_s".into(),
+        ],
         strategy: s::StrategySummary::Exhaustive,
         recommended: Some(s::Recommended {
             design: rec_row.design.clone(),
@@ -786,7 +791,11 @@ fn summary(
                 }
             })
             .collect(),
-        hypervolume: None,
+        hypervolume: Some(s::Hypervolume {
+            value: 1.234e-3,
+            reference_point: vec![8000.0, 0.045, 0.025],
+            declared: false,
+        }),
         evaluations: s::EvaluationCounts {
             candidates: evaluations.len(),
             simulated: count(EvaluationSource::Simulated),
@@ -796,9 +805,9 @@ fn summary(
             infeasible: evaluations.iter().filter(|r| !r.feasible).count(),
             failed: evaluations.iter().filter(|r| r.failed).count(),
         },
-        termination: "Exhausted".into(),
-        rule: rule_table,
-        robustness: None,
+        termination: optimizer::search::Termination::Exhausted,
+        rule,
+        robustness: Some(robustness()),
         sensitivity: Vec::new(),
         scatter: None,
         analysis_searches: s::AnalysisSearches {
@@ -807,5 +816,29 @@ fn summary(
             from_cache: 0,
             scatter_builds_simulated: 0,
         },
+    }
+}
+
+/// The example's robustness of 6E: 200 samples, two other answers.
+fn robustness() -> s::Robustness {
+    let alternative = |design: &str, count: usize| s::RobustnessAlternative {
+        design: Some(design.into()),
+        share: Some(count as f64 / 200.0),
+        count,
+        same_types_and_count: Some(false),
+    };
+    s::Robustness {
+        nominal: Some("6E".into()),
+        samples: 200,
+        requested: 200,
+        resampled: 3,
+        resample_reasons: [("no valid clutch".to_string(), 3)].into(),
+        same_share: Some(0.87),
+        inputs: vec![
+            "constraints.friction_coefficient".into(),
+            "constraints.hertz_limit_mpa".into(),
+        ],
+        alternatives: vec![alternative("9E", 21), alternative("6D", 5)],
+        method: "example".into(),
     }
 }

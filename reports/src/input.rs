@@ -1,4 +1,6 @@
-//! The report's input: plain serde data that the optimiser (or anything else) fills in.
+//! The report's input: plain serde data that the optimiser (or anything else) fills in. What
+//! the report shares with `summary.json` is not repeated here: [`ReportInput::summary`]
+//! carries it ([`crate::schema`]), and the report reads it from there.
 //!
 //! Nothing here knows how the numbers were produced; the types only carry them, each with
 //! its unit in the field name (`_mm`, `_deg`, `_n` for newtons, `_mpa`, `_rad_s` for rad/s,
@@ -18,8 +20,10 @@ use serde::{Deserialize, Serialize};
 pub struct ReportInput {
     /// The study: name, file, unit reading, search settings, rule, assumptions, calibration.
     pub study: StudyInfo,
-    /// Statics per sprag type (baseline first, then the long types), at the design torque.
-    pub statics: Vec<StaticsRow>,
+    /// Statics per sprag type (baseline first, then the long types), at the design torque:
+    /// the types of `optimize statics --json` ([`crate::schema::statics`]). The report's
+    /// lift-off bands are the engagement run's (`run_liftoff_rad_s_*`).
+    pub statics: Vec<crate::schema::statics::TypeStaticsRow>,
     /// Rated overrun speed of the clutch, rad/s (the line the lift-off bands are compared
     /// with).
     pub rated_overrun_speed_rad_s: f64,
@@ -42,10 +46,6 @@ pub struct ReportInput {
     pub traces: Vec<Trace>,
     /// The source study's published baseline figures against the model's.
     pub reference: Vec<ReferenceComparison>,
-    /// Hypervolume of the Pareto front, if computed.
-    pub hypervolume: Option<Hypervolume>,
-    /// How the evaluations were obtained.
-    pub evaluation_counts: EvaluationCounts,
     /// One-at-a-time sensitivity of the recommendation to each assumption (empty: not run).
     #[serde(default)]
     pub sensitivity: Vec<SensitivityRow>,
@@ -69,9 +69,11 @@ pub struct ReportInput {
     /// The contact-strength check of the recommended design, per sprag (`None`: not run).
     #[serde(default)]
     pub strength: Option<StrengthCheck>,
-    /// The run's machine-readable result, written (pretty-printed, keys sorted) as
-    /// `summary.json`.
-    pub summary: optimizer::summary::Summary,
+    /// The run's machine-readable result ([`crate::schema`]), written (pretty-printed, keys
+    /// sorted) as `summary.json`. The report reads the parts it shares with it from here (the
+    /// evaluation counts, the hypervolume, the robustness of the recommendation), so that the
+    /// two cannot disagree.
+    pub summary: crate::schema::Summary,
 }
 
 /// What decided the rule's choice, and the model's resolution the report compares
@@ -338,56 +340,6 @@ pub struct Residual {
     pub relative: f64,
 }
 
-/// Statics of one sprag type at the design torque.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StaticsRow {
-    /// Type name ("baseline", "A" … "E").
-    pub type_name: String,
-    /// Wedge difference Δ of this type, mm (0 for the baseline).
-    pub difference_mm: f64,
-    /// Wedge angle at the inner contact, degrees.
-    pub inner_wedge_angle_deg: f64,
-    /// Wedge angle at the outer contact, degrees.
-    pub outer_wedge_angle_deg: f64,
-    /// Normal force at the inner contact, N.
-    pub inner_normal_force_n: f64,
-    /// Normal force at the outer contact, N.
-    pub outer_normal_force_n: f64,
-    /// Peak Hertz line-contact pressure at the inner contact, MPa.
-    pub p0_inner_mpa: f64,
-    /// Peak Hertz line-contact pressure at the outer contact, MPa.
-    pub p0_outer_mpa: f64,
-    /// Hoop stress in the outer ring, MPa.
-    pub ring_hoop_stress_mpa: f64,
-    /// Radial lift needed to carry the design torque, mm.
-    pub lift_needed_mm: f64,
-    /// Radial lift available before the limit attitude, mm.
-    pub lift_available_mm: f64,
-    /// Margin to the limit attitude (PCE / overload deflection), dimensionless.
-    pub pce_margin: f64,
-    /// Computed minimum number of long sprags of this type that carry the torque alone
-    /// (`None` for the baseline type or when not computed).
-    pub min_long_count: Option<u32>,
-    /// Lower end of the lift-off speed band (gravity helping), rad/s, on the speed scale the
-    /// engagement run and the wear check use.
-    pub liftoff_rad_s_min: f64,
-    /// Upper end of the lift-off speed band (gravity opposing), rad/s.
-    pub liftoff_rad_s_max: f64,
-    /// Design checks of this type.
-    pub constraints: Vec<ConstraintCheck>,
-}
-
-/// One design check and its outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConstraintCheck {
-    /// Constraint name (e.g. "angle", "lift", "pce", "strength").
-    pub name: String,
-    /// Whether the check passed.
-    pub ok: bool,
-    /// Dimensionless margin (≥ 0 passes).
-    pub margin: f64,
-}
-
 /// A constraint margin of a design.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Margin {
@@ -489,34 +441,6 @@ pub struct Recommendation {
     pub why: Vec<String>,
     /// The design's constraint margins.
     pub margins: Vec<Margin>,
-    /// How stable the choice is under perturbation of the model parameters.
-    pub robustness: Option<Robustness>,
-}
-
-/// Stability of the recommendation under resampled model parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Robustness {
-    /// Number of perturbed re-runs of the rule.
-    pub samples: u32,
-    /// Share of samples (0–1) in which the rule picked the same design.
-    pub same_share: f64,
-    /// Other designs picked, with how often.
-    pub alternatives: Vec<Alternative>,
-    /// Draws that described no valid clutch and were drawn again.
-    #[serde(default)]
-    pub resampled: u32,
-    /// The inputs drawn in each sample.
-    #[serde(default)]
-    pub inputs: Vec<String>,
-}
-
-/// A design the rule picked in some perturbed samples.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Alternative {
-    /// Design in SPEC form.
-    pub design: String,
-    /// Number of samples in which it was picked.
-    pub count: u32,
 }
 
 /// Time history of one engagement run.
@@ -562,30 +486,6 @@ pub struct ReferenceComparison {
     pub unit: String,
     /// Caveats (unit reading, known inconsistencies).
     pub note: String,
-}
-
-/// Hypervolume of the Pareto front.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Hypervolume {
-    /// Hypervolume dominated by the front up to the reference point, in the product of the
-    /// units of the objectives it is over (the study's, [`DecisionBasis::objectives`]).
-    pub value: f64,
-    /// Reference point, one coordinate per objective, in the objectives' units and the
-    /// study's objective order.
-    pub reference_point: Vec<f64>,
-}
-
-/// How many evaluations were obtained in which way.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct EvaluationCounts {
-    /// Simulated in this run.
-    pub simulated: u64,
-    /// Read from the evaluation cache.
-    pub from_cache: u64,
-    /// Screened out by the surrogate (not simulated).
-    pub screened_by_surrogate: u64,
-    /// Infeasible (any source).
-    pub infeasible: u64,
 }
 
 impl ReportInput {

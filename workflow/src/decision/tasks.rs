@@ -136,7 +136,7 @@ pub fn run_task(request: &TaskRequest, interrupt: Option<Arc<AtomicBool>>) -> Re
     let problem = crate::shared::problem(&context.study)?;
     let study = &problem.setup.study;
     let rule = crate::selection::rule(&problem)?;
-    let strategy = crate::selection::strategy(&problem, context.strategy, context.seed);
+    let strategy = crate::selection::strategy(&problem, context.strategy, context.seed)?;
     let candidates = space::candidates(study);
     let cache = match &context.cache_dir {
         Some(dir) => Some(Cache::open(dir).map_err(|cause| Error::Cache {
@@ -275,7 +275,7 @@ mod tests {
         let study = tiny_study(&dir);
         let problem = crate::shared::problem(&study).unwrap();
         let rule = crate::selection::rule(&problem).unwrap();
-        let strategy = crate::selection::strategy(&problem, None, None);
+        let strategy = crate::selection::strategy(&problem, None, None).unwrap();
         let candidates = space::candidates(&problem.setup.study);
         let nominal = candidates
             .iter()

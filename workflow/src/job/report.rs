@@ -28,7 +28,7 @@ pub struct JobReport {
     /// The files written, with their paths.
     pub files: Vec<PathBuf>,
     /// What `summary.json` holds.
-    pub summary: optimizer::summary::Summary,
+    pub summary: reports::schema::Summary,
     /// Without a feasible design: each constraint that binds an evaluated design, with the
     /// number of designs it binds and its worst margin (name order). Empty otherwise.
     pub binding_constraints: Vec<BindingConstraint>,
@@ -248,41 +248,6 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
         .collect()
 }
 
-/// The report's statics table, from the typed statics.
-fn statics_rows(statics: &StaticsReport) -> Vec<ri::StaticsRow> {
-    statics
-        .types
-        .iter()
-        .map(|t| ri::StaticsRow {
-            type_name: t.name.clone(),
-            difference_mm: t.difference_mm,
-            inner_wedge_angle_deg: t.inner_wedge_angle_deg,
-            outer_wedge_angle_deg: t.outer_wedge_angle_deg,
-            inner_normal_force_n: t.inner_normal_force_n,
-            outer_normal_force_n: t.outer_normal_force_n,
-            p0_inner_mpa: t.p0_inner_mpa,
-            p0_outer_mpa: t.p0_outer_mpa,
-            ring_hoop_stress_mpa: t.ring_hoop_stress_mpa,
-            lift_needed_mm: t.lift_needed_mm,
-            lift_available_mm: t.lift_available_mm,
-            pce_margin: t.pce_margin,
-            min_long_count: t.min_long_count.map(|n| n as u32),
-            // The run's speed scale, which the engine and the wear check use.
-            liftoff_rad_s_min: t.run_liftoff_rad_s_min,
-            liftoff_rad_s_max: t.run_liftoff_rad_s_max,
-            constraints: t
-                .constraints
-                .iter()
-                .map(|(k, c)| ri::ConstraintCheck {
-                    name: k.clone(),
-                    ok: c.ok,
-                    margin: c.margin.unwrap_or(f64::NAN),
-                })
-                .collect(),
-        })
-        .collect()
-}
-
 /// The calibration's objective, optimiser, fitted parameters, residuals, identifiability and
 /// leave-one-type-out checks, from its sidecar.
 fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
@@ -347,7 +312,7 @@ fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
 fn report_input(
     r: &Results<'_>,
     rec: super::recommendation::Recommended,
-    summary: optimizer::summary::Summary,
+    summary: reports::schema::Summary,
 ) -> Result<ri::ReportInput> {
     let job = &r.job;
     let (problem, study, rule, seed) = (job.problem, job.study, job.rule, job.seed);
@@ -359,11 +324,10 @@ fn report_input(
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
     let a = &r.analyses;
-    let (robustness, scatter) = (&a.robustness, &a.scatter);
+    let scatter = &a.scatter;
     let calibration = &r.calibration;
-    let c = &outcome.counts;
     let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
-    let statics = statics_rows(&statics_v);
+    let statics = statics_v.types.clone();
     let evaluations = evaluation_rows(r);
     let (traces, strength) = traces(r);
     let calibration_info = calibration_info(r);
@@ -394,37 +358,10 @@ fn report_input(
                 design: problem.short_spec(&outcome.records[ci].record.design),
                 why: why.clone(),
                 margins: margins(o),
-                robustness: robustness.as_ref().map(|r| ri::Robustness {
-                    samples: r.samples as u32,
-                    same_share: share(r.same, r.samples),
-                    alternatives: r
-                        .alternatives
-                        .iter()
-                        .map(|(d, n)| ri::Alternative {
-                            design: d
-                                .as_ref()
-                                .map(|d| problem.short_spec(d))
-                                .unwrap_or_else(|| "no feasible design".into()),
-                            count: *n as u32,
-                        })
-                        .collect(),
-                    resampled: r.resampled as u32,
-                    inputs: r.inputs.clone(),
-                }),
             }
         }),
         traces,
         reference,
-        hypervolume: outcome.hypervolume.as_ref().map(|h| ri::Hypervolume {
-            value: h.value,
-            reference_point: h.reference_point.values().to_vec(),
-        }),
-        evaluation_counts: ri::EvaluationCounts {
-            simulated: c.simulated as u64,
-            from_cache: c.from_cache as u64,
-            screened_by_surrogate: c.screened_by_surrogate as u64,
-            infeasible: c.infeasible as u64,
-        },
         sensitivity: sensitivity_rows(r),
         sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
         scatter: scatter
