@@ -403,7 +403,6 @@ impl TaskRunner for PyRunner {
                 .bind(py)
                 .call1((requests, stop))?
                 .extract::<Vec<String>>()
-                .map_err(PyErr::from)
         });
         let answers = match answers {
             Ok(a) => a,
