@@ -3,8 +3,8 @@
 # missing (Chromium, for the render tests of the HTML report), then runs the workspace's
 # tests in release (the physics is slow in debug), then the Python package's: its wheel built
 # by maturin from the same release target directory (so only pyo3 and python/ itself are
-# compiled again), installed into a venv under the target directory (with maturin, pytest, pandas and
-# pymoo from PyPI, the first time), and python/tests run with pytest against the `optimize`
+# compiled again), installed into a venv under the target directory (with maturin, pytest, pandas,
+# polars, pymoo and dask from PyPI, the first time), and python/tests run with pytest against the `optimize`
 # binary just built. Extra arguments go to `cargo test` (e.g. `bash scripts/test.sh -j 1`, or
 # `-- --skip render`). `.ci/run` calls this script. PYTHON_TESTS=0 skips the Python part (said loudly).
 #
@@ -50,9 +50,9 @@ venv="$target/python-venv"
 if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c 'import maturin, pytest, pandas, pymoo, distributed' >/dev/null 2>&1; then
-  echo "scripts/test.sh: installing maturin, pytest, pandas, pymoo and dask[distributed] into $venv"
-  "$venv/bin/pip" install -q --disable-pip-version-check 'maturin>=1.9.4,<2' pytest pandas pymoo 'dask[distributed]'
+if ! "$venv/bin/python" -c 'import maturin, pytest, pandas, polars, pymoo, distributed' >/dev/null 2>&1; then
+  echo "scripts/test.sh: installing maturin, pytest, pandas, polars, pymoo and dask[distributed] into $venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check 'maturin>=1.9.4,<2' pytest pandas polars pymoo 'dask[distributed]'
 fi
 started=$SECONDS
 # The README's install command, with the venv's maturin as the build backend (no download).
