@@ -68,3 +68,17 @@ def replace_key(text: str, key: str, line: str) -> str:
     assert len(hits) == 1, f"expected exactly one `{key} =` line, found {len(hits)}"
     lines[hits[0]] = line
     return "\n".join(lines)
+
+
+def few_candidates_text() -> str:
+    """The bundled study cut to a handful of candidates: type E, one long sprag per sector in
+    slot 1 or 2, no mixed designs, calibrated unknowns not perturbed (`robustness_spread = 0`).
+    Its analyses are as the bundled study declares them; callers cut or shrink them."""
+    import re
+
+    text = STUDY.read_text(encoding="utf-8")
+    text = replace_key(text, "long_types", 'long_types = ["E"]')
+    text = replace_key(text, "long_per_sector", "long_per_sector = [1]")
+    text = replace_key(text, "allowed_slots", "allowed_slots = [1, 2]")
+    text = replace_key(text, "robustness_spread", "robustness_spread = 0.0")
+    return re.sub(r"\[\[space\.mixed\]\]\nname = \"[A-Z]\"\n(?:[A-Z] = \[[0-9, ]*\]\n)+", "", text)

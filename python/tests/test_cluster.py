@@ -6,14 +6,13 @@ pool computed (and the counts of simulated designs must agree too)."""
 from __future__ import annotations
 
 import logging
-import re
 from pathlib import Path
 
 import pytest
 
 import sprag
 import sprag.cluster
-from conftest import STUDY, replace_key, write_study
+from conftest import few_candidates_text, replace_key, write_study
 
 try:
     import distributed
@@ -32,15 +31,9 @@ def analysed_study_text() -> str:
     slot 1 or 2, no mixed designs) with small analyses that still make tasks of every kind:
     3 robustness draws over two assumptions, both ends of each, 2 bisection steps, 3 scatter
     builds per design."""
-    text = STUDY.read_text(encoding="utf-8")
-    text = replace_key(text, "long_types", 'long_types = ["E"]')
-    text = replace_key(text, "long_per_sector", "long_per_sector = [1]")
-    text = replace_key(text, "allowed_slots", "allowed_slots = [1, 2]")
-    text = replace_key(text, "robustness_samples", "robustness_samples = 3")
-    text = replace_key(text, "robustness_spread", "robustness_spread = 0.0")
+    text = replace_key(few_candidates_text(), "robustness_samples", "robustness_samples = 3")
     text = replace_key(text, "bisection_steps", "bisection_steps = 2")
     text = replace_key(text, "scatter_builds", "scatter_builds = 3")
-    text = re.sub(r"\[\[space\.mixed\]\]\nname = \"[A-Z]\"\n(?:[A-Z] = \[[0-9, ]*\]\n)+", "", text)
     cut = text.find("\n[[uncertainty.assumption]]")
     assert cut > 0, "the bundled study lists its assumptions"
     return text[:cut] + (

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import re
 import threading
 import time
 import _thread
@@ -12,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import sprag
-from conftest import STUDY, cli_json, replace_key, run_cli, write_study
+from conftest import STUDY, cli_json, few_candidates_text, replace_key, run_cli, write_study
 
 
 @pytest.fixture(scope="module")
@@ -238,15 +237,8 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
 
 
 def tiny_study_text() -> str:
-    """The bundled study cut to a handful of candidates (type E, one long sprag per sector in
-    slot 1 or 2), no mixed designs, no analyses: the main job in seconds."""
-    text = STUDY.read_text(encoding="utf-8")
-    text = replace_key(text, "long_types", 'long_types = ["E"]')
-    text = replace_key(text, "long_per_sector", "long_per_sector = [1]")
-    text = replace_key(text, "allowed_slots", "allowed_slots = [1, 2]")
-    text = replace_key(text, "robustness_samples", "robustness_samples = 0")
-    text = replace_key(text, "robustness_spread", "robustness_spread = 0.0")
-    text = re.sub(r"\[\[space\.mixed\]\]\nname = \"[A-Z]\"\n(?:[A-Z] = \[[0-9, ]*\]\n)+", "", text)
+    """The bundled study cut to a handful of candidates, no analyses: the main job in seconds."""
+    text = replace_key(few_candidates_text(), "robustness_samples", "robustness_samples = 0")
     cut = text.find("\n[uncertainty]")
     return text if cut < 0 else text[:cut] + "\n"
 
