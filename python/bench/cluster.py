@@ -6,8 +6,10 @@ The study is copied with its calibration into the work folder (with `robustness_
 when given). A run without analyses fills a base cache with the main search and the report's
 runs; the local and the cluster run each start from a copy of it, so both time the same work:
 the analyses cold (the main search read from the cache). Then both run again on their now warm
-caches: every task is a cache hit, so the difference is the cluster's per-task overhead.
-Prints one line per run and the derived figures."""
+caches: every simulation is a cache hit, but each search still fits its surrogate, and the
+cluster runs two searches side by side, so the warm difference is not the per-task overhead
+alone (``python/bench/task_overhead.py`` measures that). Prints one line per run and the
+derived figures."""
 
 from __future__ import annotations
 
@@ -85,7 +87,7 @@ def main() -> None:
         "searches": an["searches"],
         "local_cold_s": round(cold_l, 1), "cluster_cold_s": round(cold_d, 1),
         "local_warm_s": round(warm_l, 1), "cluster_warm_s": round(warm_d, 1),
-        "overhead_per_task_ms": round(1000 * (warm_d - warm_l) / max(tasks, 1), 1),
+        "warm_difference_per_task_ms": round(1000 * (warm_d - warm_l) / max(tasks, 1), 1),
         "local_per_search_cold_s": round((cold_l - warm_l) / max(an["searches"], 1), 2),
     }, indent=1))
 
