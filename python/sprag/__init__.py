@@ -144,9 +144,10 @@ def evaluate(
 
     Returns one answer per design, in order, each the JSON object ``optimize evaluate``
     prints for it: ``line`` (the design's 1-based position), ``design``, ``explicit``,
-    ``source`` (``simulated`` | ``cache`` | ``screened``), ``feasible``, ``failure``,
-    ``objectives``, ``metrics``, ``margins``, ``unit_reading``. The designs are evaluated
-    together, as one ``--batch``: a design given twice is simulated once. A SPEC that does not
+    ``source`` (``simulated`` | ``cache`` | ``screened``), ``feasible``, ``failure`` (None,
+    or why the evaluation failed: ``{"kind": …, "message": …}``), ``objectives``,
+    ``metrics``, ``margins``, ``unit_reading``. The designs are evaluated together, as one
+    ``--batch``: a design given twice is simulated once. A SPEC that does not
     parse or fit raises :class:`SpecError` (naming its position) before anything runs; the
     evaluator's warnings (a corrupt cache entry recomputed) are issued as ``RuntimeWarning``.
     """

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use optimizer::clutch::design::Design;
 
 use workflow::shared;
+use workflow::single::{EvaluateAnswer, EvaluateError, EvaluateLine};
 
 /// What `optimize evaluate --help` says about its input and output lines (shown after the
 /// options).
@@ -24,7 +25,7 @@ Output (stdout): exactly one JSON line per input line, in input order. For a des
   explicit      the same design slot by slot
   source        simulated | cache | screened (rejected by the static checks, not simulated)
   feasible      true when every constraint holds
-  failure       why the run failed (null when it did not)
+  failure       why the evaluation failed: {kind, …, message} (null when it did not)
   objectives    {objective name: value} (null when there are none)
   metrics       the engagement metrics of the run
   margins       {constraint: {ok, margin}} (relative margin; >= 0 is ok)
@@ -50,8 +51,8 @@ struct Request {
 enum Pending {
     /// A design to evaluate, from line `line`.
     Design { line: usize, design: Design },
-    /// The answer is already known (an error object).
-    Answer(serde_json::Value),
+    /// The answer is already known (the line names no design).
+    Answer(EvaluateError),
 }
 
 /// `optimize evaluate STUDY`: designs as JSON lines on stdin, one JSON line per input line on
@@ -119,15 +120,18 @@ pub fn evaluate(
         let mut rec = records.into_iter();
         let mut out = stdout.lock();
         for slot in pending.drain(..) {
-            let v = match slot {
-                Pending::Answer(v) => v,
+            let answer = match slot {
+                Pending::Answer(e) => EvaluateLine::Error(e),
                 Pending::Design { line, .. } => match rec.next() {
-                    Some(r) => workflow::single::EvaluateAnswer::new(&problem, line, &r).to_json(),
+                    Some(r) => {
+                        EvaluateLine::Answer(Box::new(EvaluateAnswer::new(&problem, line, &r)))
+                    }
                     // The evaluator returns one record per design; never skip a line.
-                    None => serde_json::json!({"line": line, "error": "internal: no result"}),
+                    None => EvaluateLine::Error(error_line(line, "internal: no result")),
                 },
             };
-            writeln!(out, "{}", serde_json::to_string(&v)?).context("writing stdout")?;
+            writeln!(out, "{}", serde_json::to_string(&answer.to_json())?)
+                .context("writing stdout")?;
         }
         out.flush().context("writing stdout")?;
         Ok(())
@@ -138,10 +142,10 @@ pub fn evaluate(
         let text = line.trim();
         if text.is_empty() {
             // A blank line answers a partial batch now, and is itself answered after it.
-            pending.push(Pending::Answer(serde_json::json!({
-                "line": number,
-                "error": "blank line: expected {\"design\": SPEC}",
-            })));
+            pending.push(Pending::Answer(error_line(
+                number,
+                "blank line: expected {\"design\": SPEC}",
+            )));
             flush(&mut pending)?;
             continue;
         }
@@ -157,12 +161,8 @@ pub fn evaluate(
                 line: number,
                 design,
             },
-            Some(Err(e)) => {
-                Pending::Answer(serde_json::json!({"line": number, "error": e.to_string()}))
-            }
-            None => Pending::Answer(
-                serde_json::json!({"line": number, "error": "expected {\"design\": SPEC}"}),
-            ),
+            Some(Err(e)) => Pending::Answer(error_line(number, e.to_string())),
+            None => Pending::Answer(error_line(number, "expected {\"design\": SPEC}")),
         });
         let waiting = pending
             .iter()
@@ -181,4 +181,12 @@ pub fn evaluate(
         c.simulated, c.from_cache, c.screened
     );
     Ok(0)
+}
+
+/// The answer to input line `line` that names no design.
+fn error_line(line: usize, error: impl Into<String>) -> EvaluateError {
+    EvaluateError {
+        line,
+        error: error.into(),
+    }
 }

@@ -78,7 +78,9 @@ fn print_text(v: &SimulateReport) {
     };
     println!(
         "design {} ({}), unit reading {}",
-        v.design, v.explicit, v.unit_reading
+        v.design,
+        v.explicit,
+        v.unit_reading.tag()
     );
     // The run's typed status only where it says more than `engaged` (a failure kind).
     let status = v

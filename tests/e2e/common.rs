@@ -343,7 +343,7 @@ pub fn main_args(study: &Path, out: &Path, cache: &Path, extra: &[&str]) -> Vec<
 }
 
 /// `optimize simulate STUDY --design DESIGN --json` run in `dir`: its JSON (exit 0 asserted).
-pub fn simulate_json(dir: &Path, study: &Path, design: &str) -> serde_json::Value {
+pub fn simulate_json(dir: &Path, study: &Path, design: &str) -> workflow::single::SimulateReport {
     let run = optimize(
         dir,
         [
@@ -355,8 +355,23 @@ pub fn simulate_json(dir: &Path, study: &Path, design: &str) -> serde_json::Valu
         ],
     );
     run.expect_code(0);
-    serde_json::from_str(&run.stdout)
-        .unwrap_or_else(|e| panic!("simulate {design}: JSON: {e}\n{}", run.stdout))
+    serde_json::from_str(&run.stdout).unwrap_or_else(|e| {
+        panic!(
+            "simulate {design}: not a SimulateReport: {e}\n{}",
+            run.stdout
+        )
+    })
+}
+
+/// `optimize evaluate`'s output lines, typed (an answer or an error each).
+pub fn evaluate_lines(stdout: &str) -> Vec<workflow::single::EvaluateLine> {
+    stdout
+        .lines()
+        .map(|l| {
+            serde_json::from_str(l)
+                .unwrap_or_else(|e| panic!("evaluate: not an answer or an error line: {e}\n{l}"))
+        })
+        .collect()
 }
 
 /// Runs the main job on `study` writing to `dir/<tag>` with cache `cache`; returns the run and

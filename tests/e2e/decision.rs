@@ -155,13 +155,7 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     if let Some(runner) = d.runner_up.as_deref() {
         let spec = |design: &str| -> (Vec<String>, u64) {
             let v = simulate_json(&dir, &study, design);
-            let types = v["types"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|t| t.as_str().unwrap().to_string())
-                .collect();
-            (types, v["slots"].as_array().unwrap().len() as u64)
+            (v.types, v.slots.len() as u64)
         };
         assert_ne!(
             spec(runner),

@@ -15,6 +15,9 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
+use optimizer::evaluator::Source;
+use workflow::single::{EvaluateAnswer, EvaluateError, EvaluateLine};
+
 use crate::common::*;
 
 /// How long one answer may take before the test calls the process non-streaming.
@@ -68,12 +71,36 @@ impl Session {
         stdin.flush().unwrap();
     }
 
-    fn answer(&self, what: &str) -> serde_json::Value {
+    /// The next output line as the JSON object it is (for the keys a user's script sees).
+    fn raw(&self, what: &str) -> serde_json::Map<String, serde_json::Value> {
         let line = self
             .lines
             .recv_timeout(ANSWER_TIMEOUT)
             .unwrap_or_else(|_| panic!("no answer to {what} while stdin is open: not streaming"));
-        serde_json::from_str(&line).unwrap_or_else(|e| panic!("JSON line ({e}): {line}"))
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("JSON object ({e}): {line}"))
+    }
+
+    /// The next output line, typed.
+    fn line(&self, what: &str) -> EvaluateLine {
+        let raw = serde_json::Value::Object(self.raw(what));
+        serde_json::from_value(raw.clone())
+            .unwrap_or_else(|e| panic!("{what}: not an answer or an error line ({e}): {raw}"))
+    }
+
+    /// The next output line, which must answer a design.
+    fn answer(&self, what: &str) -> EvaluateAnswer {
+        match self.line(what) {
+            EvaluateLine::Answer(a) => *a,
+            EvaluateLine::Error(e) => panic!("{what}: line {}: {}", e.line, e.error),
+        }
+    }
+
+    /// The next output line, which must be an error line.
+    fn error(&self, what: &str) -> EvaluateError {
+        match self.line(what) {
+            EvaluateLine::Error(e) => e,
+            EvaluateLine::Answer(a) => panic!("{what}: answered as the design {}", a.design),
+        }
     }
 
     /// No answer within a short wait (for batches that are not full yet).
@@ -97,6 +124,11 @@ impl Session {
     }
 }
 
+/// An answer's metrics as JSON (a NaN compares equal to itself there).
+fn metrics(a: &EvaluateAnswer) -> serde_json::Value {
+    serde_json::json!(a.metrics)
+}
+
 #[test]
 fn evaluate_answers_each_line_before_stdin_closes() {
     let dir = work_dir("evaluate_stream");
@@ -104,23 +136,19 @@ fn evaluate_answers_each_line_before_stdin_closes() {
     let mut s = Session::start(&dir, &cache, &[]);
     s.send("{\"design\": \"6E\"}\n");
     let first = s.answer("the first line");
-    assert_eq!(first["design"].as_str(), Some("6E"));
-    assert!(first["metrics"].is_object(), "{first}");
+    assert_eq!(first.design, "6E");
+    assert!(!first.metrics.is_empty(), "{first:?}");
     // Asked again in the same process: answered from the cache, same numbers.
     s.send("6E\n");
     let again = s.answer("the second line");
-    assert_eq!(again["design"].as_str(), Some("6E"));
-    assert_eq!(again["source"].as_str(), Some("cache"));
-    assert_eq!(again["metrics"], first["metrics"]);
+    assert_eq!(again.design, "6E");
+    assert_eq!(again.source, Source::Cache);
+    assert_eq!(metrics(&again), metrics(&first));
     // A bad line is answered at once, with its line number.
     s.send("{\"design\": \"7Q\"}\n");
-    let bad = s.answer("a bad line");
-    assert_eq!(bad["line"].as_u64(), Some(3));
+    assert_eq!(s.error("a bad line").line, 3);
     s.send("baseline\n");
-    assert_eq!(
-        s.answer("the baseline")["design"].as_str(),
-        Some("baseline")
-    );
+    assert_eq!(s.answer("the baseline").design, "baseline");
     s.close();
 
     // Batches: two designs wait for a third; a blank line answers a partial batch.
@@ -128,18 +156,18 @@ fn evaluate_answers_each_line_before_stdin_closes() {
     b.send("6E\n3E\n");
     b.silent("2 of 3");
     b.send("baseline\n");
-    let got: Vec<serde_json::Value> = (0..3).map(|i| b.answer(&format!("batch {i}"))).collect();
-    let designs: Vec<&str> = got.iter().map(|v| v["design"].as_str().unwrap()).collect();
+    let got: Vec<EvaluateAnswer> = (0..3).map(|i| b.answer(&format!("batch {i}"))).collect();
+    let designs: Vec<&str> = got.iter().map(|a| a.design.as_str()).collect();
     assert_eq!(designs, ["6E", "3E", "baseline"], "answers in input order");
-    assert_eq!(got[0]["metrics"], first["metrics"]);
+    assert_eq!(metrics(&got[0]), metrics(&first));
     b.send("9E\n");
     b.silent("1 of 3");
     b.send("\n");
-    assert_eq!(b.answer("a blank line")["design"].as_str(), Some("9E"));
+    assert_eq!(b.answer("a blank line").design, "9E");
     // The blank line itself is answered, after the batch it closed.
-    let blank = b.answer("the blank line itself");
-    assert_eq!(blank["line"].as_u64(), Some(5), "{blank}");
-    assert!(blank["error"].is_string(), "{blank}");
+    let blank = b.error("the blank line itself");
+    assert_eq!(blank.line, 5, "{blank:?}");
+    assert!(blank.error.contains("blank"), "{blank:?}");
     b.close();
 }
 
@@ -150,17 +178,25 @@ fn evaluate_answers_every_line_once_a_blank_one_too() {
     let mut s = Session::start(&dir, &cache, &[]);
     // A client waits for one reply per line: a blank line must get one.
     s.send("\n");
-    let blank = s.answer("a blank line at --batch 1");
-    assert_eq!(blank["line"].as_u64(), Some(1), "{blank}");
-    assert!(blank["error"].is_string(), "{blank}");
+    let blank = s.error("a blank line at --batch 1");
+    assert_eq!(blank.line, 1, "{blank:?}");
     s.send("not json at all {\n{\"other\": 1}\n6E\n");
-    let answers: Vec<serde_json::Value> = (0..3).map(|i| s.answer(&format!("line {i}"))).collect();
-    assert_eq!(answers[0]["line"].as_u64(), Some(2));
-    assert!(answers[0]["error"].is_string(), "{}", answers[0]);
-    assert_eq!(answers[1]["line"].as_u64(), Some(3));
-    assert!(answers[1]["error"].is_string(), "{}", answers[1]);
-    assert_eq!(answers[2]["line"].as_u64(), Some(4));
-    assert_eq!(answers[2]["design"].as_str(), Some("6E"));
+    let answers: Vec<EvaluateLine> = (0..3).map(|i| s.line(&format!("line {i}"))).collect();
+    assert!(
+        matches!(&answers[0], EvaluateLine::Error(e) if e.line == 2),
+        "{:?}",
+        answers[0]
+    );
+    assert!(
+        matches!(&answers[1], EvaluateLine::Error(e) if e.line == 3),
+        "{:?}",
+        answers[1]
+    );
+    assert!(
+        matches!(&answers[2], EvaluateLine::Answer(a) if a.line == 4 && a.design == "6E"),
+        "{:?}",
+        answers[2]
+    );
     s.close();
 }
 
@@ -196,10 +232,10 @@ fn evaluate_help_names_every_key_it_reads_and_writes() {
     let cache = dir.join("cache");
     let mut s = Session::start(&dir, &cache, &[]);
     s.send("6E\n7Q\n");
-    let answers = [s.answer("6E"), s.answer("7Q")];
+    let answers = [s.raw("6E"), s.raw("7Q")];
     s.close();
     for a in &answers {
-        for key in a.as_object().expect("an object").keys() {
+        for key in a.keys() {
             assert!(
                 help.stdout
                     .lines()
@@ -227,8 +263,8 @@ fn evaluate_warns_about_a_corrupt_cache_entry() {
     s.send("6E\n");
     let again = s.answer("6E over a corrupt entry");
     let stderr = s.close();
-    assert_eq!(again["source"].as_str(), Some("simulated"), "recomputed");
-    assert_eq!(again["metrics"], first["metrics"]);
+    assert_eq!(again.source, Source::Simulated, "recomputed");
+    assert_eq!(metrics(&again), metrics(&first));
     let name = entries[0]
         .file_name()
         .unwrap()
@@ -245,20 +281,16 @@ fn evaluate_simulates_a_design_repeated_in_a_batch_once() {
     // The slot-by-slot spelling of 6E, from a first run on another cache.
     let mut s = Session::start(&dir, &dir.join("cache_a"), &[]);
     s.send("6E\n");
-    let explicit = s.answer("6E")["explicit"]
-        .as_str()
-        .expect("an explicit SPEC")
-        .to_string();
+    let explicit = s.answer("6E").explicit;
     s.close();
     // Both spellings in one batch on an empty cache: one simulation, two answers in order.
     let mut b = Session::start(&dir, &dir.join("cache_b"), &["--batch", "2", "--jobs", "2"]);
     b.send(&format!("6E\n{explicit}\n"));
     let (first, second) = (b.answer("6E"), b.answer("the same design again"));
     let stderr = b.close();
-    assert_eq!(first["line"].as_u64(), Some(1));
-    assert_eq!(second["line"].as_u64(), Some(2));
-    assert_eq!(first["design"], second["design"]);
-    assert_eq!(first["metrics"], second["metrics"]);
+    assert_eq!((first.line, second.line), (1, 2));
+    assert_eq!(first.design, second.design);
+    assert_eq!(metrics(&first), metrics(&second));
     assert!(
         stderr.contains("evaluate: 1 simulated, 0 from the cache"),
         "simulated once:\n{stderr}"

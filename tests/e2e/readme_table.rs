@@ -36,26 +36,18 @@ struct Sim {
 
 fn simulate(dir: &std::path::Path, design: &str) -> Sim {
     let v = simulate_json(dir, &study(), design);
-    let m = &v["metrics"];
-    let num = |k: &str| {
-        m[k].as_f64()
-            .unwrap_or_else(|| panic!("simulate {design}: metrics.{k} is a number"))
-    };
+    let m = v
+        .metrics
+        .unwrap_or_else(|| panic!("simulate {design}: no run, so no metrics"));
     Sim {
-        response_s: num("response_time_s"),
-        engagement_s: m["engagement_time_s"].as_f64(),
-        peak: num("peak_outer_accel_rad_s2"),
-        feasible: v["feasible"].as_bool().unwrap_or(false),
-        reason: v["reason"].as_str().unwrap_or_default().to_owned(),
-        types: v["types"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|t| t.as_str())
-                    .collect::<Vec<_>>()
-                    .join("+")
-            })
-            .unwrap_or_default(),
+        response_s: m
+            .response_time_s
+            .unwrap_or_else(|| panic!("simulate {design}: no response time")),
+        engagement_s: m.engagement_time_s,
+        peak: m.peak_outer_accel_rad_s2,
+        feasible: v.feasible,
+        reason: v.reason.unwrap_or_default(),
+        types: v.types.join("+"),
     }
 }
 

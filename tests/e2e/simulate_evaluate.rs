@@ -12,62 +12,87 @@ use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
+use optimizer::evaluator::Source;
+use workflow::single::{EvaluateAnswer, EvaluateLine};
+
 use crate::common::*;
 
 #[test]
 fn simulate_json_has_the_documented_keys() {
     let dir = work_dir("simulate_json");
     let declared: toml::Table = study_text().parse().unwrap();
-    let v = simulate_json(&dir, &study(), "6E");
+    // The documented keys, as a user's script sees them (a typed read would accept a missing
+    // optional key as null).
+    let raw = optimize(
+        &dir,
+        [
+            "simulate",
+            &study().display().to_string(),
+            "--design",
+            "6E",
+            "--json",
+        ],
+    );
+    raw.expect_code(0);
+    let keys: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&raw.stdout).expect("simulate --json prints one object");
     for k in [
         "design",
         "unit_reading",
         "engaged",
         "failed",
         "reason",
+        "failure",
         "metrics",
         "sprags",
         "solver",
         "wall_time_ms",
     ] {
-        assert!(v.get(k).is_some(), "simulate --json has `{k}`: {v:#}");
+        assert!(keys.contains_key(k), "simulate --json has `{k}`");
     }
-    assert_eq!(v["design"].as_str(), Some("6E"));
+    let v = simulate_json(&dir, &study(), "6E");
+    assert_eq!(v.design, "6E");
     assert_eq!(
-        v["unit_reading"].as_str(),
+        Some(v.unit_reading.tag()),
         declared["study"]["unit_reading"].as_str()
     );
-    assert_eq!(v["engaged"], serde_json::json!(true));
-    assert_eq!(v["failed"], serde_json::json!(false), "{}", v["reason"]);
-    assert!(v["reason"].is_null());
-    assert_eq!(v["run_status"]["outcome"].as_str(), Some("engaged"));
-    for k in [
-        "response_time_s",
-        "engagement_time_s",
-        "peak_outer_accel_rad_s2",
-        "max_speed_difference_rad_s",
+    assert!(v.engaged);
+    assert!(!v.failed, "{:?}", v.reason);
+    assert_eq!(v.reason, None);
+    assert_eq!(v.failure, None);
+    assert_eq!(v.run_status, Some(model::engine::RunStatus::Engaged));
+    let m = v.metrics.as_ref().expect("a run has metrics");
+    for (k, x) in [
+        ("response_time_s", m.response_time_s),
+        ("engagement_time_s", m.engagement_time_s),
+        ("peak_outer_accel_rad_s2", Some(m.peak_outer_accel_rad_s2)),
+        (
+            "max_speed_difference_rad_s",
+            Some(m.max_speed_difference_rad_s),
+        ),
     ] {
-        let x = v["metrics"][k]
-            .as_f64()
-            .unwrap_or_else(|| panic!("metrics.{k} is a number"));
-        assert!(x.is_finite() && x > 0.0, "metrics.{k} = {x}");
+        assert!(
+            x.is_some_and(|x| x.is_finite() && x > 0.0),
+            "metrics.{k} = {x:?}"
+        );
     }
-    let sprags = v["sprags"].as_array().expect("sprags is a list");
+    let sprags = v.sprags.as_ref().expect("a run has its sprags");
     let count = declared["clutch"]["sprag_count"].as_integer().unwrap() as usize;
     assert_eq!(sprags.len(), count, "one entry per sprag");
-    let long = sprags
-        .iter()
-        .filter(|s| s["type_name"].as_str() == Some("E"))
-        .count();
+    let long = sprags.iter().filter(|s| s.type_name == "E").count();
     assert_eq!(long, 6, "6E has six type-E sprags");
-    assert!(v["solver"].as_object().is_some_and(|o| !o.is_empty()));
-    assert!(v["wall_time_ms"].as_f64().is_some_and(|t| t >= 0.0));
+    let solver = v.solver.expect("a run has solver counts");
+    assert!(solver.steps > 0, "{solver:?}");
+    assert!(v.wall_time_ms >= 0.0);
 
-    // Too few long sprags to carry the required torque.
+    // Too few long sprags to carry the required torque: infeasible by a constraint, not a
+    // failed run.
     let f = simulate_json(&dir, &study(), "3E");
-    assert_eq!(f["failed"], serde_json::json!(true));
-    let reason = f["reason"].as_str().expect("a reason");
+    assert!(f.failed);
+    let reason = f.reason.expect("a reason");
     assert!(reason.contains("min_long_count"), "{reason}");
+    assert!(!f.constraints["min_long_count"].ok);
+    assert_eq!(f.failure, None, "the run itself did not fail");
 }
 
 #[test]
@@ -170,8 +195,8 @@ fn bad_specs_exit_2_with_a_message() {
     );
 }
 
-/// `optimize evaluate STUDY --cache-dir CACHE` with `input` on stdin; the JSON lines.
-fn evaluate(dir: &Path, cache: &Path, input: &str) -> Vec<serde_json::Value> {
+/// `optimize evaluate STUDY --cache-dir CACHE` with `input` on stdin; the typed lines.
+fn evaluate(dir: &Path, cache: &Path, input: &str) -> Vec<EvaluateLine> {
     let mut child = Command::new(BIN)
         .args(["evaluate", &study().display().to_string(), "--cache-dir"])
         .arg(cache)
@@ -191,11 +216,20 @@ fn evaluate(dir: &Path, cache: &Path, input: &str) -> Vec<serde_json::Value> {
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("JSON line ({e}): {l}")))
-        .collect()
+    evaluate_lines(&String::from_utf8(out.stdout).unwrap())
+}
+
+/// The answer of an evaluated line (panics on an error line).
+fn answer(line: &EvaluateLine) -> &EvaluateAnswer {
+    match line {
+        EvaluateLine::Answer(a) => a,
+        EvaluateLine::Error(e) => panic!("line {}: an error, not an answer: {}", e.line, e.error),
+    }
+}
+
+/// Metrics and margins as JSON (a NaN margin compares equal to itself there).
+fn numbers(a: &EvaluateAnswer) -> serde_json::Value {
+    serde_json::json!({ "metrics": a.metrics, "margins": a.margins })
 }
 
 #[test]
@@ -205,47 +239,47 @@ fn evaluate_answers_json_lines_through_the_cache() {
     let input = "{\"design\": \"6E\"}\n{\"design\": \"3E\"}\n{\"design\": \"baseline\"}\n";
     let first = evaluate(&dir, &cache, input);
     assert_eq!(first.len(), 3, "one line per design");
-    let designs: Vec<&str> = first
-        .iter()
-        .map(|v| v["design"].as_str().unwrap())
-        .collect();
+    let first: Vec<&EvaluateAnswer> = first.iter().map(answer).collect();
+    let designs: Vec<&str> = first.iter().map(|a| a.design.as_str()).collect();
     assert_eq!(designs, ["6E", "3E", "baseline"], "answers in input order");
-    assert_eq!(first[0]["source"].as_str(), Some("simulated"));
-    assert_eq!(first[0]["feasible"], serde_json::json!(true));
-    assert_eq!(first[1]["feasible"], serde_json::json!(false));
-    assert_eq!(
-        first[1]["margins"]["min_long_count"]["ok"],
-        serde_json::json!(false)
-    );
+    assert_eq!(first[0].source, Source::Simulated);
+    assert!(first[0].feasible);
+    assert!(!first[1].feasible);
+    assert!(!first[1].margins["min_long_count"].ok);
 
     // The same numbers as `simulate` (same evaluator, deterministic engine).
     let sim = simulate_json(&dir, &study(), "6E");
+    let m = sim.metrics.expect("6E runs");
     assert_eq!(
-        first[0]["metrics"]["peak_accel_rad_s2"],
-        sim["metrics"]["peak_outer_accel_rad_s2"]
+        first[0].metrics["peak_accel_rad_s2"],
+        m.peak_outer_accel_rad_s2
     );
     assert_eq!(
-        first[0]["metrics"]["engagement_time_s"],
-        sim["metrics"]["engagement_time_s"]
+        Some(first[0].metrics["engagement_time_s"]),
+        m.engagement_time_s
     );
 
     let second = evaluate(&dir, &cache, input);
     assert_eq!(second.len(), 3);
-    for (a, b) in first.iter().zip(&second) {
-        if a["source"].as_str() == Some("simulated") {
-            assert_eq!(b["source"].as_str(), Some("cache"), "{}", b["design"]);
+    for (a, b) in first.iter().zip(second.iter().map(answer)) {
+        if a.source == Source::Simulated {
+            assert_eq!(b.source, Source::Cache, "{}", b.design);
         } else {
-            assert_eq!(b["source"], a["source"], "{}", b["design"]);
+            assert_eq!(b.source, a.source, "{}", b.design);
         }
-        assert_eq!(a["metrics"], b["metrics"]);
-        assert_eq!(a["margins"], b["margins"]);
+        assert_eq!(numbers(a), numbers(b), "{}", b.design);
     }
 
     // A bad line is answered in place with its line number; the others still run.
     let mixed = evaluate(&dir, &cache, "{\"design\": \"7Q\"}\n6E\n");
     assert_eq!(mixed.len(), 2);
-    assert_eq!(mixed[0]["line"].as_u64(), Some(1));
-    assert!(mixed[0]["error"].as_str().is_some_and(|e| e.contains("Q")));
-    assert_eq!(mixed[1]["design"].as_str(), Some("6E"));
-    assert_eq!(mixed[1]["source"].as_str(), Some("cache"));
+    match &mixed[0] {
+        EvaluateLine::Error(e) => {
+            assert_eq!(e.line, 1);
+            assert!(e.error.contains('Q'), "{}", e.error);
+        }
+        EvaluateLine::Answer(a) => panic!("7Q answered as a design: {}", a.design),
+    }
+    let six = answer(&mixed[1]);
+    assert_eq!((six.design.as_str(), six.source), ("6E", Source::Cache));
 }

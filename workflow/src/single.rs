@@ -5,7 +5,9 @@
 //! returns them.
 //!
 //! The JSON of each answer is its serde form through a `serde_json::Value` (keys sorted), so
-//! the printed bytes do not depend on the field order here.
+//! the printed bytes do not depend on the field order here. Every answer also deserializes
+//! from that JSON (a number printed as `null` because it was not finite reads back as NaN), so
+//! a client in Rust, the end-to-end tests among them, reads the typed answer, not keys.
 
 use std::collections::BTreeMap;
 
@@ -15,15 +17,16 @@ use model::engine::{
 };
 use optimizer::clutch::design::Design;
 use optimizer::clutch::problem::ClutchProblem;
-use optimizer::evaluator::Record;
-use optimizer::problem::{Outcome, Problem};
-use serde::Serialize;
+use optimizer::evaluator::{Record, Source};
+use optimizer::problem::{Failure, Outcome, Problem};
+use optimizer::study::UnitReading;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::shared::{speed_scale_note, units_note};
 use crate::{Error, Result};
 
 /// One engagement run of a design: what `optimize simulate --json` prints.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SimulateReport {
     /// The design's short SPEC (`6E`).
     pub design: String,
@@ -34,7 +37,7 @@ pub struct SimulateReport {
     /// Its long slots (0-based), in slot order.
     pub slots: Vec<usize>,
     /// The study's unit reading (`rad` | `deg`).
-    pub unit_reading: String,
+    pub unit_reading: UnitReading,
     /// The units sentence every output carries.
     pub units: String,
     /// The rings locked within the run.
@@ -48,9 +51,12 @@ pub struct SimulateReport {
     pub feasible: bool,
     /// `!feasible`.
     pub failed: bool,
-    /// Why it is not feasible: the run's failure, or the failing constraints with their
-    /// margins and reasons.
+    /// Why it is not feasible, in words: the run's failure, or the failing constraints with
+    /// their margins and reasons.
     pub reason: Option<String>,
+    /// Why the evaluation produced no result, typed (`kind`, its fields, `message`); `None`
+    /// when the run did not fail (an infeasible design's constraints are in `constraints`).
+    pub failure: Option<Failure>,
     /// The run's metrics (`None` without a run).
     pub metrics: Option<RunMetrics>,
     /// Every constraint: holds, relative margin (≥ 0 holds), reason.
@@ -72,17 +78,20 @@ pub struct SimulateReport {
 }
 
 /// The metrics of an engagement run that `simulate` reports (SI; names carry the unit).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunMetrics {
     /// Response time (s).
     pub response_time_s: Option<f64>,
     /// Engagement time (s).
     pub engagement_time_s: Option<f64>,
     /// Peak outer-ring angular acceleration (rad/s²).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub peak_outer_accel_rad_s2: f64,
     /// Largest ring speed difference after the synchronisation (rad/s).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub max_speed_difference_rad_s: f64,
     /// Peak clutch torque (N·m).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub peak_clutch_torque_n_m: f64,
     /// Time of the first synchronisation (s).
     pub sync_time_s: Option<f64>,
@@ -97,6 +106,7 @@ pub struct RunMetrics {
     /// Episodes at the limit attitude.
     pub saturation_episodes: u32,
     /// Time spent at the limit attitude (s).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub saturation_time_s: f64,
     /// The engagement time read out with half and double its window and its dwell (the
     /// read-out settings never change the run itself).
@@ -125,11 +135,12 @@ impl RunMetrics {
 }
 
 /// One constraint of a design.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ConstraintReport {
     /// It holds.
     pub ok: bool,
     /// Relative margin (≥ 0 holds; `null` in JSON when not finite).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub margin: f64,
     /// Its reason in words (`null` when the check gave none).
     pub detail: Option<String>,
@@ -183,7 +194,7 @@ impl SimulateReport {
             explicit: design.explicit_spec(),
             types: design.long_types(),
             slots: design.long_slots(),
-            unit_reading: reading.tag().to_owned(),
+            unit_reading: reading,
             units: units_note(reading),
             engaged: run.is_some_and(|r| r.engaged),
             run_failed: run.is_none_or(|r| r.failed),
@@ -191,6 +202,7 @@ impl SimulateReport {
             feasible: outcome.is_feasible(),
             failed: !outcome.is_feasible(),
             reason,
+            failure: outcome.failure.clone(),
             metrics: run.map(RunMetrics::of),
             constraints,
             sprags: run.map(|r| r.sprags.clone()),
@@ -222,7 +234,7 @@ pub fn simulate(problem: &ClutchProblem, design: &Design, trace: bool) -> Simula
 }
 
 /// The lift-off test of a design: what `optimize simulate --scenario liftoff --json` prints.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LiftoffReport {
     /// The design's short SPEC.
     pub design: String,
@@ -233,8 +245,8 @@ pub struct LiftoffReport {
     /// The ramp: inner ring held, outer ring spun from `start_speed_rad_s` to
     /// `end_speed_rad_s` at `ramp_rad_s2`.
     pub ramp: LiftoffTest,
-    /// The study's unit reading.
-    pub unit_reading: String,
+    /// The study's unit reading (`rad` | `deg`).
+    pub unit_reading: UnitReading,
     /// The speed-scale sentence.
     pub speed_scale: String,
     /// Per slot, in slot order: its release speed.
@@ -266,7 +278,7 @@ pub fn liftoff(problem: &ClutchProblem, design: &Design) -> Result<(LiftoffRepor
         explicit: design.explicit_spec(),
         scenario: "liftoff".into(),
         ramp: test,
-        unit_reading: problem.setup.study.unit_reading.tag().to_owned(),
+        unit_reading: problem.setup.study.unit_reading,
         speed_scale: speed_scale_note(problem),
         releases: r.releases.clone(),
         stages: r.stages.clone(),
@@ -275,7 +287,7 @@ pub fn liftoff(problem: &ClutchProblem, design: &Design) -> Result<(LiftoffRepor
 }
 
 /// The answer of `optimize evaluate` for one evaluated design.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EvaluateAnswer {
     /// The input line (1-based).
     pub line: usize,
@@ -284,28 +296,66 @@ pub struct EvaluateAnswer {
     /// The same design slot by slot.
     pub explicit: String,
     /// `simulated` | `cache` | `screened`.
-    pub source: String,
+    pub source: Source,
     /// Every constraint holds and the run did not fail.
     pub feasible: bool,
-    /// Why the run failed (`None` when it did not).
-    pub failure: Option<String>,
+    /// Why the evaluation produced no result (`kind`, its fields, `message`; `None` when it
+    /// did not fail).
+    pub failure: Option<Failure>,
     /// Objective name → value (`None` when there are none).
     pub objectives: Option<BTreeMap<String, f64>>,
-    /// The engagement metrics of the run (name → value).
+    /// The engagement metrics of the run (name → value; `null` in JSON when not finite).
+    #[serde(deserialize_with = "map_f64_or_nan")]
     pub metrics: BTreeMap<String, f64>,
     /// Constraint → holds and relative margin.
     pub margins: BTreeMap<String, MarginAnswer>,
-    /// The study's unit reading.
-    pub unit_reading: String,
+    /// The study's unit reading (`rad` | `deg`).
+    pub unit_reading: UnitReading,
 }
 
 /// One constraint of an [`EvaluateAnswer`].
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MarginAnswer {
     /// It holds.
     pub ok: bool,
     /// Relative margin (≥ 0 holds; `null` in JSON when not finite).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub margin: f64,
+}
+
+/// The answer of `optimize evaluate` for an input line that names no design.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateError {
+    /// The input line (1-based).
+    pub line: usize,
+    /// What is wrong with it.
+    pub error: String,
+}
+
+/// One output line of `optimize evaluate`: an answer or an error, told apart by their keys.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EvaluateLine {
+    /// An evaluated design.
+    Answer(Box<EvaluateAnswer>),
+    /// A line that names no design.
+    Error(EvaluateError),
+}
+
+impl EvaluateLine {
+    /// The input line it answers.
+    pub fn line(&self) -> usize {
+        match self {
+            Self::Answer(a) => a.line,
+            Self::Error(e) => e.line,
+        }
+    }
+
+    /// The JSON form (keys sorted).
+    pub fn to_json(&self) -> serde_json::Value {
+        to_json(self)
+    }
 }
 
 impl EvaluateAnswer {
@@ -316,9 +366,9 @@ impl EvaluateAnswer {
             line,
             design: problem.short_spec(&r.design),
             explicit: r.design.explicit_spec(),
-            source: format!("{:?}", r.source).to_lowercase(),
+            source: r.source,
             feasible: o.is_feasible(),
-            failure: o.failure_message().map(str::to_owned),
+            failure: o.failure.clone(),
             objectives: o.objectives.as_ref().map(|v| {
                 problem
                     .objective_names()
@@ -338,7 +388,7 @@ impl EvaluateAnswer {
                     (c.name.clone(), m)
                 })
                 .collect(),
-            unit_reading: problem.setup.study.unit_reading.tag().to_owned(),
+            unit_reading: problem.setup.study.unit_reading,
         }
     }
 
@@ -389,6 +439,21 @@ pub fn trace_columns(run: &RunResult) -> Vec<(String, Vec<f64>)> {
         cols.push((format!("sprag{k}_state_code"), col(&|x| x.state[k].code())));
     }
     cols
+}
+
+/// A number that JSON may hold as `null` (serde_json prints a non-finite `f64` so): NaN.
+fn f64_or_nan<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// A name → number map whose numbers JSON may hold as `null`: NaN for those.
+fn map_f64_or_nan<'de, D: Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<BTreeMap<String, f64>, D::Error> {
+    let m = BTreeMap::<String, Option<f64>>::deserialize(d)?;
+    Ok(m.into_iter()
+        .map(|(k, v)| (k, v.unwrap_or(f64::NAN)))
+        .collect())
 }
 
 /// The serde form of `x` as a JSON value (non-finite numbers become `null`).
