@@ -26,7 +26,7 @@ use optimizer::evaluator::Evaluator;
 use optimizer::pareto::{ReferencePoint, near_front};
 use optimizer::problem::Problem;
 use optimizer::rule::{Selection, SelectionRule};
-use optimizer::search::{Executor, SearchError, SearchOutcome, Strategy};
+use optimizer::search::{Executor, SearchOutcome, Strategy, Termination};
 use optimizer::study::Study;
 
 use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
@@ -231,16 +231,21 @@ fn search(
                 .map_err(|e| Error::failed("search.hypervolume_reference", e))?,
         );
     }
-    let outcome: SearchOutcome<Design> = match executor.run(candidates) {
-        Ok(o) => o,
-        Err(SearchError::Interrupted(i)) => {
-            return Err(Error::Interrupted(format!(
-                "interrupted after {} of {} evaluations; everything completed is in the cache — run the same command again to resume",
-                i.completed, i.requested
-            )));
-        }
-        Err(e) => return Err(Error::Search(e.to_string())),
-    };
+    // `search`, not `run`: an interruption ends the search with the designs done before the
+    // batch in flight, which the message counts (they are in the cache too).
+    let outcome: SearchOutcome<Design> = executor
+        .search(candidates)
+        .map_err(|e| Error::Search(e.to_string()))?;
+    if let Termination::Interrupted {
+        completed,
+        requested,
+    } = outcome.termination
+    {
+        return Err(Error::Interrupted(format!(
+            "interrupted after {completed} of {requested} evaluations of the batch in flight ({} designs screened or evaluated before it); everything completed is in the cache — run the same command again to resume",
+            outcome.records.len()
+        )));
+    }
     for w in &outcome.warnings {
         eprintln!("optimize: warning: {w}");
     }
