@@ -50,6 +50,7 @@ mod error;
 mod example;
 pub mod fmt;
 pub mod input;
+pub mod labels;
 pub mod output;
 pub mod plots;
 #[cfg(feature = "test-support")]

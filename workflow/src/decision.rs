@@ -44,6 +44,7 @@ use optimizer::rng::SplitMix64;
 use optimizer::rule::SelectionRule;
 use optimizer::search::{Executor, SearchError, Strategy};
 use rayon::prelude::*;
+use reports::labels::unit_of_key;
 
 use crate::selection::pick;
 use crate::{Error, Result};
@@ -357,30 +358,6 @@ pub struct Input {
     pub source: String,
     /// A calibrated unknown (range = nominal ± spread) rather than an assumed input.
     pub calibrated: bool,
-}
-
-/// Unit of a dotted key, from its suffix.
-pub fn unit_of_key(key: &str) -> String {
-    let k = key.rsplit('.').next().unwrap_or(key);
-    for (suffix, unit) in [
-        ("_kg_m2", "kg·m²"),
-        ("_n_m", "N·m"),
-        ("_s_m", "s/m"),
-        ("_rad_s2", "rad/s²"),
-        ("_rad_s", "rad/s"),
-        ("_mpa", "MPa"),
-        ("_pa", "Pa"),
-        ("_mm", "mm"),
-        ("_deg", "°"),
-        ("_n", "N"),
-        ("_m", "m"),
-        ("_s", "s"),
-    ] {
-        if k.ends_with(suffix) {
-            return unit.to_string();
-        }
-    }
-    String::new()
 }
 
 /// The inputs the analyses perturb: the study's assumptions with their stated ranges, then the

@@ -262,7 +262,7 @@ fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
                 .iter()
                 .map(|p| ri::CalibrationParameter {
                     value: p.value,
-                    unit: crate::decision::unit_of_key(&p.name),
+                    unit: reports::labels::unit_of_key(&p.name),
                     name: p.name.clone(),
                     bounds: Some((p.lower, p.upper)),
                     at_bound: p.at_bound.clone(),
@@ -274,7 +274,7 @@ fn calibration_info(r: &Results<'_>) -> Option<ri::CalibrationInfo> {
                 .iter()
                 .map(|r| ri::Residual {
                     unit: if r.name.starts_with("baseline.") {
-                        crate::decision::unit_of_key(&r.name)
+                        reports::labels::unit_of_key(&r.name)
                     } else {
                         "change against the baseline".to_string()
                     },
@@ -377,7 +377,7 @@ fn report_input(
                     .filter_map(|n| Some((n, r.objectives.get(n)?)))
                     .map(|(n, v)| ri::ScatterObjective {
                         name: metric_label(n),
-                        unit: crate::decision::unit_of_key(n),
+                        unit: reports::labels::unit_of_key(n),
                         p5: crate::decision::percentile(v, 0.05),
                         p50: crate::decision::percentile(v, 0.5),
                         p95: crate::decision::percentile(v, 0.95),
@@ -646,7 +646,7 @@ fn reference_rows(
                 &format!("{} (baseline)", metric_label(metric)),
                 r.target,
                 model,
-                &crate::decision::unit_of_key(name),
+                &reports::labels::unit_of_key(name),
                 format!(
                     "calibration target ({}), {}",
                     path.display(),

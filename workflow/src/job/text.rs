@@ -1,10 +1,15 @@
-//! The main job's words: the rule, metric and constraint names, values with their units,
-//! shares, the answers of the analyses and what settled the rule's choice, as text.
+//! The main job's words: the rule, values with their units, shares, the answers of the
+//! analyses and what settled the rule's choice, as text; the metric and constraint names are
+//! the report's ([`reports::labels`]).
 
 use optimizer::clutch::problem::ClutchProblem;
 use optimizer::rule::SelectionRule;
 
 use crate::decision::Answer;
+
+// The keys' words are the report's (`reports::labels`), so that a key reads alike in the `why`
+// sentences and the report's tables and plots.
+pub(super) use reports::labels::{constraint_label, metric_label};
 
 /// The relative change from `old` to `new`, in percent with its sign.
 pub(super) fn pct(new: f64, old: f64) -> String {
@@ -81,38 +86,6 @@ pub fn rule_text(rule: &SelectionRule) -> String {
     } else {
         format!("{crit}; ties go to the {}", ties.join(", then the "))
     }
-}
-
-/// A metric or objective name in words.
-pub fn metric_label(name: &str) -> String {
-    match name {
-        "peak_accel_rad_s2" => "peak outer-ring acceleration",
-        "engagement_time_s" => "engagement time",
-        "response_time_s" => "response time",
-        "max_speed_difference_rad_s" => "maximum speed difference",
-        "long_count" => "number of long sprags",
-        "layout_gap_spread" => "spread of the gaps between long sprags (0: evenly spaced)",
-        "long_type_count" => "number of long sprag types",
-        "difference_mm" => "largest wedge difference",
-        other => return other.replace('_', " "),
-    }
-    .to_string()
-}
-
-/// A constraint name in words.
-pub(super) fn constraint_label(name: &str) -> String {
-    match name {
-        "angle" => "gripping angle",
-        "lift" => "lift",
-        "pce" => "limit attitude (PCE)",
-        "strength_hertz" => "Hertz contact pressure",
-        "strength_ring" => "ring stress",
-        "wear" => "wear (lift-off below the rated overrun speed)",
-        "min_long_count" => "minimum long-sprag count",
-        "buildable" => "buildable geometry",
-        other => return other.replace('_', " "),
-    }
-    .to_string()
 }
 
 /// `s` with its first letter upper-case.
