@@ -16,12 +16,20 @@
 # differs or is missing on one side (each is listed); 2: a build or a run failed.
 #
 # Fields deliberately changed by the restructuring are listed in IGNORED (file:jq-path); they
-# are removed from both sides before comparing that file. Currently none: every byte is held.
+# are removed from both sides before comparing that file (every entry of a file applies).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 
-IGNORED=()
+IGNORED=(
+  # Issue 25 item 2 (one output schema): the report reads its scatter histogram and table from
+  # summary.json's scatter, which gains each design's unscattered objective values and the
+  # builds' values per objective. Added fields only; `[]?` because scatter can be null.
+  'summary.json:.scatter.nominal'
+  'summary.json:.scatter.runner_up.nominal'
+  'summary.json:.scatter.objectives[]?.build_values'
+  'summary.json:.scatter.runner_up.objectives[]?.build_values'
+)
 
 study=studies/slow_connect.toml
 mode=""
@@ -99,13 +107,21 @@ esac
 bin=$(build_here)
 outputs "$bin" "$study" "$work/now"
 
-# Remove the deliberately changed fields (none at present) from both sides' copies.
+# Remove the deliberately changed fields from both sides' copies, one entry after the other
+# on the same copy (so that several entries of one file all apply).
 for entry in "${IGNORED[@]+"${IGNORED[@]}"}"; do
   file=${entry%%:*}
   path=${entry#*:}
-  mkdir -p "$(dirname "$work/ref_filtered/$file")" "$(dirname "$work/now_filtered/$file")"
-  jq --indent 2 "del($path)" "$reference/$file" >"$work/ref_filtered/$file"
-  jq --indent 2 "del($path)" "$work/now/run/$file" >"$work/now_filtered/$file"
+  for side in ref now; do
+    if [ "$side" = ref ]; then src="$reference/$file"; else src="$work/now/run/$file"; fi
+    copy="$work/${side}_filtered/$file"
+    if [ ! -f "$copy" ]; then
+      mkdir -p "$(dirname "$copy")"
+      cp "$src" "$copy"
+    fi
+    jq --indent 2 "del($path)" "$copy" >"$copy.next"
+    mv "$copy.next" "$copy"
+  done
 done
 
 status=0

@@ -284,17 +284,18 @@ pub struct Sensitivity {
     pub source: String,
     /// A calibrated unknown (range = nominal ± spread) rather than an assumed input.
     pub calibrated: bool,
-    /// Recommendation at the low end (`None`: no design, see `note_at_low`).
+    /// Recommendation at the low end, short SPEC (`None`: no design, see `note_at_low`).
     pub recommended_at_low: Option<String>,
-    /// Recommendation at the high end (`None`: no design, see `note_at_high`).
+    /// Recommendation at the high end, short SPEC (`None`: no design, see `note_at_high`).
     pub recommended_at_high: Option<String>,
-    /// Why there is no design at the low end (`None`: there is one).
+    /// Why there is no design at the low end (`None`: there is one): `no feasible design`, or
+    /// `no valid clutch (…)` with the reason in parentheses.
     pub note_at_low: Option<String>,
-    /// Why there is no design at the high end (`None`: there is one).
+    /// Why there is no design at the high end (`None`: there is one), worded as `note_at_low`.
     pub note_at_high: Option<String>,
     /// The value nearest the nominal where the answer changes, in `unit` (`None`: none found).
     pub flips_at: Option<f64>,
-    /// The answer beyond `flips_at`, in words.
+    /// The answer beyond `flips_at`: a short SPEC, or a note worded as `note_at_low`.
     pub flips_to: Option<String>,
     /// The nominal recommendation's objectives at the low end, in the study's order.
     pub objectives_at_low: Option<Vec<f64>>,
@@ -325,6 +326,10 @@ pub struct ScatterEntry {
     pub builds: usize,
     /// Share of builds passing every constraint (0–1; `None`: no builds).
     pub pass_share: Option<f64>,
+    /// The design's own values of the objectives, unscattered (as the search evaluated it),
+    /// against which the builds' spread is read. Absent from files written before it was added.
+    #[serde(default)]
+    pub nominal: Objectives,
     /// Per objective name: percentiles of the builds' values.
     pub objectives: BTreeMap<String, Percentiles>,
     /// Constraints failed, with how many builds failed each.
@@ -342,6 +347,11 @@ pub struct Percentiles {
     pub p95: Option<f64>,
     /// Number of builds that produced a value.
     pub values: usize,
+    /// Those builds' values, ascending, in the objective's unit (the report's histogram); a
+    /// value that is not finite is left out (JSON has no NaN). Absent from files written
+    /// before it was added.
+    #[serde(default)]
+    pub build_values: Vec<f64>,
 }
 
 /// Searches and simulations of the analyses.
@@ -377,13 +387,15 @@ mod tests {
             design: design.into(),
             builds: 16,
             pass_share: Some(0.75),
+            nominal: objectives(0.5),
             objectives: [(
                 "peak_accel_rad_s2".to_string(),
                 Percentiles {
                     p5: Some(1.0),
                     p50: None,
                     p95: Some(3.0),
-                    values: 12,
+                    values: 3,
+                    build_values: vec![1.0, 2.5, 3.0],
                 },
             )]
             .into(),
@@ -539,6 +551,9 @@ mod tests {
         assert!(v["recommended"]["margins"]["pce"].is_null());
         assert_eq!(v["scatter"]["design"], "9A");
         assert_eq!(v["scatter"]["runner_up"]["design"], "9B");
+        assert_eq!(v["scatter"]["nominal"]["peak_accel_rad_s2"], 1400.5);
+        let build_values = &v["scatter"]["objectives"]["peak_accel_rad_s2"]["build_values"];
+        assert_eq!(build_values[1], 2.5);
     }
 
     #[test]

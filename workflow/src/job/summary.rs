@@ -168,11 +168,17 @@ fn sensitivity(r: &Results<'_>, row: &SensitivityRow) -> Sensitivity {
 /// summary.json's `scatter`: the recommendation's builds, with the runner-up's.
 fn scatter(r: &Results<'_>) -> Option<Scatter> {
     let (problem, study, seed) = (r.job.problem, r.job.study, r.job.seed);
-    let scatter = &r.analyses.scatter;
+    let (scatter, records, names) = (&r.analyses.scatter, &r.outcome.records, &r.choice.names);
     let entry = |r: &ScatterResult| ScatterEntry {
         design: problem.short_spec(&r.design),
         builds: r.builds,
         pass_share: finite(share(r.passed, r.builds)),
+        // The scattered design is one the search evaluated (the pick or the runner-up).
+        nominal: records
+            .iter()
+            .find(|rec| rec.record.design == r.design)
+            .map(|rec| objectives(&rec.record.outcome, names))
+            .unwrap_or_default(),
         objectives: r
             .objectives
             .iter()
@@ -183,6 +189,7 @@ fn scatter(r: &Results<'_>) -> Option<Scatter> {
                     p50: p(0.5),
                     p95: p(0.95),
                     values: v.len(),
+                    build_values: v.iter().copied().filter(|x| x.is_finite()).collect(),
                 };
                 (n.clone(), percentiles)
             })
