@@ -3,9 +3,11 @@
 //! what the manufacturing scatter does to the rule's choice.
 //!
 //! Nothing here re-runs a model: every figure is read from [`ReportInput`] (the evaluations,
-//! the scatter builds, [`crate::input::DecisionBasis`]), so the words and the tables agree.
+//! the summary's scatter builds, [`crate::input::DecisionBasis`]), so the words and the tables
+//! agree.
 
-use crate::input::{Objectives, ReportInput, ScatterObjective, ScatterSummary};
+use crate::analyses::{DesignBuilds, ScatterObjective};
+use crate::input::{Objectives, ReportInput};
 
 /// An objective's value by its key (`peak_accel_rad_s2`, `engagement_time_s`,
 /// `response_time_s`; `None` for another key or a non-finite value).
@@ -109,8 +111,8 @@ pub struct DesignScatter {
     /// Design SPEC.
     pub design: String,
     /// Builds simulated.
-    pub builds: u32,
-    /// Share of builds passing every constraint (0–1).
+    pub builds: usize,
+    /// Share of builds passing every constraint (0–1; NaN: no builds).
     pub pass_share: f64,
     /// The design's nominal value (`None`: not given).
     pub nominal: Option<f64>,
@@ -146,18 +148,21 @@ pub struct ScatterEffect {
     pub pick_survives: Option<bool>,
 }
 
-fn ranking_objective<'a>(s: &'a ScatterSummary, key: &str) -> Option<&'a ScatterObjective> {
+fn ranking_objective<'a, 'b>(
+    s: &'b DesignBuilds<'a>,
+    key: &str,
+) -> Option<&'b ScatterObjective<'a>> {
     s.objectives
         .iter()
         .find(|o| o.key == key)
         .or(s.objectives.first())
 }
 
-fn design_scatter(s: &ScatterSummary, o: &ScatterObjective, tol: f64) -> DesignScatter {
+fn design_scatter(s: &DesignBuilds<'_>, o: &ScatterObjective<'_>, tol: f64) -> DesignScatter {
     let nominal = o.nominal.filter(|v| v.is_finite() && *v != 0.0);
     let spread_rel = nominal.map(|n| ((o.p5 / n - 1.0).abs()).max((o.p95 / n - 1.0).abs()));
     DesignScatter {
-        design: s.design.clone(),
+        design: s.design.to_owned(),
         builds: s.builds,
         pass_share: s.pass_share,
         nominal,
@@ -179,13 +184,14 @@ pub fn scatter_effect(input: &ReportInput) -> Option<ScatterEffect> {
     let (key, tol) = input.decision.as_ref().map_or(("", 0.0), |d| {
         (d.ranking_objective.as_str(), d.tolerance_rel)
     });
-    let pick_s = input.scatter.iter().find(|s| s.design == rec)?;
+    let scatter = crate::analyses::scatter(&input.summary);
+    let pick_s = scatter.iter().find(|s| s.design == rec)?;
     let pick_o = ranking_objective(pick_s, key)?;
     let pick = design_scatter(pick_s, pick_o, tol);
     let runner_up = input
         .runner_up
         .as_deref()
-        .and_then(|ru| input.scatter.iter().find(|s| s.design == ru))
+        .and_then(|ru| scatter.iter().find(|s| s.design == ru))
         .and_then(|s| Some(design_scatter(s, ranking_objective(s, key)?, tol)));
     let pick_survives = runner_up.as_ref().and_then(|ru| {
         (pick.p50.is_finite() && ru.p50.is_finite()).then_some(pick.p50 <= ru.p50 * (1.0 + tol))
@@ -207,23 +213,30 @@ mod tests {
     #[test]
     fn scatter_outside_tolerance_is_flagged_and_moves_the_rank() {
         let mut input = ReportInput::example();
+        let key = "peak_accel_rad_s2";
+        let scatter = input.summary.scatter.as_mut().unwrap();
         // The pick's builds all 3 % above its nominal value, the runner-up's on its own.
-        let nominal = input.scatter[0].objectives[0].nominal.unwrap();
-        let o = &mut input.scatter[0].objectives[0];
-        o.p5 = nominal * 1.03;
-        o.p50 = nominal * 1.035;
-        o.p95 = nominal * 1.04;
-        let ru = &mut input.scatter[1].objectives[0];
+        let nominal = scatter.recommended.nominal.value(key).unwrap();
+        let set = |p: &mut crate::schema::Percentiles, (p5, p50, p95): (f64, f64, f64)| {
+            (p.p5, p.p50, p.p95) = (Some(p5), Some(p50), Some(p95));
+        };
+        let pick = scatter.recommended.objectives.get_mut(key).unwrap();
+        set(pick, (nominal * 1.03, nominal * 1.035, nominal * 1.04));
+        let ru = scatter.runner_up.as_mut().unwrap();
         let ru_nominal = nominal * 1.001;
-        ru.nominal = Some(ru_nominal);
-        (ru.p5, ru.p50, ru.p95) = (ru_nominal, ru_nominal, ru_nominal);
+        ru.nominal.0.insert(key.into(), Some(ru_nominal));
+        set(
+            ru.objectives.get_mut(key).unwrap(),
+            (ru_nominal, ru_nominal, ru_nominal),
+        );
         let e = scatter_effect(&input).unwrap();
         assert!(e.pick.exceeds_tolerance);
         assert!(!e.runner_up.as_ref().unwrap().exceeds_tolerance);
         assert_eq!(e.pick_survives, Some(false));
         // Builds inside the tolerance keep the pick.
-        let o = &mut input.scatter[0].objectives[0];
-        (o.p5, o.p50, o.p95) = (nominal * 0.995, nominal, nominal * 1.005);
+        let scatter = input.summary.scatter.as_mut().unwrap();
+        let pick = scatter.recommended.objectives.get_mut(key).unwrap();
+        set(pick, (nominal * 0.995, nominal, nominal * 1.005));
         let e = scatter_effect(&input).unwrap();
         assert!(!e.pick.exceeds_tolerance);
         assert_eq!(e.pick_survives, Some(true));

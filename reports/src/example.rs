@@ -211,9 +211,6 @@ impl ReportInput {
             recommendation: recommendation(&rec_row, &rec_obj),
             traces,
             reference: reference(),
-            sensitivity: sensitivity(),
-            sensitivity_objective: "peak outer-ring acceleration".into(),
-            scatter: scatter(),
             decision: Some(DecisionBasis {
                 decided_by: "9E, the next candidate, drops out on peak outer-ring acceleration."
                     .into(),
@@ -617,72 +614,103 @@ fn reference() -> Vec<ReferenceComparison> {
     ]
 }
 
-/// The one-at-a-time sensitivity rows.
-fn sensitivity() -> Vec<SensitivityRow> {
+/// The one-at-a-time sensitivity of 6E (objectives `rec`): the Hertz limit flips it to 9E at
+/// its low end, the load torque moves its peak acceleration by about ±3 %.
+fn sensitivity(rec: &Objectives) -> Vec<s::Sensitivity> {
+    let at = |peak_factor: f64| {
+        Some(vec![
+            rec.peak_accel_rad_s2 * peak_factor,
+            rec.engagement_time_s,
+            rec.response_time_s,
+        ])
+    };
     vec![
-        SensitivityRow {
+        s::Sensitivity {
             parameter: "constraints.hertz_limit_mpa".into(),
             unit: "MPa".into(),
-            source: "4200 nominal, 4600 maximum".into(),
             nominal: 4600.0,
             low: 4200.0,
             high: 4600.0,
-            recommended_at_low: "9E".into(),
-            recommended_at_high: "6E".into(),
-            flips_low: true,
-            flips_high: false,
+            source: "4200 nominal, 4600 maximum".into(),
+            calibrated: false,
+            recommended_at_low: Some("9E".into()),
+            recommended_at_high: Some("6E".into()),
+            note_at_low: None,
+            note_at_high: None,
             flips_at: Some(4410.0),
             flips_to: Some("9E".into()),
-            objective_change_low_percent: 0.0,
-            objective_change_high_percent: 0.0,
+            objectives_at_low: at(1.0),
+            objectives_at_high: at(1.0),
         },
-        SensitivityRow {
+        s::Sensitivity {
             parameter: "engine.load_torque_n_m".into(),
             unit: "N·m".into(),
-            source: "calibrated; ±10 %".into(),
             nominal: 15.8,
             low: 14.2,
             high: 17.4,
-            recommended_at_low: "6E".into(),
-            recommended_at_high: "6E".into(),
-            flips_low: false,
-            flips_high: false,
+            source: "calibrated; ±10 %".into(),
+            calibrated: true,
+            recommended_at_low: Some("6E".into()),
+            recommended_at_high: Some("6E".into()),
+            note_at_low: None,
+            note_at_high: None,
             flips_at: None,
             flips_to: None,
-            objective_change_low_percent: -3.1,
-            objective_change_high_percent: 2.9,
+            objectives_at_low: at(0.969),
+            objectives_at_high: at(1.029),
         },
     ]
 }
 
-/// Manufacturing scatter of 6E and 9E.
-fn scatter() -> Vec<ScatterSummary> {
-    ["6E", "9E"]
-        .iter()
-        .enumerate()
-        .map(|(k, d)| {
-            let values: Vec<f64> = (0..40)
-                .map(|i| 6500.0 + 30.0 * k as f64 + ((i * 37) % 40) as f64)
-                .collect();
-            ScatterSummary {
-                design: (*d).into(),
-                builds: 40,
-                pass_share: 0.95,
-                tolerance_mm: 0.0025,
-                objectives: vec![ScatterObjective {
-                    name: "peak outer-ring acceleration".into(),
-                    unit: "rad/s²".into(),
-                    p5: values[2],
-                    p50: values[20],
-                    p95: values[37],
-                    values,
-                    key: "peak_accel_rad_s2".into(),
-                    nominal: Some(6510.0 + 30.0 * k as f64),
-                }],
-                failures: vec!["limit attitude (PCE): 2".into()],
-            }
-        })
-        .collect()
+/// Manufacturing scatter of 6E and the runner-up 9E: 40 builds each, their peak acceleration
+/// spread ±0.4 % around the design's own value.
+fn scatter(evaluations: &[EvaluationRow]) -> s::Scatter {
+    let entry = |design: &str| {
+        let nominal = evaluations
+            .iter()
+            .find(|r| r.design == design)
+            .and_then(|r| r.objectives)
+            .expect("the example simulates 6E and 9E");
+        let mut values: Vec<f64> = (0..40)
+            .map(|i| nominal.peak_accel_rad_s2 * (1.0 + 2e-4 * (((i * 37) % 40) as f64 - 20.0)))
+            .collect();
+        values.sort_by(f64::total_cmp);
+        let percentiles = s::Percentiles {
+            p5: Some(values[2]),
+            p50: Some(values[20]),
+            p95: Some(values[37]),
+            values: values.len(),
+            build_values: values,
+        };
+        s::ScatterEntry {
+            design: design.into(),
+            builds: 40,
+            pass_share: Some(0.95),
+            nominal: schema_objectives(Some(nominal)),
+            objectives: [("peak_accel_rad_s2".to_owned(), percentiles)].into(),
+            failures: [("pce".to_owned(), 2)].into(),
+        }
+    };
+    s::Scatter {
+        recommended: entry("6E"),
+        tolerance_mm: 0.0025,
+        distribution: "example".into(),
+        runner_up: Some(entry("9E")),
+    }
+}
+
+/// The report's objectives as the summary keys them (`None`: not simulated).
+fn schema_objectives(o: Option<Objectives>) -> s::Objectives {
+    s::Objectives(
+        [
+            ("peak_accel_rad_s2", o.map(|o| o.peak_accel_rad_s2)),
+            ("engagement_time_s", o.map(|o| o.engagement_time_s)),
+            ("response_time_s", o.map(|o| o.response_time_s)),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect(),
+    )
 }
 
 /// The strength check of the example's recommended trace: a line contact's p0 ∝ √N, scaled
@@ -719,18 +747,7 @@ fn summary(
     evaluations: &[EvaluationRow],
     unit_reading: &str,
 ) -> s::Summary {
-    let objectives = |o: Option<Objectives>| {
-        s::Objectives(
-            [
-                ("peak_accel_rad_s2", o.map(|o| o.peak_accel_rad_s2)),
-                ("engagement_time_s", o.map(|o| o.engagement_time_s)),
-                ("response_time_s", o.map(|o| o.response_time_s)),
-            ]
-            .into_iter()
-            .map(|(k, v)| (k.to_owned(), v))
-            .collect(),
-        )
-    };
+    let objectives = schema_objectives;
     let slots =
         |text: &str| -> Vec<usize> { text.split(',').filter_map(|s| s.parse().ok()).collect() };
     let count =
@@ -808,8 +825,12 @@ fn summary(
         termination: optimizer::search::Termination::Exhausted,
         rule,
         robustness: Some(robustness()),
-        sensitivity: Vec::new(),
-        scatter: None,
+        sensitivity: rec_row
+            .objectives
+            .as_ref()
+            .map(sensitivity)
+            .unwrap_or_default(),
+        scatter: Some(scatter(evaluations)),
         analysis_searches: s::AnalysisSearches {
             searches: 0,
             simulated: 0,

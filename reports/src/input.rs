@@ -46,15 +46,6 @@ pub struct ReportInput {
     pub traces: Vec<Trace>,
     /// The source study's published baseline figures against the model's.
     pub reference: Vec<ReferenceComparison>,
-    /// One-at-a-time sensitivity of the recommendation to each assumption (empty: not run).
-    #[serde(default)]
-    pub sensitivity: Vec<SensitivityRow>,
-    /// Name (in words) of the objective whose change the sensitivity rows report.
-    #[serde(default)]
-    pub sensitivity_objective: String,
-    /// Manufacturing scatter of the recommended design and the runner-up (empty: not run).
-    #[serde(default)]
-    pub scatter: Vec<ScatterSummary>,
     /// The engine's lift-off test of some designs (typically the baseline and the recommended
     /// one): each slot's release speed on the engagement run's speed scale (empty: not run).
     #[serde(default)]
@@ -71,8 +62,8 @@ pub struct ReportInput {
     pub strength: Option<StrengthCheck>,
     /// The run's machine-readable result ([`crate::schema`]), written (pretty-printed, keys
     /// sorted) as `summary.json`. The report reads the parts it shares with it from here (the
-    /// evaluation counts, the hypervolume, the robustness of the recommendation), so that the
-    /// two cannot disagree.
+    /// evaluation counts, the hypervolume, the robustness, the sensitivity and the
+    /// manufacturing scatter of the recommendation), so that the two cannot disagree.
     pub summary: crate::schema::Summary,
 }
 
@@ -171,80 +162,6 @@ pub struct StudyDesignRow {
     pub feasible: bool,
     /// Why not, or other remarks.
     pub note: String,
-}
-
-/// The recommendation with one assumption at the ends of its stated range.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SensitivityRow {
-    /// The assumption (dotted study key).
-    pub parameter: String,
-    /// Its unit ("" for dimensionless).
-    pub unit: String,
-    /// Where the range comes from.
-    pub source: String,
-    /// Nominal value, in `unit`.
-    pub nominal: f64,
-    /// Low end of the range, in `unit`.
-    pub low: f64,
-    /// High end of the range, in `unit`.
-    pub high: f64,
-    /// What the rule recommends at the low end (SPEC, or why nothing).
-    pub recommended_at_low: String,
-    /// What the rule recommends at the high end.
-    pub recommended_at_high: String,
-    /// The answer at the low end differs from the nominal recommendation.
-    pub flips_low: bool,
-    /// The answer at the high end differs from the nominal recommendation.
-    pub flips_high: bool,
-    /// Value where the recommendation changes (nearest the nominal), if it does.
-    pub flips_at: Option<f64>,
-    /// What it changes to there.
-    pub flips_to: Option<String>,
-    /// Change (%) of the nominal recommendation's first objective at the low end (NaN: not
-    /// simulated there).
-    pub objective_change_low_percent: f64,
-    /// Change (%) at the high end.
-    pub objective_change_high_percent: f64,
-}
-
-/// Monte Carlo of one design's manufacturing scatter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScatterSummary {
-    /// Design SPEC.
-    pub design: String,
-    /// Builds simulated.
-    pub builds: u32,
-    /// Share (0–1) of builds that pass every constraint.
-    pub pass_share: f64,
-    /// Half-width of the uniform scatter of each long sprag's Δ, mm.
-    pub tolerance_mm: f64,
-    /// Spread of each objective.
-    pub objectives: Vec<ScatterObjective>,
-    /// Constraints the failing builds violate, with counts, as text.
-    pub failures: Vec<String>,
-}
-
-/// The spread of one objective over the builds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScatterObjective {
-    /// Objective, in words.
-    pub name: String,
-    /// Unit.
-    pub unit: String,
-    /// 5th percentile.
-    pub p5: f64,
-    /// Median.
-    pub p50: f64,
-    /// 95th percentile.
-    pub p95: f64,
-    /// Every build's value, ascending.
-    pub values: Vec<f64>,
-    /// The objective's key (`peak_accel_rad_s2`, …; empty: not given).
-    #[serde(default)]
-    pub key: String,
-    /// The design's nominal value (unscattered), in `unit` (`None`: not given).
-    #[serde(default)]
-    pub nominal: Option<f64>,
 }
 
 /// What was studied and how.

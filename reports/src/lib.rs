@@ -41,6 +41,7 @@
 
 #![warn(missing_docs)]
 
+mod analyses;
 pub mod assess;
 pub mod atomic;
 pub mod content;

@@ -131,21 +131,20 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
 
 pub(super) fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
     let mut blocks = Vec::new();
-    if input.sensitivity.is_empty() {
+    let sensitivity = crate::analyses::sensitivity(&input.summary);
+    if sensitivity.is_empty() {
         blocks.push(Block::Para(vec![t(
             "Not run: the study states no ranges for its assumptions ([uncertainty]).",
         )]));
         return section("sensitivity", "Sensitivity to each assumption", blocks);
     }
-    let changes = input
-        .sensitivity
+    let changes = sensitivity
         .iter()
-        .filter(|r| r.flips_at.is_some() || r.flips_low || r.flips_high)
+        .filter(|r| r.row.flips_at.is_some() || r.low.flips || r.high.flips)
         .count();
-    let located = input
-        .sensitivity
+    let located = sensitivity
         .iter()
-        .filter(|r| r.flips_at.is_some())
+        .filter(|r| r.row.flips_at.is_some())
         .count();
     blocks.push(Block::Para(vec![t(format!(
         "Each assumption alone at the low and the high end of its stated range, every other \
@@ -153,28 +152,33 @@ pub(super) fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) ->
          of {} give another answer at one end or both (another design, no feasible design, or \
          no valid clutch: inputs the model cannot build); for {located} the value where the \
          answer changes was located by bisection (where the other end is a valid clutch).",
-        input.sensitivity.len()
+        sensitivity.len()
     ))]));
     if let Some(p) = find_plot(plots, "tornado.svg") {
         blocks.push(figure(p));
     }
-    let rows = input
-        .sensitivity
+    let rows = sensitivity
         .iter()
         .map(|r| {
+            let row = r.row;
             vec![
-                r.parameter.clone().into(),
-                r.unit.clone().into(),
-                fmt::sig_trim(r.nominal, 5).into(),
-                format!("{} – {}", fmt::sig_trim(r.low, 5), fmt::sig_trim(r.high, 5)).into(),
-                Cell::check(r.recommended_at_low.clone(), !r.flips_low),
-                Cell::check(r.recommended_at_high.clone(), !r.flips_high),
-                match (r.flips_at, &r.flips_to) {
+                row.parameter.clone().into(),
+                row.unit.clone().into(),
+                fmt::sig_trim(row.nominal, 5).into(),
+                format!(
+                    "{} – {}",
+                    fmt::sig_trim(row.low, 5),
+                    fmt::sig_trim(row.high, 5)
+                )
+                .into(),
+                Cell::check(r.low.answer.clone(), !r.low.flips),
+                Cell::check(r.high.answer.clone(), !r.high.flips),
+                match (row.flips_at, &r.flips_to) {
                     (Some(v), Some(to)) => format!("{} (to {to})", fmt::sig_trim(v, 5)).into(),
                     (Some(v), None) => fmt::sig_trim(v, 5).into(),
                     _ => "—".to_owned().into(),
                 },
-                r.source.clone().into(),
+                row.source.clone().into(),
             ]
         })
         .collect();
@@ -197,7 +201,8 @@ pub(super) fn sensitivity_section(input: &ReportInput, plots: &[PlotOutcome]) ->
 
 pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Block {
     let mut blocks = Vec::new();
-    let Some(first) = input.scatter.first() else {
+    let scatter = crate::analyses::scatter(&input.summary);
+    let Some(first) = scatter.first() else {
         blocks.push(Block::Para(vec![t(
             "Not run (uncertainty.scatter_builds = 0 or no recommendation).",
         )]));
@@ -215,10 +220,10 @@ pub(super) fn scatter_section(input: &ReportInput, plots: &[PlotOutcome]) -> Blo
     }
     blocks.extend(scatter_effect_blocks(input));
     let mut rows = Vec::new();
-    for s in &input.scatter {
+    for s in &scatter {
         for o in &s.objectives {
             rows.push(vec![
-                s.design.clone().into(),
+                s.design.to_owned().into(),
                 s.builds.to_string().into(),
                 fmt::pct(s.pass_share).into(),
                 format!("{} [{}]", o.name, o.unit).into(),

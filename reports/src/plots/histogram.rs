@@ -1,12 +1,14 @@
 //! The manufacturing-scatter histogram: the first objective over the scattered builds of the
-//! recommended design and the runner-up, with their 5th, 50th and 95th percentiles.
+//! recommended design and the runner-up, with their 5th, 50th and 95th percentiles; read
+//! from the summary's scatter ([`crate::analyses::scatter`]).
 
 use super::*;
+use crate::analyses::DesignBuilds;
 
 pub(super) fn scatter_plot(input: &ReportInput) -> PlotOutcome {
     let title = "Manufacturing scatter: Monte Carlo builds".to_owned();
-    let (name, unit) = input
-        .scatter
+    let scatter = crate::analyses::scatter(&input.summary);
+    let (name, unit) = scatter
         .first()
         .and_then(|s| s.objectives.first())
         .map(|o| (o.name.clone(), o.unit.clone()))
@@ -16,8 +18,7 @@ pub(super) fn scatter_plot(input: &ReportInput) -> PlotOutcome {
          long sprag's wedge difference Δ drawn uniformly within ±{} mm of its nominal value. \
          Dashed lines: each design's nominal value (no scatter). Legend: share of the builds \
          that pass every constraint.",
-        input
-            .scatter
+        scatter
             .first()
             .map_or_else(|| "?".to_owned(), |s| crate::fmt::sig(s.tolerance_mm))
     );
@@ -26,23 +27,21 @@ pub(super) fn scatter_plot(input: &ReportInput) -> PlotOutcome {
         html_id: "scatter-plot",
         title: title.clone(),
         caption,
-        rendered: draw_scatter(input, &title),
+        rendered: draw_scatter(&scatter, &title),
     }
 }
 
-fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
-    let sets: Vec<(String, Vec<f64>, f64)> = input
-        .scatter
+fn draw_scatter(scatter: &[DesignBuilds<'_>], title: &str) -> Result<String, String> {
+    let sets: Vec<(String, Vec<f64>, f64)> = scatter
         .iter()
         .filter_map(|s| {
             let o = s.objectives.first()?;
             let v: Vec<f64> = o.values.iter().copied().filter(|x| x.is_finite()).collect();
-            (!v.is_empty()).then(|| (s.design.clone(), v, s.pass_share))
+            (!v.is_empty()).then(|| (s.design.to_owned(), v, s.pass_share))
         })
         .collect();
     // Each design's nominal (unscattered) value, marked by a dashed line.
-    let nominals: Vec<Option<f64>> = input
-        .scatter
+    let nominals: Vec<Option<f64>> = scatter
         .iter()
         .filter(|s| {
             s.objectives
@@ -54,8 +53,7 @@ fn draw_scatter(input: &ReportInput, title: &str) -> Result<String, String> {
     if sets.is_empty() {
         return Err("no manufacturing-scatter build produced an objective value".into());
     }
-    let unit = input
-        .scatter
+    let unit = scatter
         .first()
         .and_then(|s| s.objectives.first())
         .map(|o| format!("{} [{}]", o.name, o.unit))

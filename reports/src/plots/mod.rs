@@ -14,7 +14,8 @@
 //! This module holds what every plot shares (sizes, palette, bounds, ticks, decimation, the
 //! legend corner, the chart frame); each plot is a submodule: [`pareto`], [`traces`] (ring
 //! speeds and acceleration), [`forces`] (per-sprag forces), [`liftoff`], [`tornado`]
-//! (sensitivity) and [`histogram`] (manufacturing scatter).
+//! (sensitivity) and [`histogram`] (manufacturing scatter), the last two read from the
+//! summary's analyses ([`crate::analyses`]).
 
 use std::error::Error;
 use std::ops::Range;
@@ -397,8 +398,8 @@ mod tests {
         input.recommended = None;
         input.traces.clear();
         input.statics.clear();
-        input.sensitivity.clear();
-        input.scatter.clear();
+        input.summary.sensitivity.clear();
+        input.summary.scatter = None;
         for p in render_all(&input) {
             let reason = p.rendered.expect_err(p.file_name);
             assert!(!reason.is_empty());
@@ -513,21 +514,22 @@ mod tests {
         }
         input.baseline = None;
         input.recommended = None;
-        for s in &mut input.scatter {
-            for o in &mut s.objectives {
-                o.values.iter_mut().for_each(|v| *v = f64::NAN);
+        let scatter = input.summary.scatter.as_mut().unwrap();
+        for s in std::iter::once(&mut scatter.recommended).chain(scatter.runner_up.as_mut()) {
+            for o in s.objectives.values_mut() {
+                o.build_values.iter_mut().for_each(|v| *v = f64::NAN);
             }
         }
         // Without a sensitivity analysis there is no tornado chart.
-        input.sensitivity.clear();
+        input.summary.sensitivity.clear();
         for p in render_all(&input) {
             assert!(p.rendered.is_err(), "{} should be skipped", p.file_name);
         }
         // With one whose changes are all NaN, the chart still shows the flips.
         let mut input = ReportInput::example();
-        for r in &mut input.sensitivity {
-            r.objective_change_low_percent = f64::NAN;
-            r.objective_change_high_percent = f64::NAN;
+        for r in &mut input.summary.sensitivity {
+            r.objectives_at_low = None;
+            r.objectives_at_high = None;
         }
         assert!(tornado_plot(&input).rendered.is_ok());
     }

@@ -1,20 +1,23 @@
 //! The sensitivity tornado: the recommended design's change in the first objective at both
-//! ends of every assumption's range, ends with another recommendation marked.
+//! ends of every assumption's range, ends with another recommendation marked; read from the
+//! summary's sensitivity rows ([`crate::analyses::sensitivity`]).
 
 use super::*;
+use crate::analyses::SensitivityView;
 
 pub(super) fn tornado_plot(input: &ReportInput) -> PlotOutcome {
     let title = "Sensitivity of the recommendation to each assumption".to_owned();
+    let objective = crate::analyses::sensitivity_objective(&input.summary);
     let caption = format!(
         "One assumption at a time at the low and high end of its stated range, the others \
          nominal: change (%) of the recommended design's {} (sky blue: low end, orange: high \
          end; an end where the rule recommends another design is drawn in vermillion and \
          labelled with that design). Rows ordered by the largest change; a row without a bar \
          is one where the recommended design was not simulated (screened out) at that end.",
-        if input.sensitivity_objective.is_empty() {
+        if objective.is_empty() {
             "first objective"
         } else {
-            &input.sensitivity_objective
+            &objective
         }
     );
     PlotOutcome {
@@ -27,19 +30,19 @@ pub(super) fn tornado_plot(input: &ReportInput) -> PlotOutcome {
 }
 
 fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
-    if input.sensitivity.is_empty() {
+    let mut rows = crate::analyses::sensitivity(&input.summary);
+    if rows.is_empty() {
         return Err("no sensitivity analysis was run".into());
     }
-    let mut rows: Vec<&crate::input::SensitivityRow> = input.sensitivity.iter().collect();
-    let width = |r: &crate::input::SensitivityRow| {
+    let width = |r: &SensitivityView<'_>| {
         [
-            r.objective_change_low_percent,
-            r.objective_change_high_percent,
+            r.low.objective_change_percent,
+            r.high.objective_change_percent,
         ]
         .iter()
         .filter(|v| v.is_finite())
         .fold(0.0f64, |m, v| m.max(v.abs()))
-            + if r.flips_low || r.flips_high {
+            + if r.low.flips || r.high.flips {
                 1e6
             } else {
                 0.0
@@ -51,8 +54,8 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
     xb.add(0.0);
     for r in &rows {
         for v in [
-            r.objective_change_low_percent,
-            r.objective_change_high_percent,
+            r.low.objective_change_percent,
+            r.high.objective_change_percent,
         ] {
             if v.is_finite() {
                 xb.add(v);
@@ -73,9 +76,14 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
     let names: Vec<String> = rows
         .iter()
         .map(|r| {
-            let short = r.parameter.rsplit('.').next().unwrap_or(&r.parameter);
-            match r.flips_at {
-                Some(f) => format!("{short} (flips at {} {})", crate::fmt::sig(f), r.unit),
+            let short = r
+                .row
+                .parameter
+                .rsplit('.')
+                .next()
+                .unwrap_or(&r.row.parameter);
+            match r.row.flips_at {
+                Some(f) => format!("{short} (flips at {} {})", crate::fmt::sig(f), r.row.unit),
                 None => short.to_string(),
             }
         })
@@ -116,22 +124,8 @@ fn draw_tornado(input: &ReportInput, title: &str) -> Result<String, String> {
         )))?;
         for (i, r) in rows.iter().enumerate() {
             let y = i as f64;
-            for (value, flips, answer, colour, dy) in [
-                (
-                    r.objective_change_low_percent,
-                    r.flips_low,
-                    &r.recommended_at_low,
-                    SKY,
-                    -0.17,
-                ),
-                (
-                    r.objective_change_high_percent,
-                    r.flips_high,
-                    &r.recommended_at_high,
-                    ORANGE,
-                    0.17,
-                ),
-            ] {
+            for (end, colour, dy) in [(&r.low, SKY, -0.17), (&r.high, ORANGE, 0.17)] {
+                let (value, flips, answer) = (end.objective_change_percent, end.flips, &end.answer);
                 let fill = if flips { VERMILLION } else { colour };
                 let v = if value.is_finite() { value } else { 0.0 };
                 chart.draw_series(std::iter::once(Rectangle::new(

@@ -1,6 +1,6 @@
 //! The report: its input (plain data for `reports`: tables of the evaluations and the statics,
-//! traces, the calibration, the recommendation and the analyses), the files it writes, and
-//! the job's answer ([`JobReport`]).
+//! traces, the calibration and the recommendation, with the summary, from which the report
+//! reads the analyses), the files it writes, and the job's answer ([`JobReport`]).
 
 use std::path::PathBuf;
 
@@ -14,7 +14,7 @@ use super::Results;
 use super::convert::{margins, objective_residual_max, objectives_of, run_summary, slots_text};
 use super::recommendation::recommend;
 use super::summary::summary;
-use super::text::{answer_short, constraint_label, metric_label, rule_text, share};
+use super::text::{constraint_label, metric_label, rule_text};
 use crate::shared::statics::{StaticsReport, TypeStaticsRow};
 use crate::{Error, Result};
 
@@ -318,13 +318,10 @@ fn report_input(
     let (problem, study, rule, seed) = (job.problem, job.study, job.rule, job.seed);
     let outcome = r.outcome;
     let choice = &r.choice;
-    let (names, baseline_design, chosen_idx) =
-        (&choice.names, &choice.baseline_design, choice.chosen_idx);
+    let (baseline_design, chosen_idx) = (&choice.baseline_design, choice.chosen_idx);
     let base_o = choice
         .baseline_idx
         .map(|i| &outcome.records[i].record.outcome);
-    let a = &r.analyses;
-    let scatter = &a.scatter;
     let calibration = &r.calibration;
     let statics_v = crate::shared::statics::statics_report(&problem.setup)?;
     let statics = statics_v.types.clone();
@@ -362,88 +359,12 @@ fn report_input(
         }),
         traces,
         reference,
-        sensitivity: sensitivity_rows(r),
-        sensitivity_objective: names.first().map(|n| metric_label(n)).unwrap_or_default(),
-        scatter: scatter
-            .iter()
-            .map(|r| ri::ScatterSummary {
-                design: problem.short_spec(&r.design),
-                builds: r.builds as u32,
-                pass_share: share(r.passed, r.builds),
-                tolerance_mm: study.uncertainty.scatter_tolerance_m * 1e3,
-                // In the study's objective order (the histogram shows the first).
-                objectives: names
-                    .iter()
-                    .filter_map(|n| Some((n, r.objectives.get(n)?)))
-                    .map(|(n, v)| ri::ScatterObjective {
-                        name: metric_label(n),
-                        unit: reports::labels::unit_of_key(n),
-                        p5: crate::decision::percentile(v, 0.05),
-                        p50: crate::decision::percentile(v, 0.5),
-                        p95: crate::decision::percentile(v, 0.95),
-                        values: v.clone(),
-                        key: n.clone(),
-                        nominal: outcome
-                            .records
-                            .iter()
-                            .find(|rec| rec.record.design == r.design)
-                            .and_then(|rec| rec.record.outcome.metrics.get(n).copied()),
-                    })
-                    .collect(),
-                failures: r
-                    .failures
-                    .iter()
-                    .map(|(k, n)| format!("{}: {n}", constraint_label(k)))
-                    .collect(),
-            })
-            .collect(),
         liftoff_tests: liftoff_tests(r),
         study_designs: study_designs(r),
         decision: decision_basis(r),
         strength,
         summary,
     })
-}
-
-/// The report's sensitivity rows: each input's answers at both ends and the change of the
-/// recommended design's first objective there, %.
-fn sensitivity_rows(r: &Results<'_>) -> Vec<ri::SensitivityRow> {
-    let problem = r.job.problem;
-    let outcome = r.outcome;
-    let chosen_idx = r.choice.chosen_idx;
-    let (sensitivity, nominal_design) = (&r.analyses.sensitivity, &r.analyses.nominal_design);
-    sensitivity
-        .iter()
-        .map(|row| {
-            let nominal_obj = chosen_idx
-                .and_then(|ci| outcome.records[ci].record.outcome.objectives.as_ref())
-                .and_then(|v| v.first().copied());
-            let change = |a: &crate::decision::Answered| match (
-                a.nominal_objectives.as_ref().and_then(|v| v.first()),
-                nominal_obj,
-            ) {
-                (Some(x), Some(y)) => 100.0 * (x / y - 1.0),
-                _ => f64::NAN,
-            };
-            let nominal_answer = nominal_design.clone().map(crate::decision::Answer::Design);
-            ri::SensitivityRow {
-                parameter: row.input.key.clone(),
-                unit: row.input.unit.clone(),
-                source: row.input.source.clone(),
-                nominal: row.input.nominal,
-                low: row.input.low,
-                high: row.input.high,
-                recommended_at_low: answer_short(problem, &row.at_low.answer),
-                recommended_at_high: answer_short(problem, &row.at_high.answer),
-                flips_low: Some(&row.at_low.answer) != nominal_answer.as_ref(),
-                flips_high: Some(&row.at_high.answer) != nominal_answer.as_ref(),
-                flips_at: row.flips_at().map(|(v, _)| v),
-                flips_to: row.flips_at().map(|(_, a)| answer_short(problem, a)),
-                objective_change_low_percent: change(&row.at_low),
-                objective_change_high_percent: change(&row.at_high),
-            }
-        })
-        .collect()
 }
 
 /// The report's time history of one run (`None` without a recorded trace).
