@@ -41,6 +41,7 @@
 
 #![warn(missing_docs)]
 
+mod analyses;
 pub mod assess;
 pub mod atomic;
 pub mod content;
@@ -50,6 +51,7 @@ mod error;
 mod example;
 pub mod fmt;
 pub mod input;
+pub mod labels;
 pub mod output;
 pub mod plots;
 #[cfg(feature = "test-support")]
