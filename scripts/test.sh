@@ -2,8 +2,8 @@
 # The test suite on any Debian-like machine, fresh or not: installs what the tests need and is
 # missing (Chromium, for the render tests of the HTML report), then runs the workspace's
 # tests in release (the physics is slow in debug), then the Python package's: its wheel built
-# by maturin from the same release target directory (so only pyo3 and python/ itself are
-# compiled again), installed into a venv under the target directory (with maturin, pytest, pandas,
+# by maturin from the same release target directory (meant to reuse the test build; see below),
+# installed into a venv under the target directory (with maturin, pytest, pandas,
 # polars, pymoo and dask from PyPI, the first time), and python/tests run with pytest against the `optimize`
 # binary just built. Extra arguments go to `cargo test` (e.g. `bash scripts/test.sh -j 1`, or
 # `-- --skip render`). `.ci/run` calls this script. PYTHON_TESTS=0 skips the Python part (said loudly).
@@ -37,8 +37,10 @@ fi
 cargo test --release --workspace "$@"
 
 # The Python part runs by default (CI included); PYTHON_TESTS=0 skips it, loudly. The wheel's
-# build reuses the test build's artifacts (scripts/check_python_features.sh keeps the features
-# equal), so only pyo3 and python/ are compiled again: under a minute on two cores.
+# build is meant to reuse the test build's artifacts (scripts/check_python_features.sh keeps the
+# features equal), but on a fresh clone it does not yet: there it compiled polars-core and what
+# depends on it again (333 s for the package on two cores, against 60-84 s on a target folder
+# that already held the wheel's own variants). The cause is not found yet.
 if [ "${PYTHON_TESTS:-1}" = "0" ]; then
   echo "scripts/test.sh: SKIPPED the Python package's tests (python/tests) because PYTHON_TESTS=0: they did not run" >&2
   exit 0
