@@ -374,6 +374,12 @@ pub fn evaluate_lines(stdout: &str) -> Vec<workflow::single::EvaluateLine> {
         .collect()
 }
 
+/// An evaluate answer's metrics and margins as JSON, for comparing two answers (a NaN margin
+/// is `null` there, so it compares equal to itself).
+pub fn answer_numbers(a: &workflow::single::EvaluateAnswer) -> serde_json::Value {
+    serde_json::json!({ "metrics": a.metrics, "margins": a.margins })
+}
+
 /// Runs the main job on `study` writing to `dir/<tag>` with cache `cache`; returns the run and
 /// its output folder.
 pub fn main_job(

@@ -71,20 +71,24 @@ impl Session {
         stdin.flush().unwrap();
     }
 
+    /// The next output line, as printed.
+    fn next_line(&self, what: &str) -> String {
+        self.lines
+            .recv_timeout(ANSWER_TIMEOUT)
+            .unwrap_or_else(|_| panic!("no answer to {what} while stdin is open: not streaming"))
+    }
+
     /// The next output line as the JSON object it is (for the keys a user's script sees).
     fn raw(&self, what: &str) -> serde_json::Map<String, serde_json::Value> {
-        let line = self
-            .lines
-            .recv_timeout(ANSWER_TIMEOUT)
-            .unwrap_or_else(|_| panic!("no answer to {what} while stdin is open: not streaming"));
+        let line = self.next_line(what);
         serde_json::from_str(&line).unwrap_or_else(|e| panic!("JSON object ({e}): {line}"))
     }
 
     /// The next output line, typed.
     fn line(&self, what: &str) -> EvaluateLine {
-        let raw = serde_json::Value::Object(self.raw(what));
-        serde_json::from_value(raw.clone())
-            .unwrap_or_else(|e| panic!("{what}: not an answer or an error line ({e}): {raw}"))
+        let line = self.next_line(what);
+        serde_json::from_str(&line)
+            .unwrap_or_else(|e| panic!("{what}: not an answer or an error line ({e}): {line}"))
     }
 
     /// The next output line, which must answer a design.
@@ -124,11 +128,6 @@ impl Session {
     }
 }
 
-/// An answer's metrics as JSON (a NaN compares equal to itself there).
-fn metrics(a: &EvaluateAnswer) -> serde_json::Value {
-    serde_json::json!(a.metrics)
-}
-
 #[test]
 fn evaluate_answers_each_line_before_stdin_closes() {
     let dir = work_dir("evaluate_stream");
@@ -143,7 +142,7 @@ fn evaluate_answers_each_line_before_stdin_closes() {
     let again = s.answer("the second line");
     assert_eq!(again.design, "6E");
     assert_eq!(again.source, Source::Cache);
-    assert_eq!(metrics(&again), metrics(&first));
+    assert_eq!(answer_numbers(&again), answer_numbers(&first));
     // A bad line is answered at once, with its line number.
     s.send("{\"design\": \"7Q\"}\n");
     assert_eq!(s.error("a bad line").line, 3);
@@ -159,7 +158,7 @@ fn evaluate_answers_each_line_before_stdin_closes() {
     let got: Vec<EvaluateAnswer> = (0..3).map(|i| b.answer(&format!("batch {i}"))).collect();
     let designs: Vec<&str> = got.iter().map(|a| a.design.as_str()).collect();
     assert_eq!(designs, ["6E", "3E", "baseline"], "answers in input order");
-    assert_eq!(metrics(&got[0]), metrics(&first));
+    assert_eq!(answer_numbers(&got[0]), answer_numbers(&first));
     b.send("9E\n");
     b.silent("1 of 3");
     b.send("\n");
@@ -264,7 +263,7 @@ fn evaluate_warns_about_a_corrupt_cache_entry() {
     let again = s.answer("6E over a corrupt entry");
     let stderr = s.close();
     assert_eq!(again.source, Source::Simulated, "recomputed");
-    assert_eq!(metrics(&again), metrics(&first));
+    assert_eq!(answer_numbers(&again), answer_numbers(&first));
     let name = entries[0]
         .file_name()
         .unwrap()
@@ -290,7 +289,7 @@ fn evaluate_simulates_a_design_repeated_in_a_batch_once() {
     let stderr = b.close();
     assert_eq!((first.line, second.line), (1, 2));
     assert_eq!(first.design, second.design);
-    assert_eq!(metrics(&first), metrics(&second));
+    assert_eq!(answer_numbers(&first), answer_numbers(&second));
     assert!(
         stderr.contains("evaluate: 1 simulated, 0 from the cache"),
         "simulated once:\n{stderr}"

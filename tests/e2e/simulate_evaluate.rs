@@ -227,11 +227,6 @@ fn answer(line: &EvaluateLine) -> &EvaluateAnswer {
     }
 }
 
-/// Metrics and margins as JSON (a NaN margin compares equal to itself there).
-fn numbers(a: &EvaluateAnswer) -> serde_json::Value {
-    serde_json::json!({ "metrics": a.metrics, "margins": a.margins })
-}
-
 #[test]
 fn evaluate_answers_json_lines_through_the_cache() {
     let dir = work_dir("evaluate");
@@ -267,7 +262,7 @@ fn evaluate_answers_json_lines_through_the_cache() {
         } else {
             assert_eq!(b.source, a.source, "{}", b.design);
         }
-        assert_eq!(numbers(a), numbers(b), "{}", b.design);
+        assert_eq!(answer_numbers(a), answer_numbers(b), "{}", b.design);
     }
 
     // A bad line is answered in place with its line number; the others still run.
