@@ -10,8 +10,11 @@ cd "$(dirname "$0")/.."
 python_side=$(mktemp)
 workspace_side=$(mktemp)
 trap 'rm -f "$python_side" "$workspace_side"' EXIT
-cargo tree -q -e features --prefix none -f '{p}|{f}' -p sprag-python >"$python_side"
-cargo tree -q -e features --prefix none -f '{p}|{f}' --workspace >"$workspace_side"
+# Target-side edges only: a build script's copy of a crate is a unit of its own (compiled at the
+# build-override opt-level), so its features say nothing about the shared artifacts, and folding
+# them in hid python/Cargo.toml's sharing lines sitting under [build-dependencies].
+cargo tree -q -e normal,features --prefix none -f '{p}|{f}' -p sprag-python >"$python_side"
+cargo tree -q -e normal,dev,features --prefix none -f '{p}|{f}' --workspace >"$workspace_side"
 python3 - "$python_side" "$workspace_side" <<'PY'
 import re, sys
 

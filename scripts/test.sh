@@ -37,10 +37,10 @@ fi
 cargo test --release --workspace "$@"
 
 # The Python part runs by default (CI included); PYTHON_TESTS=0 skips it, loudly. The wheel's
-# build is meant to reuse the test build's artifacts (scripts/check_python_features.sh keeps the
-# features equal), but on a fresh clone it does not yet: there it compiled polars-core and what
-# depends on it again (333 s for the package on two cores, against 60-84 s on a target folder
-# that already held the wheel's own variants). The cause is not found yet.
+# build reuses the test build's artifacts (scripts/check_python_features.sh keeps the features
+# equal); only the extension module itself is compiled again. Until 2026-12-24 the sharing lines
+# of python/Cargo.toml sat under [build-dependencies], and on a fresh clone the wheel compiled
+# polars and what depends on it a second time (333 s for the package on two cores).
 if [ "${PYTHON_TESTS:-1}" = "0" ]; then
   echo "scripts/test.sh: SKIPPED the Python package's tests (python/tests) because PYTHON_TESTS=0: they did not run" >&2
   exit 0
