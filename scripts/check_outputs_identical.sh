@@ -29,6 +29,16 @@ IGNORED=(
   'summary.json:.scatter.runner_up.nominal'
   'summary.json:.scatter.objectives[]?.build_values'
   'summary.json:.scatter.runner_up.objectives[]?.build_values'
+  # Issue 25 item 1 (typed answers): a sensitivity row's answers were a SPEC string
+  # (recommended_at_*) or a note string (note_at_*, "no valid clutch (…)"), and flips_to a
+  # string; they are now tagged objects (answer_at_low, answer_at_high, flips_to).
+  'summary.json:.sensitivity[]?.recommended_at_low'
+  'summary.json:.sensitivity[]?.recommended_at_high'
+  'summary.json:.sensitivity[]?.note_at_low'
+  'summary.json:.sensitivity[]?.note_at_high'
+  'summary.json:.sensitivity[]?.answer_at_low'
+  'summary.json:.sensitivity[]?.answer_at_high'
+  'summary.json:.sensitivity[]?.flips_to'
 )
 
 study=studies/slow_connect.toml

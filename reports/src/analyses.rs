@@ -10,11 +10,7 @@
 //! [`crate::input`].
 
 use crate::labels::{constraint_label, metric_label, unit_of_key};
-use crate::schema::{ScatterEntry, Sensitivity, Summary};
-
-/// The summary's word for inputs the model cannot build a clutch from; its notes add the
-/// reason in parentheses, which table cells and plot labels leave out.
-const NO_VALID_CLUTCH: &str = "no valid clutch";
+use crate::schema::{Answer, ScatterEntry, Sensitivity, Summary};
 
 /// One end of a sensitivity input's range, as the report shows it.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,22 +37,6 @@ pub(crate) struct SensitivityView<'a> {
     pub flips_to: Option<String>,
 }
 
-/// An answer of the analyses as a table cell or plot label: the text without the reason a
-/// "no valid clutch (…)" note gives in parentheses.
-fn short_answer(text: &str) -> String {
-    match text.strip_prefix(NO_VALID_CLUTCH) {
-        Some(reason) if reason.starts_with(" (") => NO_VALID_CLUTCH.to_owned(),
-        _ => text.to_owned(),
-    }
-}
-
-/// The answer at one end: its design's SPEC, else the note saying why there is none.
-fn end_answer(design: Option<&str>, note: Option<&str>) -> String {
-    design
-        .or(note)
-        .map_or_else(|| crate::fmt::NA.to_owned(), short_answer)
-}
-
 /// The sensitivity rows in the summary's order (empty: the analysis was not run).
 pub(crate) fn sensitivity(summary: &Summary) -> Vec<SensitivityView<'_>> {
     let recommended = summary.recommended.as_ref();
@@ -66,10 +46,10 @@ pub(crate) fn sensitivity(summary: &Summary) -> Vec<SensitivityView<'_>> {
     let nominal_objective = recommended
         .zip(summary.objectives.first())
         .and_then(|(r, key)| r.objectives.value(key));
-    let end = |design: &Option<String>, note: &Option<String>, objectives: &Option<Vec<f64>>| {
-        let design = design.as_deref();
+    let end = |answer: &Answer, objectives: &Option<Vec<f64>>| {
+        let design = answer.design();
         SensitivityEnd {
-            answer: end_answer(design, note.as_deref()),
+            answer: answer.short(),
             // An end without a design, or any end when there is no nominal recommendation,
             // gives another answer.
             flips: design.is_none() || design != nominal_design,
@@ -87,17 +67,9 @@ pub(crate) fn sensitivity(summary: &Summary) -> Vec<SensitivityView<'_>> {
         .iter()
         .map(|row| SensitivityView {
             row,
-            low: end(
-                &row.recommended_at_low,
-                &row.note_at_low,
-                &row.objectives_at_low,
-            ),
-            high: end(
-                &row.recommended_at_high,
-                &row.note_at_high,
-                &row.objectives_at_high,
-            ),
-            flips_to: row.flips_to.as_deref().map(short_answer),
+            low: end(&row.answer_at_low, &row.objectives_at_low),
+            high: end(&row.answer_at_high, &row.objectives_at_high),
+            flips_to: row.flips_to.as_ref().map(Answer::short),
         })
         .collect()
 }
@@ -206,9 +178,11 @@ mod tests {
     fn answers_are_short_and_flips_are_read_against_the_recommendation() {
         let mut summary = ReportInput::example().summary;
         let row = &mut summary.sensitivity[0];
-        row.recommended_at_high = None;
-        row.note_at_high = Some("no valid clutch (no installed gap)".into());
-        row.flips_to = Some("no valid clutch (no installed gap)".into());
+        let no_clutch = Answer::NoValidClutch {
+            reason: "no installed gap".into(),
+        };
+        row.answer_at_high = no_clutch.clone();
+        row.flips_to = Some(no_clutch);
         let rows = sensitivity(&summary);
         let r = &rows[0];
         assert_eq!((r.low.answer.as_str(), r.low.flips), ("9E", true));

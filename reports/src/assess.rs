@@ -21,17 +21,6 @@ pub fn objective_value(o: &Objectives, key: &str) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
-/// An objective key in words ("peak outer-ring acceleration"; another key with its
-/// underscores as spaces).
-pub fn objective_words(key: &str) -> String {
-    match key {
-        "peak_accel_rad_s2" => "peak outer-ring acceleration".into(),
-        "engagement_time_s" => "engagement time".into(),
-        "response_time_s" => "response time".into(),
-        other => other.replace('_', " "),
-    }
-}
-
 /// The feasible designs whose every objective lies within a relative resolution of the
 /// recommendation's.
 #[derive(Debug, Clone, PartialEq)]
@@ -189,8 +178,7 @@ pub fn scatter_effect(input: &ReportInput) -> Option<ScatterEffect> {
     let pick_o = ranking_objective(pick_s, key)?;
     let pick = design_scatter(pick_s, pick_o, tol);
     let runner_up = input
-        .runner_up
-        .as_deref()
+        .runner_up()
         .and_then(|ru| scatter.iter().find(|s| s.design == ru))
         .and_then(|s| Some(design_scatter(s, ranking_objective(s, key)?, tol)));
     let pick_survives = runner_up.as_ref().and_then(|ru| {

@@ -207,7 +207,6 @@ impl ReportInput {
             pareto,
             baseline: Some(baseline),
             recommended: Some(recommended),
-            runner_up: Some("9E".into()),
             recommendation: recommendation(&rec_row, &rec_obj),
             traces,
             reference: reference(),
@@ -617,6 +616,9 @@ fn reference() -> Vec<ReferenceComparison> {
 /// The one-at-a-time sensitivity of 6E (objectives `rec`): the Hertz limit flips it to 9E at
 /// its low end, the load torque moves its peak acceleration by about ±3 %.
 fn sensitivity(rec: &Objectives) -> Vec<s::Sensitivity> {
+    let design = |spec: &str| s::Answer::Design {
+        design: spec.into(),
+    };
     let at = |peak_factor: f64| {
         Some(vec![
             rec.peak_accel_rad_s2 * peak_factor,
@@ -633,12 +635,10 @@ fn sensitivity(rec: &Objectives) -> Vec<s::Sensitivity> {
             high: 4600.0,
             source: "4200 nominal, 4600 maximum".into(),
             calibrated: false,
-            recommended_at_low: Some("9E".into()),
-            recommended_at_high: Some("6E".into()),
-            note_at_low: None,
-            note_at_high: None,
+            answer_at_low: design("9E"),
+            answer_at_high: design("6E"),
             flips_at: Some(4410.0),
-            flips_to: Some("9E".into()),
+            flips_to: Some(design("9E")),
             objectives_at_low: at(1.0),
             objectives_at_high: at(1.0),
         },
@@ -650,10 +650,8 @@ fn sensitivity(rec: &Objectives) -> Vec<s::Sensitivity> {
             high: 17.4,
             source: "calibrated; ±10 %".into(),
             calibrated: true,
-            recommended_at_low: Some("6E".into()),
-            recommended_at_high: Some("6E".into()),
-            note_at_low: None,
-            note_at_high: None,
+            answer_at_low: design("6E"),
+            answer_at_high: design("6E"),
             flips_at: None,
             flips_to: None,
             objectives_at_low: at(0.969),

@@ -37,8 +37,6 @@ pub struct ReportInput {
     pub baseline: Option<RunSummary>,
     /// Metrics of the recommended design, if the rule picked one.
     pub recommended: Option<RunSummary>,
-    /// SPEC of the design the rule would pick next (second best under the rule).
-    pub runner_up: Option<String>,
     /// The recommendation: what was chosen and why.
     pub recommendation: Option<Recommendation>,
     /// Time histories of engagement runs (typically the baseline and the recommended
@@ -433,6 +431,12 @@ impl ReportInput {
             .as_ref()
             .map(|r| r.design.as_str())
             .or(self.recommended.as_ref().map(|r| r.design.as_str()))
+    }
+
+    /// The short SPEC of the runner-up, the rule's pick among the feasible designs of another
+    /// sprag type or count (from [`ReportInput::summary`]).
+    pub fn runner_up(&self) -> Option<&str> {
+        self.summary.recommended.as_ref()?.runner_up.as_deref()
     }
 
     /// The trace of the recommended design, if there is one.

@@ -280,7 +280,7 @@ fn missing_data_skips_plots_and_says_so() {
     input.baseline = None;
     input.recommended = None;
     input.recommendation = None;
-    input.runner_up = None;
+    input.summary.recommended = None;
     input.traces.clear();
     input.statics.clear();
     input.reference.clear();

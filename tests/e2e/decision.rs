@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use reports::schema::Summary;
+use reports::schema::{Answer, Summary};
 
 use crate::common::*;
 
@@ -89,9 +89,9 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     assert_eq!(row.parameter, "constraints.required_engagement_torque_n_m");
     assert_eq!(row.unit, "N·m");
     assert_eq!(row.nominal, nominal);
-    assert_eq!(row.recommended_at_low.as_deref(), Some(rec.as_str()));
+    assert_eq!(row.answer_at_low.design(), Some(rec.as_str()));
     assert_ne!(
-        row.recommended_at_high.as_deref(),
+        row.answer_at_high.design(),
         Some(rec.as_str()),
         "no clutch carries {high} N·m the same way: {row:#?}"
     );
@@ -115,10 +115,10 @@ fn an_assumption_that_flips_the_answer_is_named_with_its_flip_value() {
     };
     assert_eq!(at(flip - half, "inside").as_deref(), Some(rec.as_str()));
     let beyond = at(flip + half, "beyond");
-    let flips_to = row.flips_to.as_deref().expect("flips_to");
+    let flips_to = row.flips_to.as_ref().expect("flips_to");
     match &beyond {
-        Some(d) => assert_eq!(flips_to, d),
-        None => assert_eq!(flips_to, "no feasible design"),
+        Some(d) => assert_eq!(flips_to.design(), Some(d.as_str()), "{flips_to:?}"),
+        None => assert_eq!(flips_to, &Answer::NoFeasibleDesign),
     }
 
     // Robustness: the torque drawn over the range; every sample accounted for.
@@ -190,8 +190,8 @@ fn an_assumption_that_changes_nothing_keeps_the_answer_in_every_sample() {
     assert_eq!(r.same_share, Some(1.0), "{r:#?}");
     assert!(r.alternatives.is_empty());
     let row = &s.sensitivity[0];
-    assert_eq!(row.recommended_at_low.as_deref(), Some(rec.as_str()));
-    assert_eq!(row.recommended_at_high.as_deref(), Some(rec.as_str()));
+    assert_eq!(row.answer_at_low.design(), Some(rec.as_str()));
+    assert_eq!(row.answer_at_high.design(), Some(rec.as_str()));
     assert!(row.flips_at.is_none(), "{row:#?}");
     let line = s
         .recommended

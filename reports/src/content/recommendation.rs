@@ -72,8 +72,8 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
                 .collect(),
         ));
     }
-    blocks.push(Block::Para(match &input.runner_up {
-        Some(r) => vec![strong("Runner-up: "), t(r.clone())],
+    blocks.push(Block::Para(match input.runner_up() {
+        Some(r) => vec![strong("Runner-up: "), t(r)],
         None => vec![
             strong("Runner-up: "),
             t("none (the front holds one design)."),

@@ -163,7 +163,7 @@ fn hypervolume_para(input: &ReportInput) -> Block {
                     units.join(" · "),
                     keys.len(),
                     keys.iter()
-                        .map(|k| crate::assess::objective_words(k))
+                        .map(|k| crate::labels::metric_label(k))
                         .collect::<Vec<_>>()
                         .join(", "),
                     refp.join(", ")
@@ -178,7 +178,7 @@ fn hypervolume_para(input: &ReportInput) -> Block {
 fn front_table(input: &ReportInput) -> Block {
     let ev = &input.evaluations;
     let rec = input.recommended_design();
-    let runner = input.runner_up.as_deref();
+    let runner = input.runner_up();
     let order = pareto_order(input);
     if order.is_empty() {
         return Block::Notice(vec![t(

@@ -86,7 +86,7 @@ fn strict_row(input: &ReportInput, rec: &str) -> Option<VerdictRow> {
                     Some(format!(
                         "{:+.2e} % in {}",
                         (*d)?,
-                        crate::assess::objective_words(k)
+                        crate::labels::metric_label(k)
                     ))
                 })
                 .collect();

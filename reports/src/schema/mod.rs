@@ -284,23 +284,69 @@ pub struct Sensitivity {
     pub source: String,
     /// A calibrated unknown (range = nominal ± spread) rather than an assumed input.
     pub calibrated: bool,
-    /// Recommendation at the low end, short SPEC (`None`: no design, see `note_at_low`).
-    pub recommended_at_low: Option<String>,
-    /// Recommendation at the high end, short SPEC (`None`: no design, see `note_at_high`).
-    pub recommended_at_high: Option<String>,
-    /// Why there is no design at the low end (`None`: there is one): `no feasible design`, or
-    /// `no valid clutch (…)` with the reason in parentheses.
-    pub note_at_low: Option<String>,
-    /// Why there is no design at the high end (`None`: there is one), worded as `note_at_low`.
-    pub note_at_high: Option<String>,
+    /// The rule's answer at the low end.
+    pub answer_at_low: Answer,
+    /// The rule's answer at the high end.
+    pub answer_at_high: Answer,
     /// The value nearest the nominal where the answer changes, in `unit` (`None`: none found).
     pub flips_at: Option<f64>,
-    /// The answer beyond `flips_at`: a short SPEC, or a note worded as `note_at_low`.
-    pub flips_to: Option<String>,
+    /// The answer beyond `flips_at` (`None`: no flip found).
+    pub flips_to: Option<Answer>,
     /// The nominal recommendation's objectives at the low end, in the study's order.
     pub objectives_at_low: Option<Vec<f64>>,
     /// The nominal recommendation's objectives at the high end, in the study's order.
     pub objectives_at_high: Option<Vec<f64>>,
+}
+
+/// An analysis' answer under one setting of its inputs (a sensitivity end, the answer beyond a
+/// flip): the rule's design, or why there is none. Written as an object tagged by `kind`:
+/// `{"kind": "design", "design": "6E"}`, `{"kind": "no_feasible_design"}` or
+/// `{"kind": "no_valid_clutch", "reason": "…"}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Answer {
+    /// The rule picks this design.
+    Design {
+        /// Short SPEC ("6E").
+        design: String,
+    },
+    /// The search found no feasible design.
+    NoFeasibleDesign,
+    /// The inputs describe no clutch (the search did not run).
+    NoValidClutch {
+        /// Why, as the model rejected the inputs.
+        reason: String,
+    },
+}
+
+impl Answer {
+    /// The design's short SPEC, if the answer is one.
+    pub fn design(&self) -> Option<&str> {
+        match self {
+            Answer::Design { design } => Some(design),
+            _ => None,
+        }
+    }
+
+    /// The answer as a table cell or plot label: the SPEC, "no feasible design" or "no valid
+    /// clutch" (the reason left out; [`Display`](std::fmt::Display) gives it).
+    pub fn short(&self) -> String {
+        match self {
+            Answer::Design { design } => design.clone(),
+            Answer::NoFeasibleDesign => "no feasible design".to_owned(),
+            Answer::NoValidClutch { .. } => "no valid clutch".to_owned(),
+        }
+    }
+}
+
+impl std::fmt::Display for Answer {
+    /// The answer in words, with the reason of a "no valid clutch".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Answer::NoValidClutch { reason } => write!(f, "no valid clutch ({reason})"),
+            other => f.write_str(&other.short()),
+        }
+    }
 }
 
 /// Manufacturing scatter of the recommendation, with the runner-up's.
@@ -501,12 +547,14 @@ mod tests {
                 high: 0.11,
                 source: "handbook".into(),
                 calibrated: false,
-                recommended_at_low: Some("9A".into()),
-                recommended_at_high: None,
-                note_at_low: None,
-                note_at_high: Some("no feasible design".into()),
+                answer_at_low: Answer::Design {
+                    design: "9A".into(),
+                },
+                answer_at_high: Answer::NoFeasibleDesign,
                 flips_at: Some(0.105),
-                flips_to: Some("no feasible design".into()),
+                flips_to: Some(Answer::NoValidClutch {
+                    reason: "no installed gap".into(),
+                }),
                 objectives_at_low: Some(vec![1.0, 2.0]),
                 objectives_at_high: None,
             }],
@@ -549,6 +597,16 @@ mod tests {
         assert!(v["recommended"]["objectives"]["max_speed_difference_rad_s"].is_null());
         assert_eq!(v["recommended"]["objectives"]["peak_accel_rad_s2"], 1401.0);
         assert!(v["recommended"]["margins"]["pce"].is_null());
+        assert_eq!(v["sensitivity"][0]["answer_at_low"]["kind"], "design");
+        assert_eq!(v["sensitivity"][0]["answer_at_low"]["design"], "9A");
+        assert_eq!(
+            v["sensitivity"][0]["answer_at_high"],
+            serde_json::json!({"kind": "no_feasible_design"})
+        );
+        assert_eq!(
+            v["sensitivity"][0]["flips_to"]["reason"],
+            "no installed gap"
+        );
         assert_eq!(v["scatter"]["design"], "9A");
         assert_eq!(v["scatter"]["runner_up"]["design"], "9B");
         assert_eq!(v["scatter"]["nominal"]["peak_accel_rad_s2"], 1400.5);

@@ -13,7 +13,7 @@ use super::Results;
 use super::convert::{objective_residual_max, run_summary};
 use super::summary::objectives;
 use super::text::{
-    answer_short, capitalise, constraint_label, decision_sentence, fmt_value, metric_label, pct,
+    answer, capitalise, constraint_label, decision_sentence, fmt_value, metric_label, pct,
     rule_text, share_text, value_text,
 };
 
@@ -23,10 +23,8 @@ pub(super) struct Recommended {
     pub why: Vec<String>,
     /// The recommended design's run summary for the report.
     pub summary: Option<ri::RunSummary>,
-    /// summary.json's `recommended` (`None` without a feasible design).
+    /// summary.json's `recommended` (`None` without a feasible design), the runner-up in it.
     pub entry: Option<summary_types::Recommended>,
-    /// The runner-up's short SPEC.
-    pub runner_up_spec: Option<String>,
 }
 
 /// The recommendation and its reasons.
@@ -137,7 +135,7 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
                 .map(|c| (c.name.clone(), finite(c.margin)))
                 .collect(),
             why: why.clone(),
-            runner_up: runner_up_spec.clone(),
+            runner_up: runner_up_spec,
             equivalents: equivalents.iter().map(|&i| spec_of(i)).collect(),
             on_strict_front: front_set.contains(&ci),
             strict_front_pick: strict_pick,
@@ -147,7 +145,6 @@ pub(super) fn recommend(r: &Results<'_>) -> Recommended {
         why,
         summary: rec_summary,
         entry,
-        runner_up_spec,
     }
 }
 
@@ -268,13 +265,13 @@ fn analysis_sentences(r: &Results<'_>, spec: &str, design: &Design, why: &mut Ve
                     row.input.key,
                     fmt_value(v),
                     row.input.unit,
-                    answer_short(problem, to)
+                    answer(problem, to).short()
                 ));
             }
             let ends: Vec<String> = [("low", &row.at_low), ("high", &row.at_high)]
                 .into_iter()
                 .filter(|(_, a)| Some(&a.answer) != nominal_answer.as_ref())
-                .map(|(end, a)| format!("{} at its {end} end", answer_short(problem, &a.answer)))
+                .map(|(end, a)| format!("{} at its {end} end", answer(problem, &a.answer).short()))
                 .collect();
             (!ends.is_empty()).then(|| format!("{}: {}", row.input.key, ends.join(", ")))
         })

@@ -328,7 +328,7 @@ fn report_input(
     let evaluations = evaluation_rows(r);
     let (traces, strength) = traces(r);
     let calibration_info = calibration_info(r);
-    let (why, rec_summary, runner_up_spec) = (rec.why, rec.summary, rec.runner_up_spec);
+    let (why, rec_summary) = (rec.why, rec.summary);
     let reference = reference_rows(study, base_o, &statics_v, calibration.as_ref());
     Ok(ri::ReportInput {
         study: ri::StudyInfo {
@@ -348,7 +348,6 @@ fn report_input(
         pareto: outcome.front.clone(),
         baseline: base_o.map(|b| run_summary(problem, baseline_design, b)),
         recommended: rec_summary,
-        runner_up: runner_up_spec,
         recommendation: chosen_idx.map(|ci| {
             let o = &outcome.records[ci].record.outcome;
             ri::Recommendation {

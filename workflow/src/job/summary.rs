@@ -11,8 +11,8 @@ use reports::schema::{
 };
 
 use super::Results;
-use super::text::{answer_spec, answer_text, share};
-use crate::decision::{Answer, Answered, RobustnessResult, ScatterResult, SensitivityRow};
+use super::text::{answer, share};
+use crate::decision::{RobustnessResult, ScatterResult, SensitivityRow};
 
 /// The values of the study's declared objectives `names` of an outcome, by name.
 pub(super) fn objectives(o: &Outcome, names: &[String]) -> s::Objectives {
@@ -142,10 +142,6 @@ fn robustness(r: &Results<'_>, rb: &RobustnessResult) -> Robustness {
 /// One row of summary.json's `sensitivity`.
 fn sensitivity(r: &Results<'_>, row: &SensitivityRow) -> Sensitivity {
     let problem = r.job.problem;
-    let note = |a: &Answered| match &a.answer {
-        Answer::Design(_) => None,
-        other => Some(answer_text(problem, other)),
-    };
     Sensitivity {
         parameter: row.input.key.clone(),
         unit: row.input.unit.clone(),
@@ -154,12 +150,10 @@ fn sensitivity(r: &Results<'_>, row: &SensitivityRow) -> Sensitivity {
         high: row.input.high,
         source: row.input.source.clone(),
         calibrated: row.input.calibrated,
-        recommended_at_low: answer_spec(problem, &row.at_low.answer),
-        recommended_at_high: answer_spec(problem, &row.at_high.answer),
-        note_at_low: note(&row.at_low),
-        note_at_high: note(&row.at_high),
+        answer_at_low: answer(problem, &row.at_low.answer),
+        answer_at_high: answer(problem, &row.at_high.answer),
         flips_at: row.flips_at().map(|(v, _)| v),
-        flips_to: row.flips_at().map(|(_, a)| answer_text(problem, a)),
+        flips_to: row.flips_at().map(|(_, a)| answer(problem, a)),
         objectives_at_low: row.at_low.nominal_objectives.clone(),
         objectives_at_high: row.at_high.nominal_objectives.clone(),
     }

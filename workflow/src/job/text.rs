@@ -164,28 +164,17 @@ pub(super) fn decision_sentence(d: &optimizer::rule::Decision, next: Option<&str
     }
 }
 
-/// The short SPEC of an analysis' answer when it is a design.
-pub(super) fn answer_spec(problem: &ClutchProblem, a: &Answer) -> Option<String> {
+/// An analysis' answer as summary.json and the report carry it (the design as a short SPEC);
+/// its [`short`](reports::schema::Answer::short) form words table cells and lists.
+pub(super) fn answer(problem: &ClutchProblem, a: &Answer) -> reports::schema::Answer {
     match a {
-        Answer::Design(d) => Some(problem.short_spec(d)),
-        _ => None,
-    }
-}
-
-/// An analysis' answer in words (the reason a draw is no valid clutch included).
-pub(super) fn answer_text(problem: &ClutchProblem, a: &Answer) -> String {
-    match a {
-        Answer::Design(d) => problem.short_spec(d),
-        Answer::NoFeasible => "no feasible design".to_string(),
-        Answer::Invalid(r) => format!("no valid clutch ({r})"),
-    }
-}
-
-/// [`answer_text`] without the reason, for table cells and plot labels.
-pub(super) fn answer_short(problem: &ClutchProblem, a: &Answer) -> String {
-    match a {
-        Answer::Invalid(_) => "no valid clutch".to_string(),
-        other => answer_text(problem, other),
+        Answer::Design(d) => reports::schema::Answer::Design {
+            design: problem.short_spec(d),
+        },
+        Answer::NoFeasible => reports::schema::Answer::NoFeasibleDesign,
+        Answer::Invalid(reason) => reports::schema::Answer::NoValidClutch {
+            reason: reason.clone(),
+        },
     }
 }
 
