@@ -1,7 +1,10 @@
 //! The statics section: per sprag type at the design torque, pass/fail per constraint.
 
 use super::*;
+use crate::doc::Span;
+use crate::schema::statics::TypeStaticsRow;
 
+/// The section: the three tables and why a type that fails alone may still be used.
 pub(super) fn statics_section(input: &ReportInput) -> Block {
     let rows = &input.statics;
     if rows.is_empty() {
@@ -11,7 +14,26 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
             vec![Block::Notice(vec![t("No statics were given.")])],
         );
     }
-    let geometry = table(
+    section(
+        "statics",
+        "Statics per sprag type",
+        vec![
+            Block::Para(vec![t(
+                "Per sprag type at the design torque. The minimum long count is the smallest \
+                 number of long sprags of that type that carry the torque alone without \
+                 exceeding the limit attitude (computed, not looked up).",
+            )]),
+            geometry_table(rows),
+            stress_table(rows),
+            checks_table(rows),
+            Block::Para(single_type_note(input)),
+        ],
+    )
+}
+
+/// Wedge angles, contact forces and minimum long count per type.
+fn geometry_table(rows: &[TypeStaticsRow]) -> Block {
+    table(
         Some("Wedge angles and contact forces at the design torque"),
         &[
             "type",
@@ -37,8 +59,12 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
                 ]
             })
             .collect(),
-    );
-    let stress = table(
+    )
+}
+
+/// Contact pressure, ring stress, lift and the run's lift-off band per type.
+fn stress_table(rows: &[TypeStaticsRow]) -> Block {
+    table(
         Some("Contact pressure, ring stress, lift and lift-off"),
         &[
             "type",
@@ -66,7 +92,11 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
                 ]
             })
             .collect(),
-    );
+    )
+}
+
+/// Each design check per type as a single-type clutch: pass/fail with its margin.
+fn checks_table(rows: &[TypeStaticsRow]) -> Block {
     let mut names: Vec<String> = Vec::new();
     for s in rows {
         for name in s.constraints.keys() {
@@ -100,6 +130,20 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
             cells
         })
         .collect();
+    Block::Table {
+        caption: Some(
+            "Design checks per type, each as a single-type clutch at the design torque: \
+             pass/fail with the dimensionless margin (≥ 0 passes)"
+                .into(),
+        ),
+        header,
+        rows: check_rows,
+    }
+}
+
+/// Why a type that fails alone can still be used in a mix, naming the recommendation's.
+fn single_type_note(input: &ReportInput) -> Vec<Span> {
+    let rows = &input.statics;
     // A long type that fails alone, and whether the recommendation uses it.
     let failing: Vec<&str> = rows
         .iter()
@@ -131,28 +175,5 @@ pub(super) fn statics_section(input: &ReportInput) -> Block {
             used_failing.join(" and ")
         )));
     }
-    let checks = Block::Table {
-        caption: Some(
-            "Design checks per type, each as a single-type clutch at the design torque: \
-             pass/fail with the dimensionless margin (≥ 0 passes)"
-                .into(),
-        ),
-        header,
-        rows: check_rows,
-    };
-    section(
-        "statics",
-        "Statics per sprag type",
-        vec![
-            Block::Para(vec![t(
-                "Per sprag type at the design torque. The minimum long count is the smallest \
-                 number of long sprags of that type that carry the torque alone without \
-                 exceeding the limit attitude (computed, not looked up).",
-            )]),
-            geometry,
-            stress,
-            checks,
-            Block::Para(note),
-        ],
-    )
+    note
 }
