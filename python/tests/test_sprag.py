@@ -189,12 +189,14 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
 
     The interrupt is tied to progress, not to a clock: the watcher sends it only after the first
     cache entry appears and only while the call is still running, so a fast machine cannot finish
-    the work first and leave a stray KeyboardInterrupt for the next test. The list ends with ten
-    slow layouts (about a second each at one thread here) so that there is always work left to
-    stop when the interrupt lands."""
+    the work first and leave a stray KeyboardInterrupt for the next test. The list ends with forty
+    slow layouts so that there is always work left to stop when the interrupt lands."""
     cache = tmp_path / "cache"
     quick = [f"{n}{t}" for n in (3, 6, 9, 12) for t in "ABCDE"]
-    slow = [f"E@0,1,2,3,4,{k}" for k in range(5, 15)]
+    # 40 six-long layouts, about 0.2 s each at one thread here (the call about 9 s if nothing
+    # stopped it): ten were once enough, but under load the call could end before the watcher
+    # saw its first entry.
+    slow = [f"E@0,1,2,3,{j},{k}" for j in range(4, 9) for k in range(j + 1, 15)]
     running = threading.Lock()
     state = {"running": True, "sent": False}
 
@@ -216,17 +218,22 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     started = time.monotonic()
+    interrupted = False
     try:
-        with pytest.raises(KeyboardInterrupt):
-            try:
-                sprag.evaluate(study, quick + slow, cache_dir=cache, jobs=1)
-            finally:
-                with running:
-                    state["running"] = False
+        try:
+            sprag.evaluate(study, quick + slow, cache_dir=cache, jobs=1)
+        finally:
+            with running:
+                state["running"] = False
+    except KeyboardInterrupt:
+        # Caught here, outside the `finally`, so that one landing there is caught too.
+        interrupted = True
     finally:
         watcher.join()
-    assert state["sent"], "the watcher never saw a cache entry while the call ran"
-    assert time.monotonic() - started < 30
+    took = time.monotonic() - started
+    assert state["sent"], f"the watcher never saw a cache entry while the call ran ({took:.2f} s)"
+    assert interrupted, f"the call returned normally, the interrupt sent ({took:.2f} s)"
+    assert took < 30
     # Stopped early: the last design (one thread runs the list in order) was never run.
     (last,) = sprag.evaluate(study, slow[-1:], cache_dir=cache, jobs=1)
     assert last["source"] == "simulated", "the interrupted call ran every design"
