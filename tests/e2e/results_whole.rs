@@ -31,7 +31,7 @@ fn search_only(dir: &Path, file: &str, order: &str) -> PathBuf {
 }
 
 /// Rule A (the study's: peak acceleration first, then engagement time) and rule B (engagement
-/// time alone, then the study's tie-breaks: fewer long sprags first). With engine-4.1 the
+/// time alone, then the study's tie-breaks: fewer long sprags first). Since engine-4.1 the
 /// engagement-time-first order with the peak second also picks 12B, so B drops the peak: the
 /// test needs two rules that pick different designs from the same simulations.
 const ORDER_A: &str = r#"order = ["peak_accel_rad_s2", "engagement_time_s"]"#;

@@ -114,8 +114,14 @@ impl ChainCompliance {
     /// ln N, so Newton from either side converges (from the left the first step overshoots to
     /// the right, then it is monotone); one or two iterations from a close guess.
     fn inverse_from(&self, approach_m: f64, guess: Option<f64>) -> f64 {
+        self.solve_inverse(approach_m, guess).0
+    }
+
+    /// [`Self::inverse_from`] and the number of iterations it took (each one evaluation of
+    /// the law, except a first one at a checked guess).
+    fn solve_inverse(&self, approach_m: f64, guess: Option<f64>) -> (f64, u32) {
         if approach_m.is_nan() || approach_m <= 0.0 {
-            return 0.0;
+            return (0.0, 0);
         }
         // Start right of the root: the power-law part alone overestimates N.
         let cold = || match self.palmgren {
@@ -143,7 +149,9 @@ impl ChainCompliance {
             _ => cold(),
         };
         let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
-        for _ in 0..60 {
+        let mut iterations = 0;
+        while iterations < 60 {
+            iterations += 1;
             let (d, dd) = at_start.take().unwrap_or_else(|| self.forward(n));
             let f = d - approach_m;
             if f > 0.0 {
@@ -153,21 +161,23 @@ impl ChainCompliance {
             }
             // Newton in ln N: d/d(ln N) δ = N dδ/dN.
             let step = f / (n * dd);
-            let mut next = n * (-step).exp();
-            if !(next > lo && next < hi && next.is_finite()) {
-                next = if hi.is_finite() {
-                    0.5 * (lo + hi)
-                } else {
-                    2.0 * n
-                };
+            let newton = n * (-step).exp();
+            // Converged: the Newton iterate is the answer. Tested before the bracket, since a
+            // step below the tolerance can land on the bound just set (n itself), and the
+            // bracket test would then throw the converged value away for a bisection (it did
+            // in about half of all iterations before engine-4.2).
+            if (newton - n).abs() <= 1e-14 * newton {
+                return (newton, iterations);
             }
-            let done = (next - n).abs() <= 1e-14 * next;
-            n = next;
-            if done {
-                break;
-            }
+            n = if newton > lo && newton < hi && newton.is_finite() {
+                newton
+            } else if hi.is_finite() {
+                0.5 * (lo + hi)
+            } else {
+                2.0 * n
+            };
         }
-        n
+        (n, iterations)
     }
 }
 
@@ -380,6 +390,15 @@ mod warm_start_tests {
                     let (f, _) = a.local_force_and_stiffness_near(d, g);
                     assert!((f / n - 1.0).abs() < 1e-9, "n {n} guess {g}: {f}");
                 }
+                // Newton converges without falling back to bisection at the end: from the
+                // root itself one or two iterations, from a cold start a handful.
+                let (f, at_root) = a.solve_inverse(d, Some(n));
+                assert!(
+                    (f / n - 1.0).abs() < 1e-12 && at_root <= 2,
+                    "n {n}: {at_root}"
+                );
+                let (f, cold) = a.solve_inverse(d, None);
+                assert!((f / n - 1.0).abs() < 1e-12 && cold <= 12, "n {n}: {cold}");
             }
         }
     }
