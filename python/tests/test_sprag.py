@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import threading
 import time
 import _thread
@@ -215,6 +216,10 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
                 return
             time.sleep(0.002)
 
+    # Python installs its Ctrl-C handler only where SIGINT is not ignored at start-up, and a
+    # shell without job control starts background jobs with SIGINT ignored (`nohup … &`, some CI
+    # runners): `interrupt_main` then does nothing. The test sets the default handler itself.
+    previous_handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     started = time.monotonic()
@@ -230,6 +235,7 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
         interrupted = True
     finally:
         watcher.join()
+        signal.signal(signal.SIGINT, previous_handler)
     took = time.monotonic() - started
     assert state["sent"], f"the watcher never saw a cache entry while the call ran ({took:.2f} s)"
     assert interrupted, f"the call returned normally, the interrupt sent ({took:.2f} s)"
