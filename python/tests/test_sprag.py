@@ -195,8 +195,7 @@ def test_ctrl_c_stops_evaluate_and_keeps_what_completed(study, tmp_path):
     cache = tmp_path / "cache"
     quick = [f"{n}{t}" for n in (3, 6, 9, 12) for t in "ABCDE"]
     # 40 six-long layouts, about 0.2 s each at one thread here (the call about 9 s if nothing
-    # stopped it): ten were once enough, but under load the call could end before the watcher
-    # saw its first entry.
+    # stops it), so that work is left when the interrupt lands even on a much faster machine.
     slow = [f"E@0,1,2,3,{j},{k}" for j in range(4, 9) for k in range(j + 1, 15)]
     running = threading.Lock()
     state = {"running": True, "sent": False}
