@@ -74,7 +74,11 @@
 //! ([`SpragCompliance::ring_bending_influence_m_per_n`]) and c_g the Lamé ring growth: the
 //! statics' load sharing, solved by a semismooth Newton warm-started from the last solution
 //! in every right-hand-side evaluation (F = 0 for x ≤ 0, so an opened contact carries
-//! nothing). The elastic torque is `Σ N_k ∂d_k/∂ψ` (virtual work).
+//! nothing). Its usual path is Newton on the forces of the sprags that carried load last
+//! time, `δ(N) + C N = d`, whose Jacobian `C + diag(c)` is symmetric positive definite and
+//! factored by Cholesky, with a check that every other loaded sprag stays open; the
+//! complementarity form in x is the fallback (a contact that closes, a force that would
+//! leave (0, ∞)). The elastic torque is `Σ N_k ∂d_k/∂ψ` (virtual work).
 //!
 //! **Damping, material constants only**: `N = N_el (1 + 1.5 α ẋ) + τ k ẋ` on the local
 //! approach: Hunt–Crossley with a constant α (s/m, a material constant, steel 0.08–0.32), so
@@ -158,7 +162,7 @@ use crate::geometry::{ClutchGeometry, SpragGeometry};
 use params::Problems;
 
 /// Version of the engine's results; part of every cache key. Bump whenever results change.
-pub const ENGINE_VERSION: &str = "engine-4.2";
+pub const ENGINE_VERSION: &str = "engine-4.3";
 
 /// Sprag layout of one design: the types and which type sits in each slot.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

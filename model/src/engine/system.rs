@@ -203,6 +203,54 @@ pub(crate) struct Eval {
 /// bits.
 type TouchKey = (u64, u64, u64);
 
+/// Factor of the rate system `J β = g`, `J = I + C diag(k)`, of the last load solve (in
+/// loaded order).
+enum RateSolver {
+    /// From the force-form Newton. The carrying sprags A have `k = 1/c > 0`, so
+    /// `J_AA = (C_AA + diag(c)) diag(1/c)` and `β_A = diag(c) z` with
+    /// `z = (C_AA + diag(c))⁻¹ g_A`, by the Cholesky factor of that symmetric positive definite
+    /// matrix that the Newton step used. The open sprags I have `k = 0`, so their rows read
+    /// `β_I + C_IA z = g_I`.
+    Symmetric {
+        chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+        comp: DVector<f64>,
+        /// Positions (in loaded order) of the carrying sprags.
+        active: Vec<usize>,
+        /// Positions of the open ones.
+        open: Vec<usize>,
+        /// `C_IA`, open rows by carrying columns.
+        coupling_open: DMatrix<f64>,
+    },
+    /// From the complementarity form: LU of `J`.
+    General(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>),
+}
+
+impl RateSolver {
+    /// `J⁻¹ g` (in loaded order), or None if the factor is singular.
+    fn solve(&self, g: &DVector<f64>) -> Option<DVector<f64>> {
+        match self {
+            Self::Symmetric {
+                chol,
+                comp,
+                active,
+                open,
+                coupling_open,
+            } => {
+                let z = chol.solve(&DVector::from_fn(active.len(), |a, _| g[active[a]]));
+                let mut beta = g.clone();
+                for (a, &pa) in active.iter().enumerate() {
+                    beta[pa] = z[a] * comp[a];
+                }
+                for (i, &pi) in open.iter().enumerate() {
+                    beta[pi] -= coupling_open.row(i).dot(&z.transpose());
+                }
+                Some(beta)
+            }
+            Self::General(lu) => lu.solve(g),
+        }
+    }
+}
+
 /// The clutch system.
 pub(crate) struct Engine<'a> {
     pub sprags: Vec<SpragData>,
@@ -466,18 +514,15 @@ impl<'a> Engine<'a> {
 
     /// Solves `x + C F(x) = d` over the loaded sprags (semismooth Newton, warm-started from
     /// the last solution; F = 0 for x ≤ 0, so an opened contact takes no load) and returns
-    /// the Jacobian's LU for the rate solve.
-    fn solve_load(
-        &mut self,
-        loaded: &[usize],
-    ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+    /// the factor of the Jacobian for the rate solve.
+    fn solve_load(&mut self, loaded: &[usize]) -> Option<RateSolver> {
         self.load_solves += 1;
         let m = loaded.len();
         if m == 0 {
             return None;
         }
-        if let Some(lu) = self.solve_load_in_forces(loaded) {
-            return Some(lu);
+        if let Some(rates) = self.solve_load_in_forces(loaded) {
+            return Some(rates);
         }
         let tol = self.load_tolerance(loaded);
         let mut x = DVector::from_fn(m, |a, _| {
@@ -545,7 +590,7 @@ impl<'a> Engine<'a> {
         }
         // The LU of the final Jacobian (stiffnesses at the solution).
         self.approach_jacobian(loaded, |c, b| c * kd[b], &mut jac);
-        Some(jac.lu())
+        Some(RateSolver::General(jac.lu()))
     }
 
     /// Convergence tolerance of the load solve (m): `load_rtol` of the largest interference.
@@ -575,25 +620,28 @@ impl<'a> Engine<'a> {
     }
 
     /// The fast path of the load solve: Newton on the forces, `δ(N) + C N = d`, from the last
-    /// solution, when every loaded sprag carried load last time (the forward law is explicit
-    /// in N). Gives up (None) if a force would leave (0, ∞) or it does not converge in a few
-    /// iterations; the caller then solves the complementarity form from scratch.
-    fn solve_load_in_forces(
-        &mut self,
-        loaded: &[usize],
-    ) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
-        let m = loaded.len();
-        if loaded
-            .iter()
-            .any(|&k| self.kin[k].n_el.is_nan() || self.kin[k].n_el <= 0.0)
-        {
+    /// solution, over the sprags that carried load last time (the forward law is explicit in
+    /// N); the others must stay open, `d − (C N)_i ≤ 0`, which is checked. Its Jacobian
+    /// `C + diag(c)` is symmetric positive definite (ring compliance plus local compliances),
+    /// so one Cholesky factor per iteration serves the Newton step and, at the solution, the
+    /// rate system. Gives up (None) if none carried load, a force would leave (0, ∞), an open
+    /// sprag would close, the factor fails or it does not converge in a few iterations; the
+    /// caller then solves the complementarity form from scratch.
+    fn solve_load_in_forces(&mut self, loaded: &[usize]) -> Option<RateSolver> {
+        if loaded.iter().any(|&k| self.kin[k].n_el.is_nan()) {
             return None;
         }
+        let (active, open): (Vec<usize>, Vec<usize>) =
+            (0..loaded.len()).partition(|&a| self.kin[loaded[a]].n_el > 0.0);
+        if active.is_empty() {
+            return None;
+        }
+        let carrying: Vec<usize> = active.iter().map(|&a| loaded[a]).collect();
+        let m = carrying.len();
         let tol = self.load_tolerance(loaded);
-        let mut n = DVector::from_fn(m, |a, _| self.kin[loaded[a]].n_el);
+        let mut n = DVector::from_fn(m, |a, _| self.kin[carrying[a]].n_el);
         let mut delta = DVector::zeros(m);
         let mut comp = DVector::zeros(m);
-        let mut jac = DMatrix::zeros(m, m);
         for _ in 0..8 {
             self.load_iters += 1;
             for a in 0..m {
@@ -601,31 +649,65 @@ impl<'a> Engine<'a> {
                 delta[a] = d;
                 comp[a] = c;
             }
-            let r = load_residual(&self.coupling, &self.kin, loaded, &delta, &n);
+            let r = load_residual(&self.coupling, &self.kin, &carrying, &delta, &n);
+            // Only the lower triangle is read by the factor.
+            let jac = DMatrix::from_fn(m, m, |a, b| {
+                self.coupling[(carrying[a], carrying[b])] + if a == b { comp[a] } else { 0.0 }
+            });
+            let chol = jac.cholesky()?;
             if r.amax() <= tol {
-                for (a, &k) in loaded.iter().enumerate() {
-                    let kj = &mut self.kin[k];
-                    kj.x = delta[a];
-                    kj.n_el = n[a];
-                    kj.k = 1.0 / comp[a];
-                }
-                // The rate system in the x form, J = I + C diag(k).
-                self.approach_jacobian(loaded, |c, b| c / comp[b], &mut jac);
-                return Some(jac.lu());
+                return self.accept_force_solution(loaded, active, open, n, delta, comp, chol);
             }
-            for a in 0..m {
-                for b in 0..m {
-                    jac[(a, b)] =
-                        self.coupling[(loaded[a], loaded[b])] + if a == b { comp[a] } else { 0.0 };
-                }
-            }
-            let dn = jac.clone().lu().solve(&r)?;
-            n -= dn;
+            n -= chol.solve(&r);
             if n.iter().any(|v| !(*v > 0.0 && v.is_finite())) {
                 return None;
             }
         }
         None
+    }
+
+    /// Completes a converged force-form solve: checks that every open sprag stays open
+    /// (approach `d − (C N)_i ≤ 0`, so F = 0 is its complementarity solution), then stores the
+    /// forces, approaches and stiffnesses and returns the rate factor. None if one would close.
+    #[allow(clippy::too_many_arguments)]
+    fn accept_force_solution(
+        &mut self,
+        loaded: &[usize],
+        active: Vec<usize>,
+        open: Vec<usize>,
+        n: DVector<f64>,
+        delta: DVector<f64>,
+        comp: DVector<f64>,
+        chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    ) -> Option<RateSolver> {
+        let coupling_open = DMatrix::from_fn(open.len(), active.len(), |i, a| {
+            self.coupling[(loaded[open[i]], loaded[active[a]])]
+        });
+        let x_open = DVector::from_fn(open.len(), |i, _| {
+            self.kin[loaded[open[i]]].d - coupling_open.row(i).dot(&n.transpose())
+        });
+        if x_open.iter().any(|&x| x > 0.0 || x.is_nan()) {
+            return None;
+        }
+        for (a, &pa) in active.iter().enumerate() {
+            let kj = &mut self.kin[loaded[pa]];
+            kj.x = delta[a];
+            kj.n_el = n[a];
+            kj.k = 1.0 / comp[a];
+        }
+        for (i, &pi) in open.iter().enumerate() {
+            let kj = &mut self.kin[loaded[pi]];
+            kj.x = x_open[i];
+            kj.n_el = 0.0;
+            kj.k = 0.0;
+        }
+        Some(RateSolver::Symmetric {
+            chol,
+            comp,
+            active,
+            open,
+            coupling_open,
+        })
     }
 
     /// Full evaluation at `(t, y)` in the current mode; fills `self.kin` and `self.last`.
@@ -756,11 +838,11 @@ impl<'a> Engine<'a> {
 
     /// Solves the load of the loaded sprags and the rates of their local approaches.
     fn solve_approach_rates(&mut self, loaded: &[usize]) {
-        let lu = self.solve_load(loaded);
+        let rates = self.solve_load(loaded);
         // Rates of the local approaches: J β = gain.
-        if let Some(lu) = &lu {
+        if let Some(rates) = &rates {
             let g = DVector::from_fn(loaded.len(), |a, _| self.kin[loaded[a]].gain);
-            if let Some(beta) = lu.solve(&g) {
+            if let Some(beta) = rates.solve(&g) {
                 for (a, &k) in loaded.iter().enumerate() {
                     self.kin[k].beta = beta[a];
                 }
@@ -976,6 +1058,64 @@ impl OdeSystem for Engine<'_> {
                     _ => nan,
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compliance::RingBending;
+
+    /// The symmetric rate factor (carrying sprags by Cholesky, open ones back-substituted)
+    /// solves the same `J β = g`, `J = I + C diag(k)`, as an LU of the whole `J`.
+    #[test]
+    fn the_symmetric_rate_factor_solves_the_full_rate_system() {
+        let n = 9;
+        let scale = 2.0e-9; // m/N, the order of a ring's bending influence
+        let c_g = 3.0e-10;
+        let coupling = DMatrix::from_fn(n, n, |a, b| {
+            let angle = 2.0 * std::f64::consts::PI * (a as f64 - b as f64) / n as f64;
+            scale * RingBending::influence_factor(angle) + c_g
+        });
+        let open = vec![1, 4, 5];
+        let active: Vec<usize> = (0..n).filter(|a| !open.contains(a)).collect();
+        // Local compliances of the carrying sprags, spread over a decade (m/N).
+        let comp = DVector::from_fn(active.len(), |a, _| 1.0e-9 * (1.0 + 1.3 * a as f64));
+        let mut stiffness = vec![0.0; n];
+        for (a, &pa) in active.iter().enumerate() {
+            stiffness[pa] = 1.0 / comp[a];
+        }
+        let full = DMatrix::from_fn(n, n, |a, b| {
+            coupling[(a, b)] * stiffness[b] + if a == b { 1.0 } else { 0.0 }
+        });
+        let g = DVector::from_fn(n, |a, _| (0.7 * a as f64 + 0.3).sin() * 1.0e-4);
+        let expected = full.lu().solve(&g).expect("J is regular");
+
+        let chol = DMatrix::from_fn(active.len(), active.len(), |a, b| {
+            coupling[(active[a], active[b])] + if a == b { comp[a] } else { 0.0 }
+        })
+        .cholesky()
+        .expect("C_AA + diag(c) is positive definite");
+        let coupling_open = DMatrix::from_fn(open.len(), active.len(), |i, a| {
+            coupling[(open[i], active[a])]
+        });
+        let solver = RateSolver::Symmetric {
+            chol,
+            comp,
+            active,
+            open,
+            coupling_open,
+        };
+        let beta = solver.solve(&g).expect("factor is regular");
+        let scale = expected.amax();
+        for a in 0..n {
+            assert!(
+                (beta[a] - expected[a]).abs() <= 1e-12 * scale,
+                "β[{a}]: symmetric {:e}, LU {:e}",
+                beta[a],
+                expected[a]
+            );
         }
     }
 }
