@@ -109,10 +109,7 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
                         .map(|a| {
                             let share = a.share.map_or_else(|| NA.to_owned(), fmt::pct);
                             vec![
-                                a.design
-                                    .clone()
-                                    .unwrap_or_else(|| "no feasible design".to_owned())
-                                    .into(),
+                                a.answer().short().into(),
                                 a.count.to_string().into(),
                                 share.into(),
                             ]

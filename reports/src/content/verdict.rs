@@ -175,7 +175,7 @@ fn robustness_row(input: &ReportInput, rec: &str) -> VerdictRow {
             if let Some(a) = rb.alternatives.iter().max_by_key(|a| a.count) {
                 v.push(t(format!(
                     "; most often instead: {} ({} samples)",
-                    a.design.as_deref().unwrap_or("no feasible design"),
+                    a.answer().short(),
                     a.count
                 )));
             }

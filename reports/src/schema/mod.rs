@@ -267,6 +267,13 @@ pub struct RobustnessAlternative {
     pub same_types_and_count: Option<bool>,
 }
 
+impl RobustnessAlternative {
+    /// The samples' answer: the design, or no feasible design.
+    pub fn answer(&self) -> Answer {
+        Answer::from_design(self.design.clone())
+    }
+}
+
 /// One uncertain input at both ends of its range, the rest nominal.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sensitivity {
@@ -320,6 +327,12 @@ pub enum Answer {
 }
 
 impl Answer {
+    /// The answer of a search that ran: the design's short SPEC, or `None` for no feasible
+    /// design.
+    pub fn from_design(design: Option<String>) -> Self {
+        design.map_or(Answer::NoFeasibleDesign, |design| Answer::Design { design })
+    }
+
     /// The design's short SPEC, if the answer is one.
     pub fn design(&self) -> Option<&str> {
         match self {

@@ -231,7 +231,7 @@ fn analysis_sentences(r: &Results<'_>, spec: &str, design: &Design, why: &mut Ve
                         .iter()
                         .map(|(d, n)| format!(
                             "{}{} in {n}",
-                            d.as_ref().map(|d| problem.short_spec(d)).unwrap_or_else(|| "no feasible design".into()),
+                            summary_types::Answer::from_design(d.as_ref().map(|d| problem.short_spec(d))).short(),
                             if d.as_ref().is_some_and(|d| d.long_types() == design.long_types() && d.long_count() == design.long_count()) {
                                 " (another layout of the same types and count)"
                             } else {
