@@ -278,3 +278,35 @@ fn evaluate_answers_json_lines_through_the_cache() {
     let six = answer(&mixed[1]);
     assert_eq!((six.design.as_str(), six.source), ("6E", Source::Cache));
 }
+
+/// A run whose Δω creeps up through zero with one sprag rubbing and the rest lifted (9A at the
+/// load torque's lower sensitivity end, 6.632375 N·m) used to re-locate that crossing at the
+/// same time until its 200 000-step budget was spent (the locator's point sat 3e-14 rad/s
+/// short of zero, so the sprag stayed rubbing): it must engage in an ordinary number of steps.
+#[test]
+fn a_speed_crossing_located_a_rounding_error_short_of_zero_wedges_the_rubbing_sprags() {
+    let dir = work_dir("dw_up_crossing");
+    let study = write_study(&dir, "slow_connect.toml", &study_text());
+    let fit = dir.join("calibration").join("baseline_fit.toml");
+    let text = std::fs::read_to_string(&fit).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("load_torque_n_m ="))
+        .expect("the fit sets load_torque_n_m")
+        .to_owned();
+    std::fs::write(
+        &fit,
+        text.replace(&line, "load_torque_n_m = 6.632375288357069"),
+    )
+    .unwrap();
+    for design in ["9A", "12A"] {
+        let v = simulate_json(&dir, &study, design);
+        assert!(!v.failed, "{design}: {:?}", v.reason);
+        assert!(v.engaged, "{design}");
+        let steps = v.solver.as_ref().map(|s| s.steps);
+        assert!(
+            steps.is_some_and(|n| n < 5_000),
+            "{design}: {steps:?} steps"
+        );
+    }
+}

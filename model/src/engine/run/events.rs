@@ -8,13 +8,21 @@ use super::*;
 const PUSH_TOLERANCE_RAD: f64 = 1e-9;
 
 /// A sprag that returns to the inner race (or is on it when Δω turns positive): wedges if
-/// the inner race is overtaking, rubs otherwise.
-fn touch(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
+/// the inner race is overtaking (`overtaking`), rubs otherwise.
+fn touch(
+    eng: &mut Engine<'_>,
+    tr: &mut Track,
+    k: usize,
+    t: f64,
+    y: &[f64],
+    shortest: &[bool],
+    overtaking: bool,
+) {
     let tt = &mut tr.sprags[k];
     if let Some(a) = tt.rub_since.take() {
         tt.rub_time += t - a;
     }
-    if eng.mode.phase == Phase::Engaged && y[DW] > 0.0 {
+    if eng.mode.phase == Phase::Engaged && overtaking {
         // The loads of the sprags already on set the slot's ring deflection.
         eng.invalidate();
         eng.evaluate(t, y);
@@ -133,7 +141,7 @@ fn see_contact(eng: &mut Engine<'_>, tr: &mut Track, t: f64) {
 fn push(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
     tr.events.pocket_push += 1;
     tr.episode(EpisodeKind::PocketPush, t, Some(k), y);
-    touch(eng, tr, k, t, y, shortest);
+    touch(eng, tr, k, t, y, shortest, y[DW] > 0.0);
 }
 
 fn rebond(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], shortest: &[bool]) {
@@ -143,7 +151,7 @@ fn rebond(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64], sho
     if tr.sync.is_some() && tr.rebond_speed.is_none() && tr.lifted_at_sync > 0 {
         tr.rebond_speed = Some(w_outer(y));
     }
-    touch(eng, tr, k, t, y, shortest);
+    touch(eng, tr, k, t, y, shortest, y[DW] > 0.0);
 }
 
 fn detach(eng: &mut Engine<'_>, tr: &mut Track, k: usize, t: f64, y: &[f64]) {
@@ -179,9 +187,13 @@ pub(super) fn handle_event(
         EV_SYNC => on_sync(t, st, eng, tr, &y, shortest),
         EV_DW_UP => {
             tr.events.speed_forward += 1;
+            // The located crossing is where the inner race starts to overtake, whatever the
+            // sign of Δω there: the locator's point can sit a rounding error (≈ 1e-14 rad/s)
+            // short of zero when Δω creeps up, and a sprag left rubbing there re-triggers the
+            // same crossing at the same time until the step budget is spent.
             for k in 0..eng.sprags.len() {
                 if eng.mode.sprags[k].contact == Contact::Rubbing {
-                    touch(eng, tr, k, t, &y, shortest);
+                    touch(eng, tr, k, t, &y, shortest, true);
                 }
             }
         }
