@@ -833,6 +833,7 @@ fn summary(
             searches: 0,
             simulated: 0,
             from_cache: 0,
+            failed_simulations: 0,
             scatter_builds_simulated: 0,
         },
     }

@@ -206,3 +206,48 @@ fn an_assumption_that_changes_nothing_keeps_the_answer_in_every_sample() {
         "{line}"
     );
 }
+
+/// Simulations that fail inside an analysis search are counted and named, not dropped: the
+/// solver's step budget as an assumption whose low end (20 steps) fails every run, so that
+/// end's search finds nothing feasible, `analysis_searches.failed_simulations` counts the
+/// failures, a warning names the inputs and the first failed design, and the report says so.
+#[test]
+fn failed_simulations_in_an_analysis_search_are_counted_and_named() {
+    let dir = work_dir("analysis_failures");
+    let study = study_with(
+        &dir,
+        "budget.toml",
+        0,
+        // The key declared (an integer), so that the ends are set as integers too.
+        "[[uncertainty.assumption]]\nkey = \"solver.max_steps\"\nlow = 20\nhigh = 200000\nsource = \"test: a budget too small to engage\"\n\n[solver]\nmax_steps = 200000\n",
+        "",
+    );
+    let (run, out) = main_job(&dir, &study, "out", &dir.join("cache"), &["--quiet"]);
+    run.expect_code(0);
+    let s = typed_summary(&out);
+    let row = s
+        .sensitivity
+        .iter()
+        .find(|r| r.parameter == "solver.max_steps")
+        .expect("the assumption has a sensitivity row");
+    assert_eq!(row.answer_at_low, Answer::NoFeasibleDesign, "{row:?}");
+    assert!(
+        s.analysis_searches.failed_simulations > 0,
+        "{:?}",
+        s.analysis_searches
+    );
+    assert!(
+        run.stderr
+            .contains("failed in an analysis search (solver.max_steps = 20)"),
+        "{}",
+        run.stderr
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains(&format!(
+            "{} of the robustness and sensitivity searches' simulations failed",
+            s.analysis_searches.failed_simulations
+        )),
+        "the report names the failures"
+    );
+}

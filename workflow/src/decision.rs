@@ -97,7 +97,7 @@ pub struct Searcher<'a> {
     /// The nominal recommendation.
     pub nominal: Option<Design>,
     /// Searches run, designs simulated, designs read from the cache.
-    pub counts: Mutex<(usize, usize, usize)>,
+    pub counts: Mutex<AnalysisCounts>,
     /// Evaluator warnings (corrupt cache entries, failed writes).
     pub warnings: Mutex<Vec<String>>,
     /// Where the analyses' tasks run: `None` on this searcher's pool, else on the remote
@@ -105,12 +105,28 @@ pub struct Searcher<'a> {
     pub remote: Option<Remote>,
 }
 
-/// What one task ran: searches, designs simulated and read from the cache, warnings.
+/// What the analyses ran, summed over their searches.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AnalysisCounts {
+    /// Whole searches run.
+    pub searches: usize,
+    /// Designs simulated.
+    pub simulated: usize,
+    /// Designs read from the cache.
+    pub from_cache: usize,
+    /// Simulations (run or read from the cache) that failed: a failed design counts as not
+    /// feasible in its search, so that search's answer is the rule's pick among the others.
+    pub failed: usize,
+}
+
+/// What one task ran: searches, designs simulated and read from the cache, failed
+/// simulations, warnings.
 #[derive(Default)]
 struct Tally {
     searches: usize,
     simulated: usize,
     from_cache: usize,
+    failed: usize,
     warnings: Vec<String>,
 }
 
@@ -119,13 +135,19 @@ impl Searcher<'_> {
     /// searcher's).
     pub fn answer(&self, problem: &ClutchProblem) -> Result<Answered> {
         let mut tally = Tally::default();
-        let a = self.answer_in(problem, &mut tally);
+        let a = self.answer_in(problem, &mut tally, "the study's inputs");
         self.add(&tally);
         a
     }
 
     /// [`Searcher::answer`], counting into `tally`.
-    fn answer_in(&self, problem: &ClutchProblem, tally: &mut Tally) -> Result<Answered> {
+    /// `inputs` says in words which inputs the search ran with (for a warning).
+    fn answer_in(
+        &self,
+        problem: &ClutchProblem,
+        tally: &mut Tally,
+        inputs: &str,
+    ) -> Result<Answered> {
         let ev = Evaluator::with_pool(problem, self.cache.clone(), self.pool.clone())
             .with_interrupt(self.flag.clone());
         let mut ex = Executor::new(&ev, self.strategy).map_err(|e| Error::Search(e.to_string()))?;
@@ -146,6 +168,22 @@ impl Searcher<'_> {
         tally.simulated += outcome.counts.simulated;
         tally.from_cache += outcome.counts.from_cache;
         tally.warnings.extend(ev.warnings());
+        let failed: Vec<_> = outcome
+            .records
+            .iter()
+            .filter_map(|r| {
+                let o = &r.record.outcome;
+                o.failure.as_ref().map(|f| (&r.record.design, &f.message))
+            })
+            .collect();
+        tally.failed += failed.len();
+        if let Some((design, message)) = failed.first() {
+            tally.warnings.push(format!(
+                "{} simulation(s) failed in an analysis search ({inputs}); they count as not feasible there, so its answer is the rule's pick among the others; first: {}: {message}",
+                failed.len(),
+                problem.short_spec(design),
+            ));
+        }
         let names = problem.objective_names();
         let answer = match pick(&outcome, self.rule, &names, self.eps)? {
             Some((sel, _)) => Answer::Design(outcome.records[sel.chosen].record.design.clone()),
@@ -202,15 +240,21 @@ impl Searcher<'_> {
         {
             return Ok(invalid(reason.to_string()));
         }
-        self.answer_in(&p, tally)
+        let inputs = overrides
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        self.answer_in(&p, tally, &inputs)
     }
 
     /// Adds a tally to the searcher's counts and warnings.
     fn add(&self, tally: &Tally) {
         let mut c = self.counts.lock().unwrap_or_else(|e| e.into_inner());
-        c.0 += tally.searches;
-        c.1 += tally.simulated;
-        c.2 += tally.from_cache;
+        c.searches += tally.searches;
+        c.simulated += tally.simulated;
+        c.from_cache += tally.from_cache;
+        c.failed += tally.failed;
         self.warnings
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -244,6 +288,7 @@ impl Searcher<'_> {
             searches: tally.searches,
             simulated: tally.simulated,
             from_cache: tally.from_cache,
+            failed: tally.failed,
             warnings: tally.warnings,
         })
     }
@@ -317,6 +362,7 @@ impl Searcher<'_> {
                 searches: r.searches,
                 simulated: r.simulated,
                 from_cache: r.from_cache,
+                failed: r.failed,
                 warnings: r.warnings.clone(),
             });
         }

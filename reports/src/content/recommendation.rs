@@ -123,6 +123,15 @@ pub(super) fn recommendation_section(input: &ReportInput) -> Block {
             t("not assessed."),
         ])),
     }
+    let failed = input.summary.analysis_searches.failed_simulations;
+    if failed > 0 {
+        blocks.push(Block::Para(vec![
+            strong("Failed simulations in the analyses: "),
+            t(format!(
+                "{failed} of the robustness and sensitivity searches' simulations failed; each                  counts as not feasible in its search, so that search's answer is the rule's                  pick among the others (the run's warnings name the first of every search)."
+            )),
+        ]));
+    }
     section("recommendation", "Recommendation", blocks)
 }
 

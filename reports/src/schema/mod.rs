@@ -422,6 +422,10 @@ pub struct AnalysisSearches {
     pub simulated: usize,
     /// Designs they read from the cache.
     pub from_cache: usize,
+    /// Their simulations that failed (each counts as not feasible in its search; the run's
+    /// warnings name the first of every search).
+    #[serde(default)]
+    pub failed_simulations: usize,
     /// Scatter builds simulated (buildable ones).
     pub scatter_builds_simulated: usize,
 }
@@ -581,6 +585,7 @@ mod tests {
                 searches: 3,
                 simulated: 20,
                 from_cache: 4,
+                failed_simulations: 0,
                 scatter_builds_simulated: 32,
             },
         }

@@ -78,7 +78,10 @@ pub struct TaskResult {
     pub simulated: usize,
     /// Designs the searches read from the cache.
     pub from_cache: usize,
-    /// Evaluator warnings (corrupt cache entries, failed writes).
+    /// Simulations of the searches that failed (0 in a result written before the field).
+    #[serde(default)]
+    pub failed: usize,
+    /// Evaluator warnings (corrupt cache entries, failed writes, failed simulations).
     pub warnings: Vec<String>,
 }
 
@@ -260,6 +263,7 @@ mod tests {
             searches: 1,
             simulated: 2,
             from_cache: 3,
+            failed: 4,
             warnings: vec!["w".into()],
         };
         let text = serde_json::to_string(&result).unwrap();

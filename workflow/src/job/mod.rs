@@ -187,8 +187,8 @@ struct Analyses {
     robustness: Option<RobustnessResult>,
     sensitivity: Vec<SensitivityRow>,
     scatter: Vec<ScatterResult>,
-    /// Searches run, designs simulated, designs read from the cache by the analyses.
-    counts: (usize, usize, usize),
+    /// What the analyses ran.
+    counts: crate::decision::AnalysisCounts,
 }
 
 /// The calibration sidecar (`<included parameter file>.json`) and the file it belongs to.

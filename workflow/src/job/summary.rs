@@ -102,9 +102,10 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
             .collect(),
         scatter: scatter(r),
         analysis_searches: AnalysisSearches {
-            searches: a.counts.0,
-            simulated: a.counts.1,
-            from_cache: a.counts.2,
+            searches: a.counts.searches,
+            simulated: a.counts.simulated,
+            from_cache: a.counts.from_cache,
+            failed_simulations: a.counts.failed,
             scatter_builds_simulated: a.scatter.iter().map(|r| r.builds - r.unbuildable.0).sum(),
         },
     }
