@@ -218,8 +218,9 @@ fn failed_simulations_in_an_analysis_search_are_counted_and_named() {
         &dir,
         "budget.toml",
         0,
-        // The key declared (an integer), so that the ends are set as integers too.
-        "[[uncertainty.assumption]]\nkey = \"solver.max_steps\"\nlow = 20\nhigh = 200000\nsource = \"test: a budget too small to engage\"\n\n[solver]\nmax_steps = 200000\n",
+        // The key left at its default (the study has no [solver]): its integral ends must be
+        // set as integers, or the setup rejects them as floats.
+        "[[uncertainty.assumption]]\nkey = \"solver.max_steps\"\nlow = 20\nhigh = 200000\nsource = \"test: a budget too small to engage\"\n",
         "",
     );
     let (run, out) = main_job(&dir, &study, "out", &dir.join("cache"), &["--quiet"]);

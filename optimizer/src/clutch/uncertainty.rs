@@ -55,8 +55,13 @@ fn set_path(table: &mut toml::Table, key: &str, value: f64) -> Result<(), String
             .as_table_mut()
             .ok_or_else(|| format!("`{key}`: `{d}` is not a table"))?;
     }
+    // An integral value for a key the study leaves at its default is written as an integer:
+    // the key may be an integer parameter (`solver.max_steps`), and a float key reads an
+    // integer as well.
     let v = match cur.get(*last) {
-        Some(toml::Value::Integer(_)) if value.fract() == 0.0 => toml::Value::Integer(value as i64),
+        Some(toml::Value::Integer(_)) | None if value.fract() == 0.0 && value.abs() < 9.0e15 => {
+            toml::Value::Integer(value as i64)
+        }
         Some(toml::Value::Float(_) | toml::Value::Integer(_)) | None => toml::Value::Float(value),
         Some(other) => {
             return Err(format!(
