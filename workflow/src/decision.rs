@@ -119,14 +119,20 @@ pub struct AnalysisCounts {
     pub failed: usize,
 }
 
-/// What one task ran: searches, designs simulated and read from the cache, failed
-/// simulations, warnings.
+impl AnalysisCounts {
+    /// Adds `other`'s counts to these.
+    fn add(&mut self, other: &AnalysisCounts) {
+        self.searches += other.searches;
+        self.simulated += other.simulated;
+        self.from_cache += other.from_cache;
+        self.failed += other.failed;
+    }
+}
+
+/// What one task ran: its counts and warnings.
 #[derive(Default)]
 struct Tally {
-    searches: usize,
-    simulated: usize,
-    from_cache: usize,
-    failed: usize,
+    counts: AnalysisCounts,
     warnings: Vec<String>,
 }
 
@@ -164,9 +170,9 @@ impl Searcher<'_> {
             }
             Err(e) => return Err(Error::Search(e.to_string())),
         };
-        tally.searches += 1;
-        tally.simulated += outcome.counts.simulated;
-        tally.from_cache += outcome.counts.from_cache;
+        tally.counts.searches += 1;
+        tally.counts.simulated += outcome.counts.simulated;
+        tally.counts.from_cache += outcome.counts.from_cache;
         tally.warnings.extend(ev.warnings());
         let failed: Vec<_> = outcome
             .records
@@ -176,7 +182,7 @@ impl Searcher<'_> {
                 o.failure.as_ref().map(|f| (&r.record.design, &f.message))
             })
             .collect();
-        tally.failed += failed.len();
+        tally.counts.failed += failed.len();
         if let Some((design, message)) = failed.first() {
             tally.warnings.push(format!(
                 "{} simulation(s) failed in an analysis search ({inputs}); they count as not feasible there, so its answer is the rule's pick among the others; first: {}: {message}",
@@ -250,11 +256,10 @@ impl Searcher<'_> {
 
     /// Adds a tally to the searcher's counts and warnings.
     fn add(&self, tally: &Tally) {
-        let mut c = self.counts.lock().unwrap_or_else(|e| e.into_inner());
-        c.searches += tally.searches;
-        c.simulated += tally.simulated;
-        c.from_cache += tally.from_cache;
-        c.failed += tally.failed;
+        self.counts
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .add(&tally.counts);
         self.warnings
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -285,10 +290,10 @@ impl Searcher<'_> {
         };
         Ok(TaskResult {
             output,
-            searches: tally.searches,
-            simulated: tally.simulated,
-            from_cache: tally.from_cache,
-            failed: tally.failed,
+            searches: tally.counts.searches,
+            simulated: tally.counts.simulated,
+            from_cache: tally.counts.from_cache,
+            failed: tally.counts.failed,
             warnings: tally.warnings,
         })
     }
@@ -359,10 +364,12 @@ impl Searcher<'_> {
         }
         for r in &results {
             self.add(&Tally {
-                searches: r.searches,
-                simulated: r.simulated,
-                from_cache: r.from_cache,
-                failed: r.failed,
+                counts: AnalysisCounts {
+                    searches: r.searches,
+                    simulated: r.simulated,
+                    from_cache: r.from_cache,
+                    failed: r.failed,
+                },
                 warnings: r.warnings.clone(),
             });
         }
