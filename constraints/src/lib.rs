@@ -21,8 +21,11 @@
 /// inputs. It goes into evaluation-cache keys with the engine version, so a cache written by
 /// an older model is not reused. `checks-2`: ring bending coupled between the loaded sprags;
 /// `checks-3`: wear on the engagement run's speed scale with a declared scope, the dynamic
-/// first-stage margin in `min_long_count`, the required torque from the ring equations.
-pub const CHECKS_VERSION: &str = "checks-3";
+/// first-stage margin in `min_long_count`, the required torque from the ring equations;
+/// `checks-4`: the load sharing solved on one period of a cyclically symmetric set and its
+/// race rotation λ taken from the primal forces (agrees with the dual to about 1e-7, which
+/// was the dual's accuracy).
+pub const CHECKS_VERSION: &str = "checks-4";
 
 pub mod checks;
 pub mod design;

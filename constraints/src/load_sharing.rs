@@ -45,6 +45,17 @@
 //! that did not converge is still returned, flagged), separate from real errors
 //! ([`LoadSharingError`]).
 //!
+//! **Cyclic symmetry.** A set that repeats itself `r` times around the clutch (period
+//! `p = m/r`: the same sprags at the same spacing, so `B` is invariant under the shift by `p`;
+//! every sector-symmetric layout, the uniform baseline with `p = 1`) has a cyclically
+//! symmetric optimum, since the program is strictly convex and the average of the optimum's
+//! rotations is optimal too. Its forces `N_k = n_{k mod p}` solve the same program over one
+//! period: objective divided by `r`, `B̃_ab = Σ_t B_{a, b+tp}` (folded), global compliance
+//! `r c_g`, torque `T/r`; its multiplier is the whole set's λ, and the scales `N_ref`, `U_ref`
+//! are the whole set's. [`solve_uncached`] solves that program (exact up to the solver's
+//! tolerance, about 3× fewer variables for three sectors) and fills the result from the whole
+//! set; other sets are solved whole.
+//!
 //! **Memo.** [`solve`] is a deterministic function of its inputs, and the same solves recur:
 //! the robustness and sensitivity searches of one run re-screen the same designs under inputs
 //! that leave the statics unchanged (engine parameters, limits). Solutions are therefore kept
@@ -406,6 +417,9 @@ pub fn solve(
 }
 
 /// The clarabel solve behind [`solve`], without the memo.
+///
+/// A set that repeats itself around the clutch (module docs, "Cyclic symmetry") is solved
+/// on one period and the forces are repeated; any other set is solved whole.
 pub fn solve_uncached(
     set: &[SpragInSet],
     torque_n_m: f64,
@@ -425,98 +439,190 @@ pub fn solve_uncached(
             0,
         ));
     }
-    let ratio = mean_ratio(set);
-    let cg = chain.global_compliance_m_per_n(ratio);
-    let arm_sum: f64 = set.iter().map(|s| s.torque_arm_m).sum();
-    let n_ref = torque_n_m / arm_sum;
-    let u_ref = chain.local_approach_m(n_ref, ratio) + cg * m as f64 * n_ref;
-    if !(u_ref > 0.0 && u_ref.is_finite()) {
-        return Err(LoadSharingError::Setup(format!(
-            "reference take-up {u_ref} m is not positive"
-        )));
-    }
-
-    // Variables: x_0..x_{m-1} (scaled forces), t_0..t_{m-1} (epigraphs of x^p).
-    let nvar = 2 * m;
-    let g = cg * n_ref / u_ref;
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-    let mut q = vec![0.0; nvar];
-    let mut alphas = Vec::with_capacity(m);
-    for (k, s) in set.iter().enumerate() {
-        let law = chain.contact_power_law(s.force_ratio, n_ref);
-        let p = 1.0 + law.exponent;
-        alphas.push(1.0 / p);
-        q[k] = s.clearance_m / u_ref;
-        q[m + k] = law.coefficient * n_ref.powf(p - 1.0) / (p * u_ref);
-        let body = chain.body_compliance_m_per_n() * n_ref / u_ref;
-        for j in k..m {
-            pi.push(k);
-            pj.push(j);
-            let ring = bend[k * m + j] * n_ref / u_ref;
-            pv.push(if j == k { g + ring + body } else { g + ring });
-        }
-    }
-    let pmat = CscMatrix::new_from_triplets(nvar, nvar, pi, pj, pv);
-
-    // Rows: 1 equality, m non-negativity, 3m power-cone rows.
-    let nrow = 1 + m + 3 * m;
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-    let mut b = vec![0.0; nrow];
-    for (k, s) in set.iter().enumerate() {
-        ai.push(0);
-        aj.push(k);
-        av.push(s.torque_arm_m / arm_sum);
-    }
-    b[0] = 1.0;
-    for k in 0..m {
-        ai.push(1 + k);
-        aj.push(k);
-        av.push(-1.0);
-    }
-    let mut cones = vec![
-        SupportedConeT::ZeroConeT(1),
-        SupportedConeT::NonnegativeConeT(m),
-    ];
-    for (k, alpha) in alphas.iter().enumerate() {
-        let r = 1 + m + 3 * k;
-        ai.push(r);
-        aj.push(m + k);
-        av.push(-1.0);
-        b[r + 1] = 1.0;
-        ai.push(r + 2);
-        aj.push(k);
-        av.push(-1.0);
-        cones.push(SupportedConeT::PowerConeT(*alpha));
-    }
-    let amat = CscMatrix::new_from_triplets(nrow, nvar, ai, aj, av);
-
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(200)
-        // Force accuracy goes as the square root of the objective gap: tight gaps.
-        .tol_gap_abs(1e-14)
-        .tol_gap_rel(1e-14)
-        .tol_feas(1e-12)
-        .tol_ktratio(1e-10)
-        .build()
-        .map_err(|e| LoadSharingError::Setup(e.to_string()))?;
-    let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, settings)
-        .map_err(|e| LoadSharingError::Setup(e.to_string()))?;
-    solver.solve();
-    let sol = &solver.solution;
-    let status = SolveStatus::from_clarabel(sol.status);
-    let forces: Vec<f64> = sol.x[..m].iter().map(|x| (x * n_ref).max(0.0)).collect();
-    // KKT of clarabel: P x + q + Aᵀ z = 0, so the torque multiplier is −z_0 (scaled).
-    let lambda = -sol.z[0] * u_ref * n_ref / torque_n_m;
+    let period = symmetry_period(set, &bend);
+    let repeats = m / period;
+    // One period: its own sprags, the folded bending matrix, the global take-up of all
+    // `repeats` periods and its share of the torque.
+    let folded: Vec<f64> = (0..period * period)
+        .map(|ab| {
+            let (a, b) = (ab / period, ab % period);
+            (0..repeats).map(|t| bend[a * m + b + t * period]).sum()
+        })
+        .collect();
+    let program = ConicProgram {
+        set: &set[..period],
+        bend: &folded,
+        force_ratio: mean_ratio(set),
+        global_factor: repeats as f64,
+        total_count: m,
+        torque_n_m: torque_n_m / repeats as f64,
+    };
+    let (forces, lambda, status, iterations) = program.solve(chain)?;
+    let forces: Vec<f64> = (0..m).map(|k| forces[k % period]).collect();
     Ok(finish(
-        set,
-        chain,
-        &bend,
-        forces,
-        lambda,
-        status,
-        sol.iterations,
+        set, chain, &bend, forces, lambda, status, iterations,
     ))
+}
+
+/// The shortest period `p` (a divisor of the set's size) under which the set repeats
+/// itself: `set[k + p]` equals `set[k]` in clearance, torque arm and force ratio, bit for
+/// bit, and the bending matrix is invariant under the shift, `B[k+p][j+p] = B[k][j]` (the
+/// sprags are spaced alike, module docs "Cyclic symmetry"). The set's size if none shorter.
+fn symmetry_period(set: &[SpragInSet], bend: &[f64]) -> usize {
+    let m = set.len();
+    let same = |a: &SpragInSet, b: &SpragInSet| {
+        a.clearance_m.to_bits() == b.clearance_m.to_bits()
+            && a.torque_arm_m.to_bits() == b.torque_arm_m.to_bits()
+            && a.force_ratio.to_bits() == b.force_ratio.to_bits()
+    };
+    (1..m)
+        .filter(|p| m % p == 0)
+        .find(|&p| {
+            (0..m).all(|k| same(&set[k], &set[(k + p) % m]))
+                && (0..m).all(|k| {
+                    (0..m).all(|j| {
+                        bend[k * m + j].to_bits() == bend[((k + p) % m) * m + (j + p) % m].to_bits()
+                    })
+                })
+        })
+        .unwrap_or(m)
+}
+
+/// The conic program of the module docs over `set` (a whole set, or one period of a
+/// cyclically symmetric one with its folded bending matrix).
+struct ConicProgram<'a> {
+    /// The sprags solved for.
+    set: &'a [SpragInSet],
+    /// Their bending matrix, row-major `set.len()²` (folded over the periods).
+    bend: &'a [f64],
+    /// The whole set's mean outer/inner force ratio (for `c_g` and the scales).
+    force_ratio: f64,
+    /// Multiplier of the global compliance: the number of periods (1 for a whole set).
+    global_factor: f64,
+    /// Sprags in the whole set (for the take-up scale).
+    total_count: usize,
+    /// Torque the sprags solved for carry (N·m).
+    torque_n_m: f64,
+}
+
+impl ConicProgram<'_> {
+    /// Forces (N, in `set` order), the race rotation λ (rad), the status and the
+    /// iterations.
+    fn solve(
+        &self,
+        chain: &ComplianceChain,
+    ) -> Result<(Vec<f64>, f64, SolveStatus, u32), LoadSharingError> {
+        let (set, bend, torque_n_m) = (self.set, self.bend, self.torque_n_m);
+        let m = set.len();
+        let ratio = self.force_ratio;
+        let cg = chain.global_compliance_m_per_n(ratio);
+        let arm_sum: f64 = set.iter().map(|s| s.torque_arm_m).sum();
+        let n_ref = torque_n_m / arm_sum;
+        let u_ref = chain.local_approach_m(n_ref, ratio) + cg * self.total_count as f64 * n_ref;
+        if !(u_ref > 0.0 && u_ref.is_finite()) {
+            return Err(LoadSharingError::Setup(format!(
+                "reference take-up {u_ref} m is not positive"
+            )));
+        }
+
+        // Variables: x_0..x_{m-1} (scaled forces), t_0..t_{m-1} (epigraphs of x^p).
+        let nvar = 2 * m;
+        let g = self.global_factor * cg * n_ref / u_ref;
+        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut q = vec![0.0; nvar];
+        let mut alphas = Vec::with_capacity(m);
+        for (k, s) in set.iter().enumerate() {
+            let law = chain.contact_power_law(s.force_ratio, n_ref);
+            let p = 1.0 + law.exponent;
+            alphas.push(1.0 / p);
+            q[k] = s.clearance_m / u_ref;
+            q[m + k] = law.coefficient * n_ref.powf(p - 1.0) / (p * u_ref);
+            let body = chain.body_compliance_m_per_n() * n_ref / u_ref;
+            for j in k..m {
+                pi.push(k);
+                pj.push(j);
+                let ring = bend[k * m + j] * n_ref / u_ref;
+                pv.push(if j == k { g + ring + body } else { g + ring });
+            }
+        }
+        let pmat = CscMatrix::new_from_triplets(nvar, nvar, pi, pj, pv);
+
+        // Rows: 1 equality, m non-negativity, 3m power-cone rows.
+        let nrow = 1 + m + 3 * m;
+        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+        let mut b = vec![0.0; nrow];
+        for (k, s) in set.iter().enumerate() {
+            ai.push(0);
+            aj.push(k);
+            av.push(s.torque_arm_m / arm_sum);
+        }
+        b[0] = 1.0;
+        for k in 0..m {
+            ai.push(1 + k);
+            aj.push(k);
+            av.push(-1.0);
+        }
+        let mut cones = vec![
+            SupportedConeT::ZeroConeT(1),
+            SupportedConeT::NonnegativeConeT(m),
+        ];
+        for (k, alpha) in alphas.iter().enumerate() {
+            let r = 1 + m + 3 * k;
+            ai.push(r);
+            aj.push(m + k);
+            av.push(-1.0);
+            b[r + 1] = 1.0;
+            ai.push(r + 2);
+            aj.push(k);
+            av.push(-1.0);
+            cones.push(SupportedConeT::PowerConeT(*alpha));
+        }
+        let amat = CscMatrix::new_from_triplets(nrow, nvar, ai, aj, av);
+
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(200)
+            // Force accuracy goes as the square root of the objective gap: tight gaps.
+            .tol_gap_abs(1e-14)
+            .tol_gap_rel(1e-14)
+            .tol_feas(1e-12)
+            .tol_ktratio(1e-10)
+            .build()
+            .map_err(|e| LoadSharingError::Setup(e.to_string()))?;
+        let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, settings)
+            .map_err(|e| LoadSharingError::Setup(e.to_string()))?;
+        solver.solve();
+        let sol = &solver.solution;
+        let status = SolveStatus::from_clarabel(sol.status);
+        let x: Vec<f64> = sol.x[..m].iter().map(|x| x.max(0.0)).collect();
+        let forces: Vec<f64> = x.iter().map(|x| x * n_ref).collect();
+        // The torque multiplier from the primal: a loaded sprag's gradient is λ_s a_k/Σa
+        // (scaled), an unloaded one carries x_k = 0, and Σ x_k a_k/Σa = 1, so
+        // λ_s = Σ_k x_k ∂f/∂x_k with ∂f/∂x_k = (P x)_k + q_k + p q_{m+k} x_k^{p−1}. The forces
+        // are far more accurate than the dual z_0 (clarabel's KKT `P x + q + Aᵀz = 0` gives
+        // λ_s = −z_0 to about 1e-7, the forces to about 1e-10).
+        let mut px = vec![0.0; m];
+        for (col, w) in pmat.colptr.windows(2).enumerate().take(m) {
+            for idx in w[0]..w[1] {
+                let (row, v) = (pmat.rowval[idx], pmat.nzval[idx]);
+                if row < m {
+                    px[row] += v * x[col];
+                    if row != col {
+                        px[col] += v * x[row];
+                    }
+                }
+            }
+        }
+        let lambda_scaled: f64 = (0..m)
+            .map(|k| {
+                let p = 1.0 / alphas[k];
+                let power = if x[k] > 0.0 { p * q[m + k] * x[k].powf(p - 1.0) } else { 0.0 };
+                x[k] * (px[k] + q[k] + power)
+            })
+            .sum();
+        let lambda = lambda_scaled * u_ref * n_ref / torque_n_m;
+        Ok((forces, lambda, status, sol.iterations))
+    }
 }
 
 /// Largest violation of the optimality conditions of a load sharing, evaluated with the
@@ -582,6 +688,61 @@ mod tests {
             .map(|i| if long_slots.contains(&i) { long } else { &base })
             .collect();
         set_for_sprags(c, &sprags)
+    }
+
+    /// The program over the whole set, without the cyclic reduction.
+    fn solve_whole(set: &[SpragInSet], t: f64, c: &InstalledClutch) -> (Vec<f64>, f64) {
+        let bend = bending_matrix(set, c.chain());
+        let program = ConicProgram {
+            set,
+            bend: &bend,
+            force_ratio: mean_ratio(set),
+            global_factor: 1.0,
+            total_count: set.len(),
+            torque_n_m: t,
+        };
+        let (forces, lambda, status, _) = program.solve(c.chain()).unwrap();
+        assert!(status.is_usable(), "{status:?}");
+        (forces, lambda)
+    }
+
+    #[test]
+    fn a_cyclically_symmetric_set_solved_on_one_period_matches_the_whole_solve() {
+        for model in [ApproachModel::Palmgren, ApproachModel::Johnson] {
+            let c = clutch(model);
+            let e = c.sprag("E", 0.025e-3).unwrap();
+            let t = c.design_torque_n_m();
+            let cases: Vec<(&str, Vec<SpragInSet>, usize)> = vec![
+                ("baseline", mixed_set(&c, c.baseline(), &[]), 1),
+                ("6E", mixed_set(&c, &e, &[1, 2, 6, 7, 11, 12]), 5),
+                ("3E", mixed_set(&c, &e, &[4, 9, 14]), 5),
+                ("asymmetric", mixed_set(&c, &e, &[1, 2, 6, 7, 11]), 15),
+            ];
+            for (name, set, period) in cases {
+                let bend = bending_matrix(&set, c.chain());
+                assert_eq!(symmetry_period(&set, &bend), period, "{name}");
+                let reduced = solve_uncached(&set, t, c.chain()).unwrap();
+                assert!(reduced.status.is_usable(), "{name}: {:?}", reduced.status);
+                let (forces, lambda) = solve_whole(&set, t, &c);
+                let max = forces.iter().copied().fold(0.0, f64::max);
+                for (k, (a, b)) in reduced.forces_n.iter().zip(&forces).enumerate() {
+                    assert!(
+                        (a - b).abs() < 1e-6 * max,
+                        "{model:?} {name} sprag {k}: one period {a} N, whole {b} N"
+                    );
+                }
+                assert!(
+                    (reduced.race_rotation_rad / lambda - 1.0).abs() < 1e-9,
+                    "{model:?} {name}: λ one period {}, whole {lambda}",
+                    reduced.race_rotation_rad
+                );
+                // The exact chain against the program's power law (exact for Palmgren, a
+                // two-point fit for Johnson), as in the residual test below.
+                let tol = if model == ApproachModel::Palmgren { 1e-5 } else { 2e-2 };
+                let kkt = kkt_residual(&set, t, c.chain(), &reduced);
+                assert!(kkt < tol, "{model:?} {name}: KKT residual {kkt}");
+            }
+        }
     }
 
     #[test]

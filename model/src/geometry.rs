@@ -256,6 +256,17 @@ pub struct WedgeState {
     pub height_m: f64,
 }
 
+/// The contact kinematics of a sprag at one attitude ([`SpragGeometry::contact_state`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactState {
+    /// Radial height spanned H (m).
+    pub height_m: f64,
+    /// Lift rate dH/dθ (m/rad).
+    pub lift_rate_m_per_rad: f64,
+    /// Tangent of the inner wedge angle, tan V.
+    pub tan_inner_wedge: f64,
+}
+
 /// One sprag type in a given clutch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SpragGeometry {
@@ -292,6 +303,41 @@ impl SpragGeometry {
     pub fn lift_rate(&self, attitude_rad: f64) -> f64 {
         let (rho, e) = (self.rho_i(), self.centre_distance_m);
         rho * e * attitude_rad.sin() / self.outer_centre_radius(attitude_rad)
+    }
+
+    /// Height, lift rate and tan V at attitude θ from one `sin_cos` and one square root:
+    /// the engine's per-evaluation contact kinematics.
+    ///
+    /// `H` and `dH/dθ` are bit-identical to [`Self::height`] and [`Self::lift_rate`]. tan V
+    /// is [`Self::wedge`]'s `inner_wedge_angle_rad.tan()` without its two `atan2` and the
+    /// `tan`: with `R = |CO|`, `sin φ = e sin θ / R` and `cos φ = (ρ_i − e cos θ)/R`, so
+    /// `tan V = r_o sin φ / (r_o cos φ − R_i) = r_o e sin θ / (r_o (ρ_i − e cos θ) − R_i R)`
+    /// (equal to rounding; V is a few degrees, so the denominator is far from zero).
+    pub fn contact_state(&self, attitude_rad: f64) -> ContactState {
+        let (rho, e) = (self.rho_i(), self.centre_distance_m);
+        let (s, c) = attitude_rad.sin_cos();
+        let r = (rho * rho - 2.0 * rho * e * c + e * e).sqrt();
+        let (ri, ro) = (
+            self.clutch.inner_race_radius_m,
+            self.clutch.outer_race_radius_m,
+        );
+        ContactState {
+            height_m: r + self.clutch.outer_cam_radius_m - ri,
+            lift_rate_m_per_rad: rho * e * s / r,
+            tan_inner_wedge: ro * e * s / (ro * (rho - e * c) - ri * r),
+        }
+    }
+
+    /// Height and lift rate at attitude θ, bit-identical to [`Self::height`] and
+    /// [`Self::lift_rate`], from one `sin_cos` and one square root.
+    fn height_and_lift_rate(&self, attitude_rad: f64) -> (f64, f64) {
+        let (rho, e) = (self.rho_i(), self.centre_distance_m);
+        let (s, c) = attitude_rad.sin_cos();
+        let r = (rho * rho - 2.0 * rho * e * c + e * e).sqrt();
+        (
+            r + self.clutch.outer_cam_radius_m - self.clutch.inner_race_radius_m,
+            rho * e * s / r,
+        )
     }
 
     /// Limit attitude θ_lim where φ and V peak: `cos θ_lim = e / ρ_i` (rad).
@@ -338,13 +384,13 @@ impl SpragGeometry {
         let (mut lo, mut hi) = (0.0, lim);
         let mut x = 0.5 * (lo + hi);
         for _ in 0..100 {
-            let f = self.height(x) - gap_m;
+            let (h, d) = self.height_and_lift_rate(x);
+            let f = h - gap_m;
             if f > 0.0 {
                 hi = x;
             } else {
                 lo = x;
             }
-            let d = self.lift_rate(x);
             let newton = x - f / d;
             x = if d > 0.0 && newton > lo && newton < hi {
                 newton
@@ -420,6 +466,30 @@ mod tests {
             let s = c.sprag("t", d_mm * 1e-3).unwrap();
             assert!((s.centre_distance_m * 1e3 - e_mm).abs() < 1e-4);
             assert!((s.centre_corner_rad.to_degrees() - corner_deg).abs() < 0.01);
+        }
+    }
+
+    #[test]
+    fn the_fused_contact_state_matches_the_separate_functions() {
+        for (name, diff) in [("baseline", 0.0), ("E", 0.025e-3)] {
+            let s = clutch().sprag(name, diff).unwrap();
+            let mut th = 0.2;
+            while th < s.limit_attitude() {
+                let c = s.contact_state(th);
+                assert_eq!(c.height_m.to_bits(), s.height(th).to_bits(), "{name} H at {th}");
+                assert_eq!(
+                    c.lift_rate_m_per_rad.to_bits(),
+                    s.lift_rate(th).to_bits(),
+                    "{name} dH/dθ at {th}"
+                );
+                let tan_v = s.wedge(th).inner_wedge_angle_rad.tan();
+                assert!(
+                    (c.tan_inner_wedge / tan_v - 1.0).abs() < 1e-13,
+                    "{name} tan V at {th}: fused {} against {tan_v}",
+                    c.tan_inner_wedge
+                );
+                th += 0.01;
+            }
         }
     }
 

@@ -794,20 +794,21 @@ impl<'a> Engine<'a> {
                         psi - m.psi_touch
                     };
                     let th = m.theta_touch + u / m.k_roll;
+                    let state = g.contact_state(th);
                     kin.theta = th;
                     kin.u = u;
-                    kin.d = g.height(th) - self.gap - growth - m.approach_offset_m;
+                    kin.d = state.height_m - self.gap - growth - m.approach_offset_m;
                     if u < 0.0 {
                         // Turned back past the touch point (within the unload band): the
                         // contact is open, whatever the periodic height function says.
                         kin.d = kin.d.min(0.0);
                     }
                     kin.gain = if m.contact == Contact::Wedged {
-                        g.lift_rate(th) / m.k_roll
+                        state.lift_rate_m_per_rad / m.k_roll
                     } else {
                         0.0
                     };
-                    kin.tan_v = g.wedge(th).inner_wedge_angle_rad.tan();
+                    kin.tan_v = state.tan_inner_wedge;
                     loaded.push(k);
                 }
                 Contact::Rubbing => {
@@ -820,7 +821,7 @@ impl<'a> Engine<'a> {
                         Some(&(_, theta, tan_v)) => (theta, tan_v),
                         None => {
                             let theta = self.touch_attitude(k, growth);
-                            let tan_v = g.wedge(theta).inner_wedge_angle_rad.tan();
+                            let tan_v = g.contact_state(theta).tan_inner_wedge;
                             rub_solved.push((k, theta, tan_v));
                             (theta, tan_v)
                         }
