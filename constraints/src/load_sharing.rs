@@ -476,7 +476,7 @@ fn symmetry_period(set: &[SpragInSet], bend: &[f64]) -> usize {
             && a.force_ratio.to_bits() == b.force_ratio.to_bits()
     };
     (1..m)
-        .filter(|p| m % p == 0)
+        .filter(|&p| m.is_multiple_of(p))
         .find(|&p| {
             (0..m).all(|k| same(&set[k], &set[(k + p) % m]))
                 && (0..m).all(|k| {
@@ -616,7 +616,11 @@ impl ConicProgram<'_> {
         let lambda_scaled: f64 = (0..m)
             .map(|k| {
                 let p = 1.0 / alphas[k];
-                let power = if x[k] > 0.0 { p * q[m + k] * x[k].powf(p - 1.0) } else { 0.0 };
+                let power = if x[k] > 0.0 {
+                    p * q[m + k] * x[k].powf(p - 1.0)
+                } else {
+                    0.0
+                };
                 x[k] * (px[k] + q[k] + power)
             })
             .sum();
@@ -738,7 +742,11 @@ mod tests {
                 );
                 // The exact chain against the program's power law (exact for Palmgren, a
                 // two-point fit for Johnson), as in the residual test below.
-                let tol = if model == ApproachModel::Palmgren { 1e-5 } else { 2e-2 };
+                let tol = if model == ApproachModel::Palmgren {
+                    1e-5
+                } else {
+                    2e-2
+                };
                 let kkt = kkt_residual(&set, t, c.chain(), &reduced);
                 assert!(kkt < tol, "{model:?} {name}: KKT residual {kkt}");
             }

@@ -476,7 +476,11 @@ mod tests {
             let mut th = 0.2;
             while th < s.limit_attitude() {
                 let c = s.contact_state(th);
-                assert_eq!(c.height_m.to_bits(), s.height(th).to_bits(), "{name} H at {th}");
+                assert_eq!(
+                    c.height_m.to_bits(),
+                    s.height(th).to_bits(),
+                    "{name} H at {th}"
+                );
                 assert_eq!(
                     c.lift_rate_m_per_rad.to_bits(),
                     s.lift_rate(th).to_bits(),

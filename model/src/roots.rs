@@ -153,7 +153,10 @@ mod tests {
             200,
         )
         .unwrap();
-        assert!(r.before <= root && root <= r.after && r.after - r.before <= 2e-12, "{r:?}");
+        assert!(
+            r.before <= root && root <= r.after && r.after - r.before <= 2e-12,
+            "{r:?}"
+        );
         assert!(evals <= 4, "{evals} evaluations");
         // The root exactly at the before end (value 0, which is "before" here).
         let mut evals = 0;
@@ -190,7 +193,10 @@ mod tests {
             200,
         )
         .unwrap();
-        assert!(r.before <= 0.6 && 0.6 <= r.after && r.after - r.before <= 1e-12, "{r:?}");
+        assert!(
+            r.before <= 0.6 && 0.6 <= r.after && r.after - r.before <= 1e-12,
+            "{r:?}"
+        );
         assert!(evals <= 100, "{evals} evaluations");
     }
 
