@@ -188,11 +188,13 @@ pub(crate) fn sprag_data(
         let geom = layout.types[ti].clone();
         let mut lift = lm.sprag(&geom).map_err(err)?;
         lift.spring_moment_n_m *= scale;
+        let angle = 2.0 * std::f64::consts::PI * slot as f64 / n as f64;
         out.push(SpragData {
             slot,
             theta_lim: geom.limit_attitude(),
             geom,
-            angle: 2.0 * std::f64::consts::PI * slot as f64 / n as f64,
+            angle,
+            angle_sin_cos: angle.sin_cos(),
             lift,
         });
     }

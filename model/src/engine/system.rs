@@ -147,6 +147,9 @@ pub(crate) struct SpragData {
     pub geom: SpragGeometry,
     /// Angular position of the slot on the cage (rad).
     pub angle: f64,
+    /// `angle.sin_cos()`, so a gravity phase needs one `sin_cos` of the cage angle per
+    /// evaluation rather than a cosine per sprag.
+    pub angle_sin_cos: (f64, f64),
     /// Lift-off moment balance on the run's speed scale.
     pub lift: SpragLiftoff,
     pub theta_lim: f64,
@@ -347,11 +350,13 @@ impl<'a> Engine<'a> {
     }
 
     /// Lift-off moment balance of sprag `k` (N·m; > 0 keeps it on the inner race) at cage
-    /// speed `w_c`, cage angle `phi` (the sprag's gravity phase is its slot angle plus it)
-    /// and cage acceleration `eps`.
-    pub fn moment(&self, k: usize, w_c: f64, phi: f64, eps: f64) -> f64 {
+    /// speed `w_c`, cage angle φ given as `φ.sin_cos()` (the sprag's gravity phase is its slot
+    /// angle plus φ: `cos(slot + φ) = cos slot cos φ − sin slot sin φ`, one `sin_cos` per
+    /// evaluation for all the sprags) and cage acceleration `eps`.
+    pub fn moment(&self, k: usize, w_c: f64, (sin_phi, cos_phi): (f64, f64), eps: f64) -> f64 {
         let s = &self.sprags[k];
-        let g = (s.angle + phi).cos();
+        let (sin_a, cos_a) = s.angle_sin_cos;
+        let g = cos_a * cos_phi - sin_a * sin_phi;
         s.lift.spring_moment_n_m + g * s.lift.gravity_moment_n_m + s.lift.euler_moment_n_m(eps)
             - s.lift.centrifugal_moment_n_m(w_c)
     }
@@ -884,6 +889,7 @@ impl<'a> Engine<'a> {
     fn unloaded_balance(&mut self, w_c: f64, phi: f64, eps_c: f64, psi_dot: f64) -> f64 {
         let n = self.sprags.len();
         let mut t_rub = 0.0;
+        let phase = phi.sin_cos();
         for k in 0..n {
             // The balance matters only to unloaded sprags (the gate of their return).
             if !matches!(
@@ -892,7 +898,7 @@ impl<'a> Engine<'a> {
             ) {
                 continue;
             }
-            let m = self.moment(k, w_c, phi, eps_c);
+            let m = self.moment(k, w_c, phase, eps_c);
             self.kin[k].moment = m;
             if self.mode.sprags[k].contact == Contact::Rubbing {
                 let lever = self.sprags[k].lift.contact_lever_m;
