@@ -694,6 +694,16 @@ mod tests {
         set_for_sprags(c, &sprags)
     }
 
+    /// Largest KKT residual (exact chain) a solve may show: Palmgren's law is the program's
+    /// own, so solver accuracy; Johnson's is a two-point power-law fit, so the fit's error.
+    fn kkt_tolerance(model: ApproachModel) -> f64 {
+        if model == ApproachModel::Palmgren {
+            1e-5
+        } else {
+            2e-2
+        }
+    }
+
     /// The program over the whole set, without the cyclic reduction.
     fn solve_whole(set: &[SpragInSet], t: f64, c: &InstalledClutch) -> (Vec<f64>, f64) {
         let bend = bending_matrix(set, c.chain());
@@ -740,14 +750,8 @@ mod tests {
                     "{model:?} {name}: λ one period {}, whole {lambda}",
                     reduced.race_rotation_rad
                 );
-                // The exact chain against the program's power law (exact for Palmgren, a
-                // two-point fit for Johnson), as in the residual test below.
-                let tol = if model == ApproachModel::Palmgren {
-                    1e-5
-                } else {
-                    2e-2
-                };
                 let kkt = kkt_residual(&set, t, c.chain(), &reduced);
+                let tol = kkt_tolerance(model);
                 assert!(kkt < tol, "{model:?} {name}: KKT residual {kkt}");
             }
         }
@@ -805,13 +809,7 @@ mod tests {
                 let t = frac * c.design_torque_n_m();
                 let a = solve(&set, t, c.chain()).unwrap();
                 assert!(a.status.is_usable());
-                // Palmgren: the program's law is exact, solver accuracy; Johnson: the
-                // power-law fit's error.
-                let tol = if model == ApproachModel::Palmgren {
-                    1e-5
-                } else {
-                    2e-2
-                };
+                let tol = kkt_tolerance(model);
                 let res = kkt_residual(&set, t, c.chain(), &a);
                 assert!(res < tol, "{model:?} at {frac} T_d: residual {res}");
                 // The check can fail: perturbed forces violate it.
