@@ -14,6 +14,7 @@
 //! with the Illinois variant of regula falsi on the dense output of the accepted step.
 
 use super::status::FailureKind;
+use crate::roots::Bracket;
 
 /// The ODE system with its event functions. Implementations may cache evaluations.
 pub(crate) trait OdeSystem {
@@ -185,6 +186,10 @@ pub(crate) struct Dopri5 {
     pub f_start: Vec<f64>,
     g0: Vec<f64>,
     g1: Vec<f64>,
+    /// Crossed events of the last step with their secant estimates (reused buffer).
+    crossed: Vec<(f64, usize)>,
+    /// Dense-output state at an event test point (reused buffer).
+    y_event: Vec<f64>,
     /// Counters.
     pub stats: DopriStats,
 }
@@ -218,6 +223,8 @@ impl Dopri5 {
             f_start: z,
             g0: vec![f64::NAN; ne],
             g1: vec![f64::NAN; ne],
+            crossed: Vec::new(),
+            y_event: vec![0.0; n],
             stats: DopriStats {
                 min_step: f64::INFINITY,
                 ..DopriStats::default()
@@ -457,13 +464,29 @@ impl Dopri5 {
 
     /// Evaluates the events at the end `t1` of the accepted step and locates the earliest
     /// crossing: `(time, event index)`.
+    ///
+    /// Only the earliest crossing is located in full. The crossed events are taken in the
+    /// order of their secant estimates; the first is located on the whole step, every other
+    /// one is first tested at the ends of the current earliest bracket:
+    /// - on its "before" side at the bracket's after end, it crosses later: skipped;
+    /// - on its "before" side at the bracket's before end (or that end is the step start), it
+    ///   crosses inside that bracket, a tie within the event tolerance: the bracket found
+    ///   first is kept;
+    /// - on its "after" side there, it crosses earlier: it is located on `[0, before]` and
+    ///   becomes the earliest.
+    ///
+    /// A test point that several events share costs one model evaluation, since the system
+    /// memoises its last point. A NaN value at a test point falls back to a full location.
+    /// Before engine-4.7 every crossed event was located in full: a step in which k sprags
+    /// change state cost k locations of ≈ 8 evaluations each.
     fn first_event<S: OdeSystem>(&mut self, sys: &mut S, t1: f64) -> Option<(f64, usize)> {
         let ne = self.g0.len();
         for i in 0..ne {
             self.g1[i] = sys.event(i, t1, &self.y1);
         }
         self.stats.event_evals += ne as u64;
-        let mut best: Option<(f64, usize)> = None;
+        let mut crossed = std::mem::take(&mut self.crossed);
+        crossed.clear();
         for i in 0..ne {
             let (a, b) = (self.g0[i], self.g1[i]);
             if a.is_nan() || b.is_nan() {
@@ -471,44 +494,183 @@ impl Dopri5 {
             }
             let dir = sys.event_direction(i);
             if dir.crossed(a, b) {
-                let te = self.locate(sys, i, dir, a, b);
-                if best.is_none_or(|(tb, _)| te < tb) {
-                    best = Some((te, i));
-                }
+                let (va, vb) = (dir.oriented(a), dir.oriented(b));
+                let estimate = va / (va - vb);
+                crossed.push((if estimate.is_finite() { estimate } else { 0.5 }, i));
             }
         }
-        best
+        crossed.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let mut best: Option<(Bracket, usize)> = None;
+        for &(_, i) in &crossed {
+            let dir = sys.event_direction(i);
+            let start = (0.0, dir.oriented(self.g0[i]));
+            let whole = (1.0, dir.oriented(self.g1[i]));
+            let Some((b, _)) = best else {
+                best = Some((self.locate(sys, i, dir, start, whole), i));
+                continue;
+            };
+            let at_after = self.oriented_event_at(sys, i, dir, b.after);
+            let earlier = if at_after.is_nan() {
+                Some(self.locate(sys, i, dir, start, whole))
+            } else if !dir.after_oriented(at_after) || b.before <= 0.0 {
+                None
+            } else {
+                let at_before = self.oriented_event_at(sys, i, dir, b.before);
+                if at_before.is_nan() {
+                    Some(self.locate(sys, i, dir, start, whole))
+                } else if dir.after_oriented(at_before) {
+                    Some(self.locate(sys, i, dir, start, (b.before, at_before)))
+                } else {
+                    None
+                }
+            };
+            if let Some(e) = earlier
+                && e.after < b.after
+            {
+                best = Some((e, i));
+            }
+        }
+        self.crossed = crossed;
+        best.map(|(b, i)| (self.t0 + b.after * self.h_last, i))
     }
 
-    /// Illinois root location of event `i` in the last accepted step; returns the right end
-    /// of the final bracket (the first point found on the event's "after" side).
+    /// Oriented value of event `i` at step fraction `c` of the last accepted step.
+    fn oriented_event_at<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        i: usize,
+        dir: Direction,
+        c: f64,
+    ) -> f64 {
+        let mut yb = std::mem::take(&mut self.y_event);
+        self.dense(c, &mut yb);
+        let g = sys.event(i, self.t0 + c * self.h_last, &yb);
+        self.y_event = yb;
+        self.stats.event_evals += 1;
+        dir.oriented(g)
+    }
+
+    /// Illinois root location of event `i` between step fractions `before` (on the event's
+    /// "before" side) and `after` (on its "after" side), each with its oriented value, in the
+    /// last accepted step; `after` of the result is the first point found on the after side.
     fn locate<S: OdeSystem>(
         &mut self,
         sys: &mut S,
         i: usize,
         dir: Direction,
-        g0: f64,
-        g1: f64,
-    ) -> f64 {
-        let (ta, tb) = (self.t0, self.t0 + self.h_last);
+        before: (f64, f64),
+        after: (f64, f64),
+    ) -> Bracket {
+        let tb = self.t0 + self.h_last;
         let tol = self.s.event_rtol * tb.abs().max(1e-3) / self.h_last.max(1e-300);
-        let mut yb = vec![0.0; self.n];
         // In step fractions θ ∈ [0, 1]; a NaN event value (should not happen: the mode is
         // unchanged within the step) bisects.
-        let bracket = crate::roots::illinois(
+        crate::roots::illinois(
             |c| -> Result<f64, std::convert::Infallible> {
-                self.dense(c, &mut yb);
-                let gc = sys.event(i, ta + c * self.h_last, &yb);
-                self.stats.event_evals += 1;
-                Ok(dir.oriented(gc))
+                Ok(self.oriented_event_at(sys, i, dir, c))
             },
             |v| dir.after_oriented(v),
-            (0.0, dir.oriented(g0)),
-            (1.0, dir.oriented(g1)),
+            before,
+            after,
             tol,
             200,
         )
-        .unwrap_or_else(|e| match e {});
-        ta + bracket.after * self.h_last
+        .unwrap_or_else(|e| match e {})
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `y' = 1` from `y = 0` (so `y = t`), with one "Up" event per function of `y`; counts the
+    /// event evaluations (it memoises nothing, so every test point costs one).
+    struct Clock {
+        events: Vec<Box<dyn Fn(f64) -> f64>>,
+        evaluations: u64,
+    }
+
+    impl OdeSystem for Clock {
+        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+            dy[0] = 1.0;
+        }
+        fn n_events(&self) -> usize {
+            self.events.len()
+        }
+        fn event(&mut self, i: usize, _t: f64, y: &[f64]) -> f64 {
+            self.evaluations += 1;
+            (self.events[i])(y[0])
+        }
+        fn event_direction(&self, _i: usize) -> Direction {
+            Direction::Up
+        }
+    }
+
+    /// One step over `[0, 1]` (exact for `y' = 1`): the event it stops at, the time, and the
+    /// event evaluations of the step (the start's evaluations excluded).
+    fn first_step(events: Vec<Box<dyn Fn(f64) -> f64>>) -> (usize, f64, u64) {
+        let mut clock = Clock {
+            events,
+            evaluations: 0,
+        };
+        let settings = DopriSettings {
+            rtol: 1e-9,
+            atol: vec![1e-12],
+            h_init: 1.0,
+            h_max: 1.0,
+            h_min: 1e-12,
+            max_steps: 100,
+            event_rtol: 1e-12,
+        };
+        let mut stepper = Dopri5::new(&mut clock, 0.0, vec![0.0], settings);
+        let at_start = clock.evaluations;
+        let StepOutcome::Event(i) = stepper.step(&mut clock, 1.0) else {
+            panic!("no event in the step");
+        };
+        (i, stepper.t, clock.evaluations - at_start)
+    }
+
+    fn cubic(root: f64) -> Box<dyn Fn(f64) -> f64> {
+        Box::new(move |y| y * y * y - root * root * root)
+    }
+
+    #[test]
+    fn only_the_earliest_of_several_crossings_is_located_in_full() {
+        let roots = [0.3, 0.45, 0.6, 0.75, 0.9];
+        let (i, t, all) = first_step(roots.iter().map(|&r| cubic(r)).collect());
+        let (_, t_alone, alone) = first_step(vec![cubic(0.3)]);
+        assert_eq!(i, 0);
+        assert!((t - 0.3).abs() < 1e-9, "event at {t}");
+        assert_eq!(
+            t, t_alone,
+            "the earliest event's bracket is the one found alone"
+        );
+        // Each later event costs its step-end value and one test at the earliest bracket;
+        // locating each in full (before engine-4.7) cost ≈ 8 evaluations per event.
+        let others = (roots.len() - 1) as u64;
+        assert!(
+            all <= alone + 2 * others,
+            "{all} evaluations for five events, {alone} for the earliest alone"
+        );
+    }
+
+    #[test]
+    fn an_earlier_crossing_behind_a_late_secant_estimate_is_still_found() {
+        // Root 0.2, but its secant estimate over the step is ≈ 1 (the function is flat near
+        // the root's left and steep far from it); the linear event's estimate is 0.5.
+        let steep: Box<dyn Fn(f64) -> f64> = Box::new(|y| 1.0 - (-50.0 * (y - 0.2)).exp());
+        let linear: Box<dyn Fn(f64) -> f64> = Box::new(|y| y - 0.5);
+        let (i, t, _) = first_step(vec![linear, steep]);
+        assert_eq!(i, 1, "the steep event crosses first");
+        assert!((t - 0.2).abs() < 1e-9, "event at {t}");
+    }
+
+    #[test]
+    fn a_tie_within_the_tolerance_goes_to_the_lower_index() {
+        let a: Box<dyn Fn(f64) -> f64> = Box::new(|y| y - 0.4);
+        let b: Box<dyn Fn(f64) -> f64> = Box::new(|y| 2.0 * (y - 0.4));
+        let (i, t, _) = first_step(vec![a, b]);
+        assert_eq!(i, 0);
+        assert!((t - 0.4).abs() < 1e-9, "event at {t}");
     }
 }

@@ -162,7 +162,7 @@ use crate::geometry::{ClutchGeometry, SpragGeometry};
 use params::Problems;
 
 /// Version of the engine's results; part of every cache key. Bump whenever results change.
-pub const ENGINE_VERSION: &str = "engine-4.6";
+pub const ENGINE_VERSION: &str = "engine-4.7";
 
 /// Sprag layout of one design: the types and which type sits in each slot.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -875,12 +875,16 @@ mod tests {
             single[0]
         );
         // The same layout turned by one sector is judged alike (its angles are the same set).
+        // Alike to rounding grown through the impacts, not bit for bit: the turn relabels the
+        // sprags, so events that cross within the event tolerance of each other are taken in
+        // another order, and the lock-up read-out amplifies that (engine-4.7: 7e-8 of the
+        // peak, 9.4e-6 of the engagement time). The start angles' own effect is ≈ 6 %.
         p.scenario.start_angles = 6;
         p.scenario.initial_outer_angle_rad = 0.0;
         let turned = objectives(&p, "A@9,11,12,13,14+C@1,2,3,7,8+E@4,6");
         for (a, b) in judged.iter().zip(&turned) {
             assert!(
-                (a - b).abs() <= 1e-6 * a.abs(),
+                (a - b).abs() <= 1e-4 * a.abs(),
                 "{judged:?} against {turned:?}"
             );
         }
