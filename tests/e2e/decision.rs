@@ -232,6 +232,16 @@ fn failed_simulations_in_an_analysis_search_are_counted_and_named() {
         .find(|r| r.parameter == "solver.max_steps")
         .expect("the assumption has a sensitivity row");
     assert_eq!(row.answer_at_low, Answer::NoFeasibleDesign, "{row:?}");
+    // The key is an integer: every bisection point is one, so no midpoint is rejected as a
+    // float and taken for the answer beyond the flip.
+    assert!(
+        !matches!(row.flips_to, Some(Answer::NoValidClutch { .. })),
+        "{row:?}"
+    );
+    let flip = row
+        .flips_at
+        .expect("the low end's answer differs, so a flip is located");
+    assert_eq!((2.0 * flip).fract(), 0.0, "{row:?}");
     assert!(
         s.analysis_searches.failed_simulations > 0,
         "{:?}",

@@ -411,6 +411,41 @@ pub struct Input {
     pub source: String,
     /// A calibrated unknown (range = nominal ± spread) rather than an assumed input.
     pub calibrated: bool,
+    /// The key holds an integer (e.g. `solver.max_steps`): robustness draws it uniformly among
+    /// the integers of its range, and a bisection sets it to rounded midpoints and stops when
+    /// its bracket is one apart (the flip is then reported half-way between two integers).
+    pub integer: bool,
+}
+
+impl Input {
+    /// A value drawn uniformly over the range (over its integers for an integer key).
+    fn draw(&self, rng: &mut SplitMix64) -> f64 {
+        let u = rng.uniform(self.low, self.high);
+        if !self.integer {
+            return u;
+        }
+        let (lo, hi) = (self.low.ceil(), self.high.floor());
+        if hi < lo {
+            return u.round();
+        }
+        // Map the same uniform draw onto the hi − lo + 1 integers.
+        let share = if self.high > self.low {
+            (u - self.low) / (self.high - self.low)
+        } else {
+            0.0
+        };
+        (lo + (share * (hi - lo + 1.0)).floor()).min(hi)
+    }
+
+    /// The next bisection point between `inside` and `outside`; None once an integer key's
+    /// bracket holds no integer strictly inside.
+    fn midpoint(&self, inside: f64, outside: f64) -> Option<f64> {
+        let mid = 0.5 * (inside + outside);
+        if !self.integer {
+            return Some(mid);
+        }
+        ((outside - inside).abs() > 1.0).then(|| mid.round())
+    }
 }
 
 /// The inputs the analyses perturb: the study's assumptions with their stated ranges, then the
@@ -430,8 +465,8 @@ pub fn inputs(
     let mut out = Vec::new();
     let mut problems = Vec::new();
     for (i, a) in study.uncertainty.assumptions.iter().enumerate() {
-        match uncertainty::nominal_value(problem, &a.key) {
-            Some(nominal) => out.push(Input {
+        match uncertainty::nominal_number(problem, &a.key) {
+            Some((nominal, integer)) => out.push(Input {
                 key: a.key.clone(),
                 nominal,
                 low: a.low,
@@ -439,6 +474,7 @@ pub fn inputs(
                 unit: unit_of_key(&a.key),
                 source: a.source.clone(),
                 calibrated: false,
+                integer,
             }),
             None => problems.push(study.problem_at(
                 &format!("uncertainty.assumption[{i}].key"),
@@ -463,8 +499,8 @@ pub fn inputs(
         if spread <= 0.0 {
             continue;
         }
-        match uncertainty::nominal_value(problem, &key) {
-            Some(nominal) => {
+        match uncertainty::nominal_number(problem, &key) {
+            Some((nominal, integer)) => {
                 let (a, b, source) = match estimate {
                     Some((s, lo, hi)) => (
                         (nominal * (-2.0 * s).exp()).max(lo),
@@ -491,6 +527,7 @@ pub fn inputs(
                     high: a.max(b),
                     source,
                     calibrated: true,
+                    integer,
                 });
             }
             None => problems.push(study.problem_at(
@@ -570,7 +607,7 @@ pub fn robustness(
             .map(|_| AnalysisTask::Answer {
                 overrides: inputs
                     .iter()
-                    .map(|i| (i.key.clone(), rng.uniform(i.low, i.high)))
+                    .map(|i| (i.key.clone(), i.draw(&mut rng)))
                     .collect(),
             })
             .collect();
@@ -692,11 +729,17 @@ pub fn sensitivity(
         })
         .collect();
     for _ in 0..steps {
-        let open: Vec<&mut Bisection> = bisections.iter_mut().flatten().collect();
+        let (open, mids): (Vec<&mut Bisection>, Vec<f64>) = bisections
+            .iter_mut()
+            .flatten()
+            .filter_map(|b| {
+                let mid = inputs[b.input].midpoint(b.inside, b.outside)?;
+                Some((b, mid))
+            })
+            .unzip();
         if open.is_empty() {
             break;
         }
-        let mids: Vec<f64> = open.iter().map(|b| 0.5 * (b.inside + b.outside)).collect();
         let tasks = open
             .iter()
             .zip(&mids)
@@ -917,4 +960,76 @@ fn build_outcome(
                 "internal: the evaluator returned no record",
             )
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(low: f64, high: f64, nominal: f64, integer: bool) -> Input {
+        Input {
+            key: "solver.max_steps".into(),
+            nominal,
+            low,
+            high,
+            unit: String::new(),
+            source: "test".into(),
+            calibrated: false,
+            integer,
+        }
+    }
+
+    /// A bisection towards a flip at 777 (the answer differs below it).
+    fn bisect(i: &Input, steps: usize) -> (f64, f64, Vec<f64>) {
+        let (mut inside, mut outside) = (i.nominal, i.low);
+        let mut points = Vec::new();
+        for _ in 0..steps {
+            let Some(mid) = i.midpoint(inside, outside) else {
+                break;
+            };
+            points.push(mid);
+            if mid >= 777.0 {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        (inside, outside, points)
+    }
+
+    #[test]
+    fn an_integer_key_is_bisected_on_integers_until_its_bracket_is_one_apart() {
+        let steps = bisect(&input(20.0, 200_000.0, 200_000.0, true), 60);
+        let (inside, outside, points) = steps;
+        // (200000 + 20) / 2 = 100010, …, 25017.5 set as a float before: the loader rejected
+        // it and the bisection took the rejection for the answer beyond the flip.
+        assert!(points.iter().all(|p| p.fract() == 0.0), "{points:?}");
+        assert_eq!((inside, outside), (777.0, 776.0));
+        assert!(points.len() < 60, "closed once one apart");
+        // A real-valued key is bisected on midpoints as before, and never closes by itself.
+        let (_, _, real) = bisect(&input(20.0, 200_000.0, 200_000.0, false), 20);
+        assert_eq!(real.len(), 20);
+        assert_eq!(real[2], 25_017.5);
+    }
+
+    #[test]
+    fn an_integer_key_is_drawn_uniformly_among_its_integers() {
+        let i = input(1.0, 3.0, 2.0, true);
+        let mut rng = SplitMix64::derive(7, 0);
+        let mut counts = [0usize; 3];
+        for _ in 0..3000 {
+            let v = i.draw(&mut rng);
+            assert!(v.fract() == 0.0 && (1.0..=3.0).contains(&v), "{v}");
+            counts[v as usize - 1] += 1;
+        }
+        assert!(
+            counts.iter().all(|&c| (900..1100).contains(&c)),
+            "{counts:?}"
+        );
+        // A real-valued key takes the uniform draw itself (the draws of the other inputs
+        // and of the analyses' seeds are unchanged).
+        let real = input(1.0, 3.0, 2.0, false);
+        let (mut a, mut b) = (SplitMix64::derive(7, 0), SplitMix64::derive(7, 0));
+        assert_eq!(real.draw(&mut a), b.uniform(1.0, 3.0));
+    }
 }

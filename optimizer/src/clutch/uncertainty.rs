@@ -78,9 +78,17 @@ fn set_path(table: &mut toml::Table, key: &str, value: f64) -> Result<(), String
 /// value, else the parameter's default (e.g. `scenario.lockup_tolerance_rad_s` when the study
 /// leaves the scenario at its defaults). `None` if the key names no number.
 pub fn nominal_value(problem: &ClutchProblem, key: &str) -> Option<f64> {
+    nominal_number(problem, key).map(|(v, _)| v)
+}
+
+/// [`nominal_value`] and whether the key holds an integer (`solver.max_steps`): such a key
+/// takes integral values only, which the analyses must respect (a non-integral value is
+/// rejected by the study loader).
+pub fn nominal_number(problem: &ClutchProblem, key: &str) -> Option<(f64, bool)> {
+    let number = |v: &toml::Value| as_number(v).map(|x| (x, matches!(v, toml::Value::Integer(_))));
     let table = study::to_toml_table(&problem.setup.study);
     if let Some(v) = get_path(&table, key) {
-        return as_number(v);
+        return number(v);
     }
     let (section, rest) = key.split_once('.')?;
     let defaults = match section {
@@ -91,7 +99,7 @@ pub fn nominal_value(problem: &ClutchProblem, key: &str) -> Option<f64> {
         _ => return None,
     }
     .ok()?;
-    get_path(defaults.as_table()?, rest).and_then(as_number)
+    get_path(defaults.as_table()?, rest).and_then(number)
 }
 
 /// The study with the keys set (dotted, file units), read again through the study loader.
