@@ -4,12 +4,23 @@
 
 use crate::common::*;
 
-/// The published choice of the bundled study (what must *not* come back).
-const PUBLISHED_DESIGN: &str = "6E";
 const REMOVED: &str = "E";
 
+/// The bundled study's published choice (`study.published_choice`, 6E): what must *not* come
+/// back once its type is gone.
+fn published_design(text: &str) -> String {
+    let declared: toml::Table = text.parse().unwrap();
+    let spec = declared["study"]["published_choice"].as_str().unwrap();
+    assert!(
+        spec.ends_with(REMOVED),
+        "the published choice {spec} uses {REMOVED}"
+    );
+    spec.to_string()
+}
+
 /// The study without type E: out of `[space] long_types`, and its `[[sprag_type]]` block
-/// removed too (no named mix uses it), so nothing in the copy can produce an E design.
+/// removed too (no named mix uses it), so nothing in the copy can produce an E design; and its
+/// `study.published_choice` dropped (a study without E cannot name an E design).
 fn study_without_e(text: &str) -> String {
     let declared: toml::Table = text.parse().unwrap();
     let types: Vec<String> = declared["space"]["long_types"]
@@ -39,7 +50,10 @@ fn study_without_e(text: &str) -> String {
         }
         block.clear();
     };
-    for line in text.lines() {
+    for line in text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("published_choice"))
+    {
         if line.trim_start().starts_with('[') {
             flush(&mut block, &mut out);
         }
@@ -66,7 +80,9 @@ fn study_without_e(text: &str) -> String {
 fn without_type_e_another_feasible_design_is_recommended() {
     let dir = work_dir("rule_is_real");
     // Analyses off: the question is what the search and the rule recommend without E.
-    let text = search_only(&study_without_e(&study_text()));
+    let full = study_text();
+    let published = published_design(&full);
+    let text = search_only(&study_without_e(&full));
     let path = write_study(&dir, "no_e.toml", &text);
     let (run, out) = main_job(&dir, &path, "out", &dir.join("cache"), &["--quiet"]);
     run.expect_code(0);
@@ -74,7 +90,7 @@ fn without_type_e_another_feasible_design_is_recommended() {
     let s = summary(&out);
     let rec = s.recommended.as_ref().expect("a recommendation");
     let design = rec.design.clone();
-    assert_ne!(design, PUBLISHED_DESIGN);
+    assert_ne!(design, published);
     let types: Vec<&str> = rec.types.iter().map(String::as_str).collect();
     assert!(!types.is_empty(), "a design with long sprags: {rec:?}");
     assert!(

@@ -239,6 +239,25 @@ fn unknown_key() {
 }
 
 #[test]
+fn published_choice_that_is_no_design_of_the_study() {
+    // Only compared with, but a typo must not silently drop the comparison.
+    let s = replace_line(STUDY, "published_choice", "published_choice = \"6Q\"");
+    check("published_choice_no_design", &s).expect(
+        STUDY_FILE,
+        line_of(&s, "published_choice"),
+        "study.published_choice",
+        &["`6Q` is not a design of this study"],
+    );
+    let s = replace_line(STUDY, "published_choice", "published_choice = \" \"");
+    check("published_choice_empty", &s).expect(
+        STUDY_FILE,
+        line_of(&s, "published_choice"),
+        "study.published_choice",
+        &["must not be empty"],
+    );
+}
+
+#[test]
 fn unknown_section_with_did_you_mean() {
     let s = replace_line(STUDY, "[constraints]", "[constraint]");
     check("unknown_section", &s)

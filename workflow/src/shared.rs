@@ -26,7 +26,11 @@ pub fn setup(path: &Path) -> Result<(study::Study, ClutchSetup)> {
 /// The clutch problem of a study.
 pub fn problem(path: &Path) -> Result<ClutchProblem> {
     let (_s, setup) = setup(path)?;
-    Ok(ClutchProblem::new(setup)?)
+    let problem = ClutchProblem::new(setup)?;
+    if let Some(Err(p)) = problem.published_choice() {
+        return Err(study::StudyError { problems: vec![p] }.into());
+    }
+    Ok(problem)
 }
 
 /// The sentence on units every report carries.

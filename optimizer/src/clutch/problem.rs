@@ -145,6 +145,23 @@ impl ClutchProblem {
         })
     }
 
+    /// The study's published choice (`study.published_choice`) as a design of this problem;
+    /// a SPEC the study cannot read is the study's problem at that key and line (the choice
+    /// is only compared with, but a silently missing comparison would hide the typo). `None`:
+    /// the study names none. Checked where a user's study is loaded, not in [`Self::new`]:
+    /// the analyses' derived studies (one type per scattered sprag) cannot read it, and need
+    /// not.
+    pub fn published_choice(&self) -> Option<Result<Design, StudyProblem>> {
+        let study = &self.setup.study;
+        let spec = study.published_choice.as_ref()?;
+        Some(self.parse_design(spec).map_err(|e| {
+            study.problem_at(
+                "study.published_choice",
+                format!("`{spec}` is not a design of this study: {e}"),
+            )
+        }))
+    }
+
     fn enabled(&self, name: &str) -> bool {
         self.enabled.iter().any(|e| e == name)
     }

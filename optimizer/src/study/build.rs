@@ -40,6 +40,7 @@ impl Loader {
             name: header.name,
             description: header.description,
             unit_reading: header.unit_reading?,
+            published_choice: header.published_choice,
             includes,
             clutch: clutch.spec?,
             types: types.types,

@@ -1,4 +1,5 @@
-//! `[study]`: the study's name (it names the output folder), description and unit reading.
+//! `[study]`: the study's name (it names the output folder), description, unit reading and
+//! the source study's published choice.
 //! (`study.include` is resolved while the document is read, see `document`.)
 
 use super::reader::Reader;
@@ -12,6 +13,9 @@ pub(super) struct Header {
     pub description: String,
     /// `study.unit_reading`, `None` when missing or invalid (reported).
     pub unit_reading: Option<UnitReading>,
+    /// `study.published_choice` (a design SPEC, checked against the types once the clutch
+    /// problem exists), `None` when not given.
+    pub published_choice: Option<String>,
 }
 
 impl Header {
@@ -53,10 +57,21 @@ impl Header {
             }
             None => None,
         };
+        let published_choice = r.string(study_t, "study", "published_choice", false);
+        if published_choice
+            .as_deref()
+            .is_some_and(|spec| spec.trim().is_empty())
+        {
+            r.bad(
+                "study.published_choice",
+                "must not be empty (a design SPEC such as \"6E\"; leave the key out when the source study names none)",
+            );
+        }
         Header {
             name,
             description,
             unit_reading,
+            published_choice,
         }
     }
 }

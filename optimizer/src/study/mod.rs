@@ -391,6 +391,10 @@ pub struct Study {
     pub description: String,
     /// Unit reading of the source study.
     pub unit_reading: UnitReading,
+    /// The design the source study recommends (`study.published_choice`, a design SPEC such
+    /// as `6E`), if it names one. Only compared with: the report and `summary.json` show where
+    /// it stands against the rule's pick; the search and the rule never read it.
+    pub published_choice: Option<String>,
     /// Files included (resolved paths).
     pub includes: Vec<PathBuf>,
     /// The clutch.

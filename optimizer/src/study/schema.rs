@@ -19,7 +19,13 @@ pub const ROOT: &[&str] = &[
 ];
 
 /// Keys of `[study]`.
-pub const STUDY: &[&str] = &["name", "description", "unit_reading", "include"];
+pub const STUDY: &[&str] = &[
+    "name",
+    "description",
+    "unit_reading",
+    "include",
+    "published_choice",
+];
 
 /// Keys of `[clutch]`.
 pub const CLUTCH: &[&str] = &[

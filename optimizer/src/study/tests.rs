@@ -23,6 +23,7 @@ fn assert_same_content(a: &Study, b: &Study) {
     assert_eq!(a.name, b.name);
     assert_eq!(a.description, b.description);
     assert_eq!(a.unit_reading, b.unit_reading);
+    assert_eq!(a.published_choice, b.published_choice);
     assert_eq!(a.clutch, b.clutch);
     assert_eq!(a.types, b.types);
     assert_eq!(a.space, b.space);
@@ -567,6 +568,7 @@ fn random_study(u: &[u32], f: &[f64], description: &str) -> Study {
         } else {
             UnitReading::Deg
         },
+        published_choice: p.bool().then(|| "baseline".to_string()),
         includes: Vec::new(),
         clutch,
         types,
@@ -604,6 +606,7 @@ proptest! {
         prop_assert_eq!(&back.name, &s.name);
         prop_assert_eq!(&back.description, &s.description);
         prop_assert_eq!(back.unit_reading, s.unit_reading);
+        prop_assert_eq!(&back.published_choice, &s.published_choice);
         prop_assert_eq!(&back.clutch, &s.clutch);
         prop_assert_eq!(&back.types, &s.types);
         prop_assert_eq!(&back.space, &s.space);

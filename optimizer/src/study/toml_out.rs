@@ -71,6 +71,9 @@ pub fn to_toml_table(study: &Study) -> toml::Table {
         "unit_reading".into(),
         V::String(study.unit_reading.tag().into()),
     );
+    if let Some(spec) = &study.published_choice {
+        s.insert("published_choice".into(), V::String(spec.clone()));
+    }
     root.insert("study".into(), V::Table(s));
 
     clutch_into(&mut root, study);
