@@ -836,6 +836,54 @@ fn summary(
             failed_simulations: 0,
             scatter_builds_simulated: 0,
         },
+        published_choice: Some(published_choice(rec_row, evaluations)),
+    }
+}
+
+/// The example's published choice: 9E against the pick, its counts from the example's rows
+/// (its ranks stated, not derived: the example has no rule engine behind it).
+fn published_choice(rec_row: &EvaluationRow, evaluations: &[EvaluationRow]) -> s::PublishedChoice {
+    let row = evaluations
+        .iter()
+        .find(|r| r.design == "9E")
+        .expect("9E is in the example");
+    let feasible: Vec<&EvaluationRow> = evaluations.iter().filter(|r| r.feasible).collect();
+    let value = |r: &EvaluationRow, k: usize| {
+        r.objectives
+            .map(|o| [o.peak_accel_rad_s2, o.engagement_time_s, o.response_time_s][k])
+    };
+    let base = [7512.3, 0.0379, 0.0195];
+    let objectives = ["peak_accel_rad_s2", "engagement_time_s", "response_time_s"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let (v, p) = (value(row, k), value(rec_row, k));
+            s::PublishedObjective {
+                objective: (*name).into(),
+                value: v,
+                pick_value: p,
+                relative_to_pick: v.zip(p).map(|(v, p)| v / p - 1.0),
+                baseline_share_of_gap: v.zip(p).map(|(v, p)| (v - p) / base[k]),
+                strictly_better: v.map_or(0, |v| {
+                    feasible
+                        .iter()
+                        .filter(|r| value(r, k).is_some_and(|x| x < v))
+                        .count()
+                }),
+                calibration_residual: Some([0.17, 0.15, 0.05][k]),
+            }
+        })
+        .collect();
+    s::PublishedChoice {
+        design: row.design.clone(),
+        explicit: format!("{}@{}", row.types, row.slots),
+        feasible: row.feasible,
+        reason: row.reason.clone(),
+        pick: rec_row.design.clone(),
+        ranked_among: feasible.len(),
+        rank_under_rule: Some(2),
+        rank_under_strict_rule: Some(3),
+        objectives,
     }
 }
 

@@ -4,9 +4,11 @@
 //! output file, and `summary.json` has the documented shape. Nothing about the answer is
 //! hard-coded: the recommendation must be what the rule the study declares picks, re-derived
 //! here from `evaluations.csv`, and the counts, front and hypervolume are checked against the
-//! tables. The study's published choice (6 long sprags of type E) is printed beside the
-//! model's, not asserted: with engine v4 the model recommends otherwise (README "What the
-//! bundled study gives"), and tuning toward the published answer is not allowed.
+//! tables. The study's published choice (`study.published_choice`, 6 long sprags of type E)
+//! is printed beside the model's, not asserted: with engine v4 the model recommends otherwise
+//! (README "What the bundled study gives"), and tuning toward the published answer is not
+//! allowed. Where it stands (summary.json's `published_choice`: ranks, values, designs
+//! strictly better) is re-derived from `evaluations.csv`.
 //! `summary.json` must also read back as the typed `reports::schema::Summary` and write
 //! back to the same bytes.
 
@@ -14,9 +16,6 @@ use std::collections::BTreeSet;
 use std::fs;
 
 use crate::common::*;
-
-/// The study's published choice (printed beside the model's, not asserted).
-const PUBLISHED_DESIGN: &str = "6E";
 
 fn f(v: &str) -> f64 {
     v.parse()
@@ -99,8 +98,8 @@ fn main_job_recommends_the_declared_rules_pick() {
     let rec_design = rec.design.clone();
     let rec_count = rec.long_count as u64;
     eprintln!(
-        "recommended: {rec_design} ({}); the study's published choice: {PUBLISHED_DESIGN}",
-        rec.explicit
+        "recommended: {rec_design} ({}); the study's published choice: {}",
+        rec.explicit, declared["study"]["published_choice"]
     );
     assert!(!rec.types.is_empty(), "{rec:#?}");
     assert_eq!(rec.slots.len() as u64, rec_count);
@@ -261,6 +260,59 @@ fn main_job_recommends_the_declared_rules_pick() {
             .collect::<Vec<_>>(),
         vec![rec_design.as_str()],
         "exactly the recommended row is flagged"
+    );
+
+    // Where the study's published choice stands, re-derived from the table: its values, the
+    // designs strictly better on each objective, and its rank under the strict rule (zero
+    // tolerance: 1 + the feasible designs lexicographically before it in the rule's order).
+    let published = declared["study"]["published_choice"]
+        .as_str()
+        .expect("the bundled study declares its published choice");
+    let p = typed
+        .published_choice
+        .as_ref()
+        .expect("summary.published_choice");
+    assert_eq!(p.design, published);
+    assert_eq!(p.pick, rec_design);
+    assert_eq!(
+        p.ranked_among,
+        feasible.len(),
+        "ranked among the feasible rows"
+    );
+    let p_row = feasible
+        .iter()
+        .find(|r| r[c_design] == published)
+        .unwrap_or_else(|| panic!("{published} is a feasible row of evaluations.csv"));
+    assert!(p.feasible);
+    let p_obj = obj2(p_row);
+    for (k, o) in p.objectives.iter().enumerate() {
+        assert_eq!(o.objective, names[k]);
+        assert_eq!(o.value, Some(p_obj[k]), "{}", o.objective);
+        assert_eq!(o.pick_value, Some(rec_obj[k]), "{}", o.objective);
+        let better = feasible.iter().filter(|r| obj2(r)[k] < p_obj[k]).count();
+        assert_eq!(
+            o.strictly_better, better,
+            "designs strictly better on {}",
+            o.objective
+        );
+    }
+    let key = |x: [f64; 2]| [x[order[0]], x[order[1]]];
+    let before = feasible
+        .iter()
+        .filter(|r| key(obj2(r)) < key(p_obj))
+        .count();
+    assert_eq!(
+        p.rank_under_strict_rule,
+        Some(before + 1),
+        "the strict rank is 1 + the designs before it in the rule's order"
+    );
+    let rank = p.rank_under_rule.expect("a rank under the rule");
+    assert!((1..=feasible.len()).contains(&rank));
+    assert_eq!(rank == 1, published == rec_design);
+    eprintln!(
+        "{published}: rank {rank} under the rule, {} with zero tolerance, of {}",
+        before + 1,
+        feasible.len()
     );
 
     // Hypervolume: positive, with a reference point every front point improves on.

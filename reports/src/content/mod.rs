@@ -20,6 +20,7 @@ use crate::fmt::{self, NA};
 use crate::input::ReportInput;
 use crate::plots::PlotOutcome;
 
+mod published;
 mod recommendation;
 mod reference;
 mod runs;

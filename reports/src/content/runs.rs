@@ -348,6 +348,7 @@ pub(super) fn study_designs_section(input: &ReportInput) -> Block {
     let mut blocks = Vec::new();
     if input.study_designs.is_empty() {
         blocks.push(Block::Para(vec![t("Not run.")]));
+        blocks.extend(super::published::published_blocks(input));
         return section(
             "study-designs",
             "The source study's designs, predicted",
@@ -409,6 +410,7 @@ pub(super) fn study_designs_section(input: &ReportInput) -> Block {
             })
             .collect(),
     ));
+    blocks.extend(super::published::published_blocks(input));
     section(
         "study-designs",
         "The source study's designs, predicted",

@@ -297,6 +297,14 @@ pub(super) fn verdict_block(input: &ReportInput) -> Block {
     rows.push(robustness_row(input, rec));
     rows.push(scatter_row(scatter_effect(input).as_ref()));
     rows.extend(constraint_row(input));
+    if let Some(text) = super::published::published_row_text(input) {
+        rows.push(row(
+            "Source study's choice",
+            text,
+            "study-designs",
+            "The source study's designs, predicted",
+        ));
+    }
     Block::Verdict {
         id: "verdict".into(),
         title: "Verdict".into(),
@@ -333,6 +341,7 @@ mod tests {
             "Robustness",
             "Manufacturing scatter",
             "Closest constraint",
+            "Source study's choice",
         ] {
             assert!(labels.contains(&expected), "{expected} in {labels:?}");
         }

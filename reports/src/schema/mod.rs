@@ -72,6 +72,10 @@ pub struct Summary {
     pub scatter: Option<Scatter>,
     /// Searches and simulations of the analyses (robustness, sensitivity, scatter).
     pub analysis_searches: AnalysisSearches,
+    /// Where the source study's published choice (`study.published_choice`) stands against
+    /// the recommendation (absent: the study names none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub published_choice: Option<PublishedChoice>,
 }
 
 impl Summary {
@@ -151,6 +155,54 @@ pub struct Recommended {
     pub on_strict_front: bool,
     /// The same rule applied to the strict front (`None`: it picks nothing).
     pub strict_front_pick: Option<StrictFrontPick>,
+}
+
+/// The source study's published choice against the rule's pick: its rank under the declared
+/// rule and its distance to the pick in each objective, beside the model's resolution there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PublishedChoice {
+    /// The SPEC as the study declares it ("6E").
+    pub design: String,
+    /// Explicit SPEC, every long slot named.
+    pub explicit: String,
+    /// Whether it is feasible under the study's constraints and was simulated.
+    pub feasible: bool,
+    /// Why not (the binding constraint or the failure), when it is not feasible.
+    pub reason: Option<String>,
+    /// The recommendation's short SPEC (the rule's pick, rank 1).
+    pub pick: String,
+    /// Feasible, simulated designs the ranks count among (the published choice included).
+    pub ranked_among: usize,
+    /// Its place (1-based) when the declared rule is applied again and again to the feasible
+    /// designs, each pick removed (the rule's pick first); `None` when it is not feasible.
+    pub rank_under_rule: Option<usize>,
+    /// The strict answer beside it: the rule with its relative tolerance at zero, applied the
+    /// same way to the feasible designs from the start (its first is the strict pick).
+    pub rank_under_strict_rule: Option<usize>,
+    /// Per objective, in the study's order.
+    pub objectives: Vec<PublishedObjective>,
+}
+
+/// One objective of a [`PublishedChoice`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PublishedObjective {
+    /// Objective key (`peak_accel_rad_s2`).
+    pub objective: String,
+    /// The published choice's value (`None`: not simulated or not finite).
+    pub value: Option<f64>,
+    /// The pick's value.
+    pub pick_value: Option<f64>,
+    /// `value / pick_value − 1` (fraction).
+    pub relative_to_pick: Option<f64>,
+    /// `(value − pick_value) / baseline value` (fraction of the baseline clutch's value: the
+    /// scale the calibration's long-type residuals are on; `None` without a baseline).
+    pub baseline_share_of_gap: Option<f64>,
+    /// Feasible designs strictly better on this objective alone.
+    pub strictly_better: usize,
+    /// The model's resolution here: the largest |calibration residual| of this objective's
+    /// change against the baseline among the long types of the two designs (fraction of the
+    /// baseline value; `None`: no calibration sidecar or no such residual).
+    pub calibration_residual: Option<f64>,
 }
 
 /// The rule's pick on the strict Pareto front, against the model's resolution.
@@ -588,6 +640,7 @@ mod tests {
                 failed_simulations: 0,
                 scatter_builds_simulated: 32,
             },
+            published_choice: None,
         }
     }
 

@@ -8,6 +8,7 @@
 //! job's input is the plain [`Options`].
 
 mod convert;
+mod published;
 mod recommendation;
 mod report;
 mod runs;

@@ -58,7 +58,8 @@ pub(super) fn write(r: &Results<'_>, out: &reports::OutputDir) -> Result<JobRepo
     let out_dir = out.path();
     let outcome = r.outcome;
     let mut rec = recommend(r);
-    let summary = summary(r, rec.entry.take());
+    let mut summary = summary(r, rec.entry.take());
+    summary.published_choice = super::published::published_choice(r)?;
     let input = report_input(r, rec, summary)?;
     let written = reports::write_set(&input, out).map_err(|cause| Error::Output {
         context: "writing the results".into(),

@@ -108,6 +108,8 @@ pub(super) fn summary(r: &Results<'_>, recommended: Option<Recommended>) -> Summ
             failed_simulations: a.counts.failed,
             scatter_builds_simulated: a.scatter.iter().map(|r| r.builds - r.unbuildable.0).sum(),
         },
+        // Set by the report step (`super::published`), which can fail.
+        published_choice: None,
     }
 }
 
