@@ -175,7 +175,9 @@ def test_evaluate_releases_the_interpreter(study):
     t.start()
     try:
         started = time.monotonic()
-        sprag.evaluate(study, ["6E", "9E", "12E", "6D", "9D", "12D"], no_cache=True, jobs=1)
+        # Twenty engine runs (about 5 ms each on engine-4.7): long enough to count ticks in.
+        designs = [f"{n}{t}" for t in "ABCDE" for n in (3, 6, 9, 12)]
+        sprag.evaluate(study, designs, no_cache=True, jobs=1)
         took = time.monotonic() - started
     finally:
         stop.set()
