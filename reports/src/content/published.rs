@@ -116,10 +116,16 @@ pub(super) fn published_row_text(input: &ReportInput) -> Option<Vec<Span>> {
         .iter()
         .filter_map(|o| {
             let rel = o.relative_to_pick?;
-            let resolution = match within(o) {
-                Some(true) => ", within the model's resolution",
-                Some(false) => ", beyond the model's resolution",
-                None => "",
+            // The resolution is compared with the gap as a share of the baseline's value
+            // (the calibration's unit), so that share is said beside it.
+            let resolution = match (within(o), o.baseline_share_of_gap, o.calibration_residual) {
+                (Some(inside), Some(share), Some(c)) => format!(
+                    " ({} of the baseline's value, {} the model's resolution of {})",
+                    fmt::signed_pct(Some(share)),
+                    if inside { "within" } else { "beyond" },
+                    fmt::pct(c)
+                ),
+                _ => String::new(),
             };
             Some(format!(
                 "{} {}{resolution}",
@@ -134,4 +140,53 @@ pub(super) fn published_row_text(input: &ReportInput) -> Option<Vec<Span>> {
         text.push(t("."));
     }
     Some(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row_text(input: &ReportInput) -> String {
+        published_row_text(input)
+            .expect("the example names a published choice")
+            .iter()
+            .map(|s| match s {
+                Span::Text(x) | Span::Code(x) | Span::Strong(x) | Span::Link(x, _) => x.as_str(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_verdict_judges_the_gap_as_a_share_of_the_baseline_and_says_so() {
+        let mut input = ReportInput::example();
+        let p = input.summary.published_choice.as_mut().unwrap();
+        let peak = &mut p.objectives[0];
+        // A gap of 30 % against the pick that is 4 % of the baseline's value lies within a
+        // residual of 10 %: the share decides, and both figures are printed.
+        peak.relative_to_pick = Some(0.30);
+        peak.baseline_share_of_gap = Some(0.04);
+        peak.calibration_residual = Some(0.10);
+        let text = row_text(&input);
+        assert!(
+            text.contains(
+                "+30.0 % (+4.0 % of the baseline's value, within the model's resolution of 10.0 %)"
+            ),
+            "{text}"
+        );
+        let peak = &mut input.summary.published_choice.as_mut().unwrap().objectives[0];
+        peak.baseline_share_of_gap = Some(0.12);
+        let text = row_text(&input);
+        assert!(
+            text.contains("beyond the model's resolution of 10.0 %"),
+            "{text}"
+        );
+        // Without a residual nothing is judged.
+        let peak = &mut input.summary.published_choice.as_mut().unwrap().objectives[0];
+        peak.calibration_residual = None;
+        assert!(
+            !row_text(&input).contains("+30.0 % ("),
+            "{}",
+            row_text(&input)
+        );
+    }
 }
