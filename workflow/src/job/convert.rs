@@ -50,6 +50,15 @@ pub(super) fn run_summary(problem: &ClutchProblem, d: &Design, o: &Outcome) -> r
     }
 }
 
+/// The study's objective name of a calibration quantity (the calibration calls the peak
+/// acceleration `peak_outer_accel_rad_s2`; the other names are shared).
+pub(super) fn objective_of_quantity(quantity: &str) -> &str {
+    match quantity {
+        "peak_outer_accel_rad_s2" => "peak_accel_rad_s2",
+        other => other,
+    }
+}
+
 /// The model's resolution on the quantities the rule compares: the largest |relative
 /// residual| of the calibration's baseline figures among `names` (the study's objective
 /// names; the calibration calls the peak acceleration `peak_outer_accel_rad_s2`), with the
@@ -59,16 +68,27 @@ pub(super) fn objective_residual_max(
     record: &model::calibration::CalibrationRecord,
     names: &[String],
 ) -> Option<(f64, String)> {
-    let objective_of = |n: &str| match n {
-        "peak_outer_accel_rad_s2" => "peak_accel_rad_s2".to_string(),
-        other => other.to_string(),
-    };
     record
         .residuals
         .iter()
         .filter_map(|r| {
-            let n = objective_of(r.name.strip_prefix("baseline.")?);
+            let n = objective_of_quantity(r.name.strip_prefix("baseline.")?).to_string();
             names.contains(&n).then_some((r.residual.abs(), n))
         })
         .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Why a design is not feasible, as evaluations.csv says it: its failure, else its binding
+/// constraint when violated (`None`: feasible).
+pub(super) fn why_not_feasible(o: &Outcome) -> Option<String> {
+    o.failure_message().map(str::to_owned).or_else(|| {
+        o.binding_constraint().filter(|c| !c.ok).map(|c| {
+            let why = if c.reason.is_empty() {
+                "violated"
+            } else {
+                &c.reason
+            };
+            format!("{}: {why}", c.name)
+        })
+    })
 }

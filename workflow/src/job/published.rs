@@ -9,7 +9,6 @@
 //! the feasible designs left, until the published choice is chosen. The strict rank applies
 //! the rule with zero tolerance the same way from the start (its first is the strict pick).
 
-use optimizer::clutch::design::Design;
 use optimizer::pareto::ReferencePoint;
 use optimizer::problem::Outcome;
 use optimizer::rule::{Candidate, Criterion, SelectionRule};
@@ -130,7 +129,7 @@ pub(super) fn published_choice(r: &Results<'_>) -> Result<Option<PublishedChoice
         design: spec,
         explicit: design.explicit_spec(),
         feasible,
-        reason: outcome.and_then(|o| reason(o, &design)),
+        reason: outcome.and_then(super::convert::why_not_feasible),
         pick: problem.short_spec(&pick.design),
         ranked_among: pool.len(),
         rank_under_rule: rank,
@@ -198,42 +197,16 @@ fn type_residual_max(
     name: &str,
     types: &[String],
 ) -> Option<f64> {
-    let quantity = match name {
-        "peak_accel_rad_s2" => "peak_outer_accel_rad_s2",
-        other => other,
-    };
     residuals
         .iter()
         .filter(|res| {
-            res.name
-                .split_once('.')
-                .is_some_and(|(t, q)| q == quantity && types.iter().any(|x| x == t))
+            res.name.split_once('.').is_some_and(|(t, q)| {
+                super::convert::objective_of_quantity(q) == name && types.iter().any(|x| x == t)
+            })
         })
         .map(|res| res.residual.abs())
         .filter(|v| v.is_finite())
         .max_by(f64::total_cmp)
-}
-
-/// Why a design is not a candidate: its failure, or its violated constraints with the margins
-/// (`None`: feasible).
-fn reason(o: &Outcome, design: &Design) -> Option<String> {
-    if o.is_feasible() {
-        return None;
-    }
-    if let Some(msg) = o.failure_message() {
-        return Some(format!("{} failed: {msg}", design.explicit_spec()));
-    }
-    let violated: Vec<String> = o
-        .constraints
-        .iter()
-        .filter(|c| !c.ok)
-        .map(|c| format!("{} (margin {:.4})", c.name, c.margin))
-        .collect();
-    Some(if violated.is_empty() {
-        "not simulated".to_string()
-    } else {
-        format!("violates {}", violated.join(", "))
-    })
 }
 
 #[cfg(test)]

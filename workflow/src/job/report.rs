@@ -11,7 +11,9 @@ use optimizer::problem::Outcome;
 use reports::input as ri;
 
 use super::Results;
-use super::convert::{margins, objective_residual_max, objectives_of, run_summary, slots_text};
+use super::convert::{
+    margins, objective_residual_max, objectives_of, run_summary, slots_text, why_not_feasible,
+};
 use super::recommendation::recommend;
 use super::summary::summary;
 use super::text::{constraint_label, metric_label, rule_text};
@@ -220,16 +222,7 @@ fn evaluation_rows(r: &Results<'_>) -> Vec<ri::EvaluationRow> {
                 difference_mm: o.metrics.get("difference_mm").copied().unwrap_or(0.0),
                 feasible: o.is_feasible(),
                 failed: o.is_failed(),
-                reason: o.failure_message().map(str::to_owned).or_else(|| {
-                    o.binding_constraint().filter(|c| !c.ok).map(|c| {
-                        let why = if c.reason.is_empty() {
-                            "violated"
-                        } else {
-                            &c.reason
-                        };
-                        format!("{}: {why}", c.name)
-                    })
-                }),
+                reason: why_not_feasible(o),
                 binding_constraint: o.binding_constraint().map(|c| c.name.clone()),
                 source: match r.record.source {
                     Source::Simulated => ri::EvaluationSource::Simulated,
